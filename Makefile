@@ -1,0 +1,24 @@
+# frinet: `make demo` runs the whole job on the bundled example; `make test` runs the tests.
+VENV ?= .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+DEMO_OUT ?= demo-out
+
+.PHONY: install test demo bench clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml scripts/install.sh
+	VENV=$(VENV) bash scripts/install.sh
+
+test: $(STAMP)
+	$(BIN)/pytest
+
+demo: $(STAMP)
+	VENV=$(VENV) DEMO_OUT=$(DEMO_OUT) bash examples/demo.sh
+
+bench: $(STAMP)
+	for b in benchmarks/*.py; do $(BIN)/python $$b || exit 1; done
+
+clean:
+	rm -rf $(DEMO_OUT) .pytest_cache

@@ -1,0 +1,71 @@
+"""The ``frinet`` command line: parse, show progress, call library functions, map errors to exit codes.
+
+Each subcommand lives in ``frinet_cli.commands.<name>`` and exposes ``register(app)``; the modules
+listed in ``COMMANDS`` are the subcommands that work. Heavy libraries (torch, open3d) are imported inside
+the commands so that ``frinet --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+import typer
+
+from frinet_cli import __version__
+from frinet_cli.commands.common import run_guarded, settings, stdout
+
+COMMANDS = ("synth", "preprocess", "train", "predict", "evaluate", "export")
+
+app = typer.Typer(
+    name="frinet",
+    help="Turn a 3D scan of a building interior into a clean vector floorplan (FRI-Net).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        stdout.print(f"frinet {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main_options(
+    verbose: bool = typer.Option(False, "--verbose", "-v", help="More detail, and a traceback on errors."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="Only errors and warnings."),
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
+    ),
+) -> None:
+    """Turn a 3D scan of a building interior into a clean vector floorplan (FRI-Net).
+
+    All geometry written by frinet is in metres, in the scan's own frame.
+    """
+    settings.verbose = verbose
+    settings.quiet = quiet and not verbose
+
+
+def _register_commands() -> None:
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"frinet_cli.commands.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"frinet_cli.commands.{name}":
+                continue  # this subcommand is not part of this build
+            raise
+        module.register(app)
+
+
+_register_commands()
+
+
+def main() -> None:
+    sys.exit(run_guarded(app))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,49 @@
+"""``frinet export``: convert a saved plan (GeoJSON) to SVG, DXF or GeoJSON."""
+
+from __future__ import annotations
+
+from enum import Enum
+from pathlib import Path
+
+import typer
+
+from frinet_cli.commands.common import info, warn
+
+
+class ExportFormat(str, Enum):
+    svg = "svg"
+    dxf = "dxf"
+    geojson = "geojson"
+
+
+def export(
+    plan: Path = typer.Argument(..., help="A plan as GeoJSON (as written by 'frinet predict'; any GeoJSON of polygons works)."),
+    format: ExportFormat = typer.Option(..., "--format", "-f", help="Output format."),
+    out: Path | None = typer.Option(None, "--out", "-o", help="Output file. Default: PLAN with the format's extension."),
+    hatch: bool = typer.Option(False, help="DXF only: add a solid fill per room on layer ROOM_FILL."),
+) -> None:
+    """Convert a saved plan to SVG, DXF or GeoJSON, in metres.
+
+    Invalid polygons (a self-crossing 'bow-tie') are repaired with a warning and their largest part is
+    kept; holes are dropped. Examples:
+
+        frinet export plan.geojson --format dxf --out plan.dxf
+
+        frinet export plan.geojson -f svg
+    """
+    from frinet_cli.writers import FORMATS, WRITERS, read_geojson
+
+    target = out or plan.with_suffix(FORMATS[format.value])
+    if target.suffix.lower() != FORMATS[format.value] and not (format.value == "geojson" and target.suffix.lower() == ".json"):
+        warn(f"{target}: extension does not match --format {format.value}; writing {format.value} anyway")
+    warnings: list[str] = []
+    floorplan = read_geojson(plan, warnings)
+    for message in warnings:
+        warn(f"{plan}: {message}")
+    options = {"hatch": hatch} if format is ExportFormat.dxf else {}
+    WRITERS[FORMATS[format.value]](floorplan, target, **options)
+    info(f"wrote {target} ({len(floorplan.rooms)} rooms, {floorplan.total_area_m2:.1f} m², metres)")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("export")(export)

@@ -1,0 +1,30 @@
+"""Floorplan writers (SVG, DXF, GeoJSON) and the GeoJSON reader; shared by ``predict`` and ``export``.
+
+Writers know only :mod:`frinet_cli.core` types. ``write_plan`` picks the writer by extension.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from frinet_cli.core import Floorplan
+from frinet_cli.errors import OutputError
+from frinet_cli.writers.dxf import write_dxf
+from frinet_cli.writers.geojson import read_geojson, write_geojson
+from frinet_cli.writers.svg import write_svg
+
+WRITERS = {".svg": write_svg, ".dxf": write_dxf, ".geojson": write_geojson, ".json": write_geojson}
+FORMATS = {"svg": ".svg", "dxf": ".dxf", "geojson": ".geojson"}
+
+
+def write_plan(plan: Floorplan, path: str | Path, **options) -> Path:
+    """Write ``plan`` in the format its extension names (.svg, .dxf, .geojson/.json)."""
+    path = Path(path)
+    writer = WRITERS.get(path.suffix.lower())
+    if writer is None:
+        known = ", ".join(sorted(WRITERS))
+        raise OutputError(f"unknown output extension '{path.suffix}' (use one of {known})", path)
+    return writer(plan, path, **options)
+
+
+__all__ = ["FORMATS", "WRITERS", "read_geojson", "write_dxf", "write_geojson", "write_plan", "write_svg"]

@@ -1,0 +1,141 @@
+"""GeoJSON (RFC 7946) plans: the canonical saved form of a floorplan.
+
+Coordinates are **local metres** in the scan's frame, not WGS84 longitude/latitude: RFC 7946 §4 allows
+other coordinate systems by prior arrangement, and the top-level ``frinet`` member states it (with the
+pixel transform and provenance) so that no reader can mistake them.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import shapely
+from shapely import Polygon
+from shapely.geometry import shape
+
+from frinet_cli import __version__
+from frinet_cli.atomic import write_text
+from frinet_cli.core import Floorplan, ImageTransform, Room
+from frinet_cli.errors import FormatError
+
+
+COORDINATE_NOTE = "local Cartesian metres in the scan's own frame (x east-like, y north-like); not WGS84"
+
+
+def plan_to_geojson(plan: Floorplan) -> dict:
+    features = []
+    for room in plan.rooms:
+        ring = np.asarray(room.polygon.exterior.coords).tolist()  # closed, counter-clockwise
+        features.append(
+            {
+                "type": "Feature",
+                "id": room.id,
+                "geometry": {"type": "Polygon", "coordinates": [ring]},
+                "properties": {
+                    "id": room.id,
+                    "label": room.label,
+                    "area_m2": round(room.area_m2, 6),
+                    "perimeter_m": round(room.perimeter_m, 6),
+                    "score": float(room.score),
+                },
+            }
+        )
+    return {
+        "type": "FeatureCollection",
+        "features": features,
+        "frinet": {
+            "version": __version__,
+            "units": plan.units,
+            "coordinates": COORDINATE_NOTE,
+            "transform": None if plan.transform is None else plan.transform.to_dict(),
+            "provenance": plan.provenance,
+        },
+    }
+
+
+def write_geojson(plan: Floorplan, path: str | Path) -> Path:
+    return write_text(path, json.dumps(plan_to_geojson(plan), indent=1) + "\n")
+
+
+def read_geojson(path: str | Path, warnings: list[str] | None = None) -> Floorplan:
+    """Read any GeoJSON of Polygon / MultiPolygon features into a Floorplan.
+
+    Repairs rather than rejects: an invalid ring (a bow-tie) goes through ``shapely.make_valid`` and its
+    largest part is kept; holes are dropped (a room is a simple polygon); each part of a MultiPolygon
+    becomes its own room. Every repair is appended to ``warnings``. A file with no usable room is an
+    error.
+    """
+    path = Path(path)
+    warnings = [] if warnings is None else warnings
+    if not path.is_file():
+        raise FormatError("no such file", path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise FormatError(f"not JSON ({exc})", path) from None
+    if not isinstance(data, dict):
+        raise FormatError("not a GeoJSON object", path)
+    if data.get("type") == "Feature":
+        features = [data]
+    elif data.get("type") == "FeatureCollection" and isinstance(data.get("features"), list):
+        features = data["features"]
+    else:
+        raise FormatError("not a GeoJSON FeatureCollection or Feature", path)
+
+    meta = data.get("frinet") if isinstance(data.get("frinet"), dict) else {}
+    units = meta.get("units", "m")
+    if units != "m":
+        raise FormatError(f"plan units are '{units}', frinet plans are in metres", path)
+    transform = ImageTransform.from_dict(meta["transform"]) if meta.get("transform") else None
+
+    rooms: list[Room] = []
+    for index, feature in enumerate(features):
+        rooms.extend(_feature_rooms(feature, index, len(rooms), path, warnings))
+    if not rooms:
+        raise FormatError("no Polygon or MultiPolygon room in the file", path)
+    return Floorplan(rooms=rooms, transform=transform, provenance=dict(meta.get("provenance") or {}))
+
+
+def _feature_rooms(feature, index: int, next_id: int, path: Path, warnings: list[str]) -> list[Room]:
+    if not isinstance(feature, dict) or not isinstance(feature.get("geometry"), dict):
+        raise FormatError(f"feature {index} has no geometry", path)
+    props = feature.get("properties") or {}
+    try:
+        geometry = shape(feature["geometry"])
+    except (ValueError, TypeError, AttributeError, KeyError, IndexError) as exc:
+        raise FormatError(f"feature {index}: bad geometry ({exc})", path) from None
+    if geometry.geom_type not in ("Polygon", "MultiPolygon"):
+        warnings.append(f"feature {index}: {geometry.geom_type} skipped (only polygons are rooms)")
+        return []
+    if not np.isfinite(shapely.get_coordinates(geometry)).all():
+        raise FormatError(f"feature {index}: non-finite coordinates", path)
+    if geometry.is_valid:
+        parts = [g for g in getattr(geometry, "geoms", [geometry]) if g.area > 0]
+    else:  # e.g. a bow-tie: repair, and keep the largest area of the repair as the room
+        reason = shapely.is_valid_reason(geometry)
+        repaired = shapely.make_valid(geometry)
+        parts = sorted(
+            (g for g in getattr(repaired, "geoms", [repaired]) if isinstance(g, Polygon) and g.area > 0),
+            key=lambda g: g.area,
+            reverse=True,
+        )[:1]
+        warnings.append(f"feature {index}: invalid polygon ({reason}) repaired, largest part kept")
+    feature_id = props.get("id", feature.get("id"))
+    rooms = []
+    for part in parts:
+        if part.interiors:
+            warnings.append(f"feature {index}: holes dropped (a room is a simple polygon)")
+        room_id = int(feature_id) if len(parts) == 1 and _is_int(feature_id) else next_id + len(rooms)
+        label = str(props.get("label", props.get("name", "room")))
+        rooms.append(Room(Polygon(part.exterior), id=room_id, label=label, score=float(props.get("score", 1.0))))
+    return rooms
+
+
+def _is_int(value) -> bool:
+    try:
+        int(value)
+    except (TypeError, ValueError):
+        return False
+    return True

@@ -1,0 +1,99 @@
+import json
+import xml.etree.ElementTree as ET
+
+import ezdxf
+import numpy as np
+import pytest
+
+from frinet_cli.core import Floorplan, ImageTransform, Room
+from frinet_cli.errors import FormatError, OutputError
+from frinet_cli.writers import read_geojson, write_dxf, write_geojson, write_plan, write_svg
+
+
+@pytest.fixture
+def plan():
+    rooms = [
+        Room.from_coords([[0, 0], [4.25, 0], [4.25, 3.1], [0, 3.1]], id=0, label="bedroom", score=0.9),
+        Room.from_coords([[4.25, 0], [7, 0], [7, 2], [5.5, 3.5], [4.25, 3.5]], id=1, label="kitchen", score=0.8),
+    ]
+    return Floorplan(rooms, transform=ImageTransform.fit((0, 0), (7, 3.5), 256, yaw=0.2), provenance={"source": "test"})
+
+
+def test_geojson_round_trip_is_exact(plan, tmp_path):
+    path = write_geojson(plan, tmp_path / "p.geojson")
+    back = read_geojson(path)
+    assert back.transform == plan.transform and back.provenance == plan.provenance
+    for a, b in zip(plan.rooms, back.rooms):
+        assert np.abs(a.coords - b.coords).max() < 1e-9
+        assert (a.id, a.label, a.score) == (b.id, b.label, b.score)
+    data = json.loads(path.read_text())
+    assert data["frinet"]["units"] == "m"
+    feature = data["features"][1]
+    assert feature["properties"]["area_m2"] == pytest.approx(plan.rooms[1].area_m2)
+    ring = np.array(feature["geometry"]["coordinates"][0])
+    assert np.all(ring[0] == ring[-1])
+    signed_area = 0.5 * np.sum(ring[:-1, 0] * ring[1:, 1] - ring[1:, 0] * ring[:-1, 1])
+    assert signed_area > 0  # counter-clockwise exterior (RFC 7946 right-hand rule)
+
+
+def test_dxf_round_trip_units_and_audit(plan, tmp_path):
+    path = write_dxf(plan, tmp_path / "p.dxf", hatch=True)
+    doc = ezdxf.readfile(path)
+    assert doc.header["$INSUNITS"] == 6 and doc.dxfversion == "AC1027"
+    assert not doc.audit().has_errors
+    outlines = doc.modelspace().query('LWPOLYLINE[layer=="ROOMS"]')
+    assert len(outlines) == 2 and all(e.closed for e in outlines)
+    for entity, room in zip(outlines, plan.rooms):
+        assert np.abs(np.array([v[:2] for v in entity.vertices()]) - room.coords).max() < 1e-9
+    labels = [t.dxf.text for t in doc.modelspace().query('TEXT[layer=="ROOM_LABELS"]')]
+    assert labels[0].startswith("bedroom") and "m²" in labels[0]
+    assert len(doc.modelspace().query("HATCH")) == 2
+    assert doc.header["$EXTMAX"][0] == pytest.approx(7.0)
+
+
+def test_svg_parses_and_viewbox_matches_bounds(plan, tmp_path):
+    path = write_svg(plan, tmp_path / "p.svg", background=np.random.default_rng(0).random((256, 256)), margin_m=0.5)
+    root = ET.parse(path).getroot()
+    assert root.tag == "{http://www.w3.org/2000/svg}svg"
+    x, y, w, h = map(float, root.get("viewBox").split())
+    min_x, min_y, max_x, max_y = plan.bounds()
+    assert (x, y, w, h) == pytest.approx((min_x - 0.5, -max_y - 0.5, max_x - min_x + 1, max_y - min_y + 1))
+    ns = {"s": "http://www.w3.org/2000/svg"}
+    polygons = root.findall(".//s:g[@id='rooms']/s:polygon", ns)
+    assert len(polygons) == 2
+    first = np.array([list(map(float, p.split(","))) for p in polygons[0].get("points").split()])
+    assert np.allclose(first, plan.rooms[0].coords * [1, -1])
+    assert root.find(".//s:image", ns) is not None
+
+
+def test_write_plan_rejects_unknown_extension_and_missing_folder(plan, tmp_path):
+    with pytest.raises(OutputError, match="unknown output extension"):
+        write_plan(plan, tmp_path / "p.pdf")
+    with pytest.raises(OutputError, match="does not exist"):
+        write_plan(plan, tmp_path / "missing" / "p.svg")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_reader_repairs_bow_tie_and_rejects_garbage(tmp_path):
+    bow_tie = {"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {"label": "x"},
+               "geometry": {"type": "Polygon", "coordinates": [[[0, 0], [2, 2], [2, 0], [0, 2], [0, 0]]]}}]}
+    path = tmp_path / "b.geojson"
+    path.write_text(json.dumps(bow_tie))
+    warnings = []
+    plan = read_geojson(path, warnings)
+    assert len(plan.rooms) == 1 and plan.rooms[0].area_m2 == pytest.approx(1.0)
+    assert "repaired" in warnings[0]
+    for text, message in [("nope", "not JSON"), ('{"type": "FeatureCollection", "features": []}', "no Polygon"),
+                          ("[1, 2]", "not a GeoJSON object")]:
+        path.write_text(text)
+        with pytest.raises(FormatError, match=message):
+            read_geojson(path)
+
+
+def test_reader_splits_multipolygons_into_rooms(tmp_path):
+    multi = {"type": "Feature", "properties": {"label": "hall"}, "geometry": {"type": "MultiPolygon", "coordinates": [
+        [[[0, 0], [1, 0], [1, 1], [0, 1], [0, 0]]], [[[2, 0], [3, 0], [3, 1], [2, 1], [2, 0]]]]}}
+    path = tmp_path / "m.geojson"
+    path.write_text(json.dumps(multi))
+    plan = read_geojson(path)
+    assert [r.label for r in plan.rooms] == ["hall", "hall"] and len({r.id for r in plan.rooms}) == 2
