@@ -1,0 +1,95 @@
+"""What ``predict`` accepts, turned into model-ready channels plus the pixel -> metre transform.
+
+* a point cloud (anything :mod:`frinet_cli.pointcloud` reads): preprocessed on the fly;
+* a ``.frinet.npz`` written by ``frinet preprocess``;
+* a density PNG (optionally with a wall-height PNG) and ``metres_per_pixel``: for images made elsewhere
+  (e.g. RoomFormer's Structured3D density maps).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from frinet_cli.core import ImageTransform
+from frinet_cli.errors import FormatError, InputError, UsageError
+
+NPZ_SUFFIX = ".frinet.npz"
+IMAGE_SUFFIXES = (".png",)
+
+
+@dataclass
+class ModelInput:
+    density: np.ndarray          # (H, W) float32 in [0, 1]
+    height: np.ndarray | None    # (H, W) float32 in [0, 1], None when only density is known
+    transform: ImageTransform
+    meta: dict = field(default_factory=dict)
+
+    def channels(self, n: int) -> np.ndarray:
+        """(1, H, W) max(density, height) (the official fused input) or (2, H, W) [density, height]."""
+        height = self.height if self.height is not None else np.zeros_like(self.density)
+        if n == 1:
+            return np.maximum(self.density, height)[None]
+        return np.stack([self.density, height])
+
+
+def is_preprocessed(path: Path) -> bool:
+    return path.name.endswith(NPZ_SUFFIX)
+
+
+def load_input(
+    path: str | Path,
+    preprocess_config=None,
+    metres_per_pixel: float | None = None,
+    height_image: str | Path | None = None,
+) -> ModelInput:
+    path = Path(path)
+    if not path.exists():
+        raise InputError("no such file", path)
+    if is_preprocessed(path):
+        from frinet_cli.pointcloud.preprocess import PreprocessResult
+
+        result = PreprocessResult.load(path)
+        return ModelInput(result.density, result.height, result.transform, dict(result.meta, source=str(path)))
+    if path.suffix.lower() in IMAGE_SUFFIXES:
+        return _image_input(path, metres_per_pixel, height_image)
+    from frinet_cli.pointcloud.preprocess import PreprocessConfig, preprocess_file
+
+    result = preprocess_file(path, preprocess_config or PreprocessConfig())
+    return ModelInput(result.density, result.height, result.transform, dict(result.meta, source=str(path)))
+
+
+def read_grey_png(path: Path) -> np.ndarray:
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as image:
+            image.load()
+            mode = image.mode
+            array = np.asarray(image.convert("I;16") if mode in ("I", "I;16") else image.convert("L"), dtype=np.float32)
+    except (UnidentifiedImageError, OSError, ValueError) as exc:
+        raise FormatError(f"not a readable image ({exc.__class__.__name__})", path) from None
+    scale = 65535.0 if mode in ("I", "I;16") else 255.0
+    return array / scale
+
+
+def _image_input(path: Path, metres_per_pixel: float | None, height_image) -> ModelInput:
+    if metres_per_pixel is None:
+        raise UsageError(f"{path}: a density image needs --metres-per-pixel (its pixel size in metres)")
+    if not np.isfinite(metres_per_pixel) or metres_per_pixel <= 0:
+        raise UsageError(f"--metres-per-pixel must be a positive number, got {metres_per_pixel}")
+    density = read_grey_png(path)
+    height = None
+    if height_image is not None:
+        height = read_grey_png(Path(height_image))
+        if height.shape != density.shape:
+            raise FormatError(f"height image is {height.shape[::-1]}, density is {density.shape[::-1]}", height_image)
+    rows, cols = density.shape
+    if rows != cols:
+        raise FormatError(f"image must be square, got {cols}x{rows}", path)
+    scale = 1.0 / metres_per_pixel
+    # World origin at the image's bottom-left pixel centre, x right, y up.
+    transform = ImageTransform(cols, rows, scale, scale, 0.0, rows - 1.0)
+    return ModelInput(density, height, transform, {"source": str(path), "metres_per_pixel": metres_per_pixel})

@@ -1,0 +1,114 @@
+"""The predict pipeline as library functions: input file -> Prediction -> written plans."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+from frinet_cli.errors import FrinetError
+from frinet_cli.inference.inputs import load_input
+from frinet_cli.inference.predictor import InferenceConfig, Prediction, Predictor
+
+
+@dataclass(frozen=True)
+class PredictOptions:
+    checkpoint: Path | None = None
+    device: str = "auto"
+    metres_per_pixel: float | None = None
+    height_image: Path | None = None
+    units: str = "auto"
+    up: str = "z"
+    align: bool = True
+    inference: InferenceConfig = InferenceConfig()
+
+    def preprocess_config(self):
+        from frinet_cli.pointcloud.preprocess import PreprocessConfig
+
+        return PreprocessConfig(units=self.units, up=self.up, align=self.align)
+
+
+@dataclass
+class PredictResult:
+    prediction: Prediction
+    written: list[Path]
+    timings: dict[str, float]
+
+
+def predict_file(
+    source: Path,
+    outputs: list[Path],
+    preview: Path | None,
+    options: PredictOptions,
+    predictor: Predictor | None = None,
+) -> PredictResult:
+    from frinet_cli.writers import write_plan
+    from frinet_cli.writers.preview import write_preview
+
+    timings: dict[str, float] = {}
+    clock = time.perf_counter()
+    predictor = predictor or Predictor.from_checkpoint(options.checkpoint, options.device, options.inference)
+    timings["load model"] = time.perf_counter() - clock
+
+    clock = time.perf_counter()
+    model_input = load_input(source, options.preprocess_config(), options.metres_per_pixel, options.height_image)
+    timings["read+preprocess"] = time.perf_counter() - clock
+
+    image = model_input.channels(predictor.input_channels)
+    prediction = predictor.predict_image(image, model_input.transform)
+    timings.update(prediction.timings)
+    prediction.floorplan.provenance.update(
+        {"input": str(source), "input_meta": {k: v for k, v in model_input.meta.items() if k != "source"}}
+    )
+
+    clock = time.perf_counter()
+    written = []
+    for path in outputs:
+        options_for = {"background": model_input.channels(1)[0]} if path.suffix.lower() == ".svg" else {}
+        written.append(write_plan(prediction.floorplan, path, **options_for))
+    if preview is not None:
+        labels = [room.label for room in prediction.floorplan.rooms]
+        written.append(write_preview(model_input.channels(1)[0], prediction.pixel_polygons, preview, labels))
+    timings["export"] = time.perf_counter() - clock
+    return PredictResult(prediction=prediction, written=written, timings=timings)
+
+
+def _predict_safely(job, options: PredictOptions, predictor: Predictor) -> tuple[Path, str | None]:
+    source, outputs = job
+    try:
+        predict_file(source, outputs, None, options, predictor)
+    except FrinetError as exc:
+        return source, exc.reason
+    return source, None
+
+
+_worker_predictor: Predictor | None = None
+
+
+def _init_worker(options: PredictOptions) -> None:
+    import torch
+
+    global _worker_predictor
+    torch.set_num_threads(1)  # one process per core
+    _worker_predictor = Predictor.from_checkpoint(options.checkpoint, options.device, options.inference)
+
+
+def _worker_job(job, options: PredictOptions) -> tuple[Path, str | None]:
+    return _predict_safely(job, options, _worker_predictor)
+
+
+def predict_batch(
+    jobs: list[tuple[Path, list[Path]]], options: PredictOptions, workers: int = 1
+) -> Iterator[tuple[Path, str | None]]:
+    """Yield ``(source, error or None)`` per job, in order; one bad input never stops the batch."""
+    if workers <= 1:
+        predictor = Predictor.from_checkpoint(options.checkpoint, options.device, options.inference)
+        for job in jobs:
+            yield _predict_safely(job, options, predictor)
+        return
+    with ProcessPoolExecutor(workers, initializer=_init_worker, initargs=(options,)) as pool:
+        futures = [pool.submit(_worker_job, job, options) for job in jobs]
+        for future in futures:
+            yield future.result()
