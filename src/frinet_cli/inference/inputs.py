@@ -8,31 +8,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from frinet_cli.core import ImageTransform
 from frinet_cli.errors import FormatError, InputError, UsageError
+from frinet_cli.pointcloud.preprocess import PreprocessConfig, PreprocessResult, preprocess_file
 
 NPZ_SUFFIX = ".frinet.npz"
 IMAGE_SUFFIXES = (".png",)
-
-
-@dataclass
-class ModelInput:
-    density: np.ndarray          # (H, W) float32 in [0, 1]
-    height: np.ndarray | None    # (H, W) float32 in [0, 1], None when only density is known
-    transform: ImageTransform
-    meta: dict = field(default_factory=dict)
-
-    def channels(self, n: int) -> np.ndarray:
-        """(1, H, W) max(density, height) (the official fused input) or (2, H, W) [density, height]."""
-        height = self.height if self.height is not None else np.zeros_like(self.density)
-        if n == 1:
-            return np.maximum(self.density, height)[None]
-        return np.stack([self.density, height])
 
 
 def is_preprocessed(path: Path) -> bool:
@@ -44,21 +29,17 @@ def load_input(
     preprocess_config=None,
     metres_per_pixel: float | None = None,
     height_image: str | Path | None = None,
-) -> ModelInput:
+    timings: dict[str, float] | None = None,
+) -> PreprocessResult:
+    """Any accepted input as a PreprocessResult (a PNG without a height image gets an empty one)."""
     path = Path(path)
     if not path.exists():
         raise InputError("no such file", path)
     if is_preprocessed(path):
-        from frinet_cli.pointcloud.preprocess import PreprocessResult
-
-        result = PreprocessResult.load(path)
-        return ModelInput(result.density, result.height, result.transform, dict(result.meta, source=str(path)))
+        return PreprocessResult.load(path)
     if path.suffix.lower() in IMAGE_SUFFIXES:
         return _image_input(path, metres_per_pixel, height_image)
-    from frinet_cli.pointcloud.preprocess import PreprocessConfig, preprocess_file
-
-    result = preprocess_file(path, preprocess_config or PreprocessConfig())
-    return ModelInput(result.density, result.height, result.transform, dict(result.meta, source=str(path)))
+    return preprocess_file(path, preprocess_config or PreprocessConfig(), timings=timings)
 
 
 def read_grey_png(path: Path) -> np.ndarray:
@@ -75,13 +56,13 @@ def read_grey_png(path: Path) -> np.ndarray:
     return array / scale
 
 
-def _image_input(path: Path, metres_per_pixel: float | None, height_image) -> ModelInput:
+def _image_input(path: Path, metres_per_pixel: float | None, height_image) -> PreprocessResult:
     if metres_per_pixel is None:
         raise UsageError(f"{path}: a density image needs --metres-per-pixel (its pixel size in metres)")
     if not np.isfinite(metres_per_pixel) or metres_per_pixel <= 0:
         raise UsageError(f"--metres-per-pixel must be a positive number, got {metres_per_pixel}")
     density = read_grey_png(path)
-    height = None
+    height = np.zeros_like(density)
     if height_image is not None:
         height = read_grey_png(Path(height_image))
         if height.shape != density.shape:
@@ -92,4 +73,4 @@ def _image_input(path: Path, metres_per_pixel: float | None, height_image) -> Mo
     scale = 1.0 / metres_per_pixel
     # World origin at the image's bottom-left pixel centre, x right, y up.
     transform = ImageTransform(cols, rows, scale, scale, 0.0, rows - 1.0)
-    return ModelInput(density, height, transform, {"source": str(path), "metres_per_pixel": metres_per_pixel})
+    return PreprocessResult(density, height, transform, {"file": path.name, "metres_per_pixel": metres_per_pixel})

@@ -11,6 +11,7 @@ from pathlib import Path
 from frinet_cli.errors import FrinetError
 from frinet_cli.inference.inputs import load_input
 from frinet_cli.inference.predictor import InferenceConfig, Prediction, Predictor
+from frinet_cli.pointcloud.preprocess import PreprocessConfig
 
 
 @dataclass(frozen=True)
@@ -24,9 +25,7 @@ class PredictOptions:
     align: bool = True
     inference: InferenceConfig = InferenceConfig()
 
-    def preprocess_config(self):
-        from frinet_cli.pointcloud.preprocess import PreprocessConfig
-
+    def preprocess_config(self) -> PreprocessConfig:
         return PreprocessConfig(units=self.units, up=self.up, align=self.align)
 
 
@@ -53,24 +52,25 @@ def predict_file(
     timings["load model"] = time.perf_counter() - clock
 
     clock = time.perf_counter()
-    model_input = load_input(source, options.preprocess_config(), options.metres_per_pixel, options.height_image)
-    timings["read+preprocess"] = time.perf_counter() - clock
+    stages: dict[str, float] = {}
+    model_input = load_input(source, options.preprocess_config(), options.metres_per_pixel, options.height_image, stages)
+    timings.update({f"preprocess:{k}": v for k, v in stages.items()} or {"read": time.perf_counter() - clock})
 
     image = model_input.channels(predictor.input_channels)
     prediction = predictor.predict_image(image, model_input.transform)
     timings.update(prediction.timings)
     prediction.floorplan.provenance.update(
-        {"input": str(source), "input_meta": {k: v for k, v in model_input.meta.items() if k != "source"}}
+        {"input": str(source), "input_meta": model_input.meta}
     )
 
     clock = time.perf_counter()
     written = []
     for path in outputs:
-        options_for = {"background": model_input.channels(1)[0]} if path.suffix.lower() == ".svg" else {}
+        options_for = {"background": model_input.fused()} if path.suffix.lower() == ".svg" else {}
         written.append(write_plan(prediction.floorplan, path, **options_for))
     if preview is not None:
         labels = [room.label for room in prediction.floorplan.rooms]
-        written.append(write_preview(model_input.channels(1)[0], prediction.pixel_polygons, preview, labels))
+        written.append(write_preview(model_input.fused(), prediction.pixel_polygons, preview, labels))
     timings["export"] = time.perf_counter() - clock
     return PredictResult(prediction=prediction, written=written, timings=timings)
 

@@ -116,10 +116,14 @@ class Predictor:
             timings["network"] = time.perf_counter() - clock
 
             clock = time.perf_counter()
+            selection_t = decoder.selection_matrix() > self.gamma
+            # S* over the convexes that select at least one line: a column of T below gamma everywhere
+            # has no polygon, and would otherwise count as "inside" at every point.
+            used = selection_t.any(dim=0)
             query = _grid(self.config.validity_grid, width, self.device)
-            occupancy = decoder.occupancy(decoder.convex_distances(lines, query), "hard")[0]  # [R, n], 0 = in
-            inside = occupancy.abs() < self.gamma
-            selection = (decoder.selection_matrix() > self.gamma).cpu().numpy()
+            convex = decoder.convex_distances(lines, query)[0][..., used]  # [R, n, used convexes]
+            inside = (convex.min(-1).values.abs() < self.gamma) if used.any() else convex.new_zeros(convex.shape[:2], dtype=torch.bool)
+            selection = selection_t.cpu().numpy()
             lines_np = lines[0].double().cpu().numpy()
             inside_np = inside.cpu().numpy()
             query_px = _grid_pixels(self.config.validity_grid, width)
