@@ -1,0 +1,162 @@
+"""``frinet evaluate``: score saved predictions or a checkpoint with the published floorplan metrics."""
+
+from __future__ import annotations
+
+import json
+from enum import Enum
+from pathlib import Path
+
+import typer
+
+from frinet_cli.commands.common import info, progress, stdout, warn
+from frinet_cli.errors import InputError, UsageError
+
+
+class Dataset(str, Enum):
+    structured3d = "structured3d"
+    scenecad = "scenecad"
+    synthetic = "synthetic"
+
+
+def evaluate(
+    dataset: Dataset = typer.Option(
+        ..., "--dataset", "-d", help="Protocol and ground-truth layout: structured3d, scenecad or synthetic."
+    ),
+    data_root: Path | None = typer.Option(
+        None, "--data-root", help="Ground truth: MonteFloor's montefloor_data (structured3d) or a COCO folder."
+    ),
+    split: str | None = typer.Option(None, "--split", help="Split to score (default: test; val for scenecad)."),
+    predictions: Path | None = typer.Option(
+        None, "--predictions", help="Folder of <id>.json (a 'rooms' list of pixel polygons) or <id>.geojson plans."
+    ),
+    checkpoint: Path | None = typer.Option(None, "--checkpoint", help="Run this FRI-Net checkpoint on the split."),
+    images: Path | None = typer.Option(
+        None, "--images", help="With --checkpoint: model inputs in the COCO layout (<split>/<id>.png, height/...)."
+    ),
+    device: str = typer.Option("auto", "--device", help="With --checkpoint: auto, cpu, cuda or cuda:N."),
+    save_predictions: Path | None = typer.Option(
+        None, "--save-predictions", help="With --checkpoint: also write each scene's polygons to this folder."
+    ),
+    json_path: Path | None = typer.Option(None, "--json", help="Write every number, per scene too, to this JSON file."),
+    report: Path | None = typer.Option(
+        None, "--report", help="Write per-scene PNG overlays and an index.html sorted worst first to this folder."
+    ),
+) -> None:
+    """Score floorplans with the exact Structured3D / SceneCAD metrics.
+
+    Protocol (MonteFloor / RoomFormer): room IoU > 0.5 with greedy largest-first
+    matching (walls ignored on Structured3D; overlapping predictions penalised),
+    corners within 10 px (20 px on SceneCAD) on matched rooms, angles within 5
+    degrees; precision and recall averaged over scenes, F1 from those averages;
+    the 9 broken Structured3D test scenes are excluded.
+
+    The "official" line is what the published scripts print: scenes without a
+    prediction, or that fail, are left out. The "all scenes" line counts them as
+    zero, and they are listed. Corner errors are also given in centimetres when
+    the dataset records the pixel size (synthetic data).
+
+    Examples:
+
+      frinet evaluate -d structured3d --data-root montefloor_data --predictions preds/
+
+      frinet evaluate -d synthetic --data-root synth/ --checkpoint model.pt --report out/
+    """
+    from frinet_cli.atomic import check_writable, write_text
+    from frinet_cli.evaluation.runner import evaluate_checkpoint, evaluate_predictions
+
+    if (predictions is None) == (checkpoint is None):
+        raise UsageError("give exactly one of --predictions DIR or --checkpoint CKPT")
+    if predictions is not None and (images is not None or save_predictions is not None):
+        raise UsageError("--images and --save-predictions only apply to --checkpoint")
+    if json_path is not None:
+        check_writable(json_path)  # fail before a long run, not after it
+    if report is not None and report.exists() and not report.is_dir():
+        raise UsageError(f"--report {report} exists and is not a folder")
+    if checkpoint is not None and dataset is Dataset.structured3d and images is None:
+        warn("no --images: using MonteFloor's density.png as the model input (no wall-height channel)")
+
+    bar = progress()  # started on the first scored scene, so that set-up errors print cleanly
+    task = None
+
+    def on_scene(record, index: int, total: int) -> None:
+        nonlocal task
+        if task is None:
+            bar.start()
+            task = bar.add_task("evaluating", total=total, status="")
+        bar.update(task, completed=index, status=f"{record.scene_id:05d} {record.status}")
+
+    try:
+        if predictions is not None:
+            result = evaluate_predictions(dataset.value, data_root, predictions, split, on_scene)
+        else:
+            result = evaluate_checkpoint(
+                checkpoint, dataset.value, data_root, split, device, images, save_predictions, on_scene
+            )
+    finally:
+        bar.stop()
+
+    if not result.scored:
+        first = result.failed[0].reason if result.failed else "no scene had a prediction"
+        raise InputError(f"no scene could be scored ({len(result.failed)} failed; first: {first})")
+    _print_result(result)
+    if json_path is not None:
+        write_text(json_path, json.dumps(result.to_dict(), indent=2))
+        info(f"wrote {json_path}")
+    if report is not None:
+        from frinet_cli.evaluation.report import write_report
+
+        index = write_report(result, report)
+        info(f"wrote {index}")
+
+
+def _print_result(result) -> None:
+    from rich.table import Table
+
+    def pct(value: float) -> str:
+        return f"{100 * value:.1f}"
+
+    official, everything = result.official, result.all_scenes
+    table = Table(title=f"{result.dataset} / {result.split}: {result.source}", title_justify="left")
+    table.add_column("metric")
+    table.add_column(f"official ({official.n_scenes} scored)\nP / R / F1", justify="right")
+    table.add_column(f"all scenes ({everything.n_scenes})\nP / R / F1", justify="right")
+    for name in ("room", "corner", "angle"):
+        cells = [getattr(summary, name) for summary in (official, everything)]
+        table.add_row(name, *(f"{pct(c.precision)} / {pct(c.recall)} / {pct(c.f1)}" for c in cells))
+    if result.protocol.report_room_iou:
+        table.add_row("IoU", pct(official.room_iou), pct(everything.room_iou))
+    stdout.print(table)
+    stdout.print("official = mean over scored scenes (what the published scripts print); "
+                 "all scenes = missing and failed scenes counted as 0.")
+
+    def ids(values) -> str:
+        return ", ".join(f"{i:05d}" for i in values)
+
+    if result.missing:
+        stdout.print(f"no prediction ({len(result.missing)}): {ids(s.scene_id for s in result.missing)}")
+    for s in result.failed:
+        warn(f"scene {s.scene_id:05d} failed: {s.reason}")
+    if result.excluded:
+        stdout.print(f"excluded by the protocol ({len(result.excluded)}): {ids(result.excluded)}")
+    if result.absent_groundtruth:
+        warn(f"{len(result.absent_groundtruth)} scenes of split {result.split!r} have no ground truth folder: "
+             f"{ids(result.absent_groundtruth)}")
+    if result.unused_predictions:
+        stdout.print(f"prediction files not in the split ({len(result.unused_predictions)}): "
+                     f"{ids(result.unused_predictions)}")
+    if result.gt_rooms_dropped:
+        stdout.print(f"GT rooms below the protocol's area filter (dropped): {result.gt_rooms_dropped}")
+    px = result.corner_error_px()
+    if px["n"]:
+        line = f"corner error over {px['n']} matched corners: median {px['median']:.2f} px, mean {px['mean']:.2f} px"
+        cm = result.corner_error_cm()
+        if cm is not None and cm["n"]:
+            line += f"; median {cm['median']:.1f} cm, mean {cm['mean']:.1f} cm, p90 {cm['p90']:.1f} cm"
+        stdout.print(line)
+    seconds = result.inference_seconds()
+    if seconds is not None:
+        stdout.print(f"inference: median {seconds['median']:.3f} s per scene over {seconds['n']} scenes")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("evaluate")(evaluate)
