@@ -1,0 +1,110 @@
+"""``frinet synth``: write a synthetic dataset of indoor scans with exact ground truth."""
+
+from __future__ import annotations
+
+import statistics
+import time
+from enum import Enum
+from pathlib import Path
+
+import typer
+
+from frinet_cli.commands.common import detail, info, progress
+from frinet_cli.errors import UsageError
+
+
+class Units(str, Enum):
+    m = "m"
+    mm = "mm"
+    mixed = "mixed"
+
+
+def synth(
+    out_dir: Path = typer.Argument(..., help="Dataset folder (created; an interrupted run in it is resumed)."),
+    count: int | None = typer.Option(None, "--count", "-n", help="Number of scenes. Required unless --split-counts is given."),
+    seed: int = typer.Option(0, "--seed", "-s", help="Dataset seed; scene i depends only on (seed, i)."),
+    split_counts: str | None = typer.Option(
+        None, "--split-counts", help="TRAIN,VAL,TEST scene counts, e.g. 3000,250,250. Default: Structured3D's ratios."
+    ),
+    points: int = typer.Option(200_000, "--points", help="Points per scan. 150000 is a fast setting for large datasets."),
+    units: Units = typer.Option(Units.m, "--units", help="Units of the PLY files; 'mixed' writes a fifth of the scans in mm."),
+    size: int = typer.Option(256, "--size", help="Image size in pixels (square)."),
+    workers: int = typer.Option(1, "--workers", "-j", help="Parallel worker processes."),
+    no_images: bool = typer.Option(
+        False, "--no-images", help="Only scans and world ground truth: skip the preprocess, images and COCO annotations."
+    ),
+    preview: bool = typer.Option(False, "--preview", help="Also write preview/<split>/<id>.png: density with the GT drawn."),
+) -> None:
+    """Generate synthetic apartment scans with exact ground truth, in the Structured3D/COCO layout.
+
+    Each scene is a flat of 1-12 rooms (rectangles, L/T/U shapes, corridors, about a quarter with walls
+    at 45 degrees or other angles) scanned from a few stations per room: both faces of interior walls,
+    floors, ceilings, openings, furniture, noise, occlusion holes and outliers. The folder gets
+    scans/<split>/<id>.ply and gt/<split>/<id>.json (metres, the scan's frame) and, unless --no-images,
+    the preprocessed <split>/<id>.png and height/<split>/<id>.png, transforms/<split>/<id>.json and
+    annotations/<split>.json in pixels, which 'frinet train' reads like Structured3D. Finished scenes
+    are skipped, so an interrupted run resumes with the same command. Examples:
+
+        frinet synth data/synth --count 50 --seed 1 --preview
+
+        frinet synth data/train3k --split-counts 3000,250,250 --points 150000 --workers 2
+    """
+    from frinet_cli.synth.dataset import SynthConfig, generate_dataset, prepare_root, scene_plan
+
+    counts = _parse_split_counts(split_counts)
+    if count is None and counts is None:
+        raise UsageError("give --count N (or --split-counts TRAIN,VAL,TEST)")
+    if count is None:
+        count = sum(counts)
+    if workers < 1:
+        raise UsageError(f"--workers must be at least 1, got {workers}")
+    config = SynthConfig(
+        count=count,
+        seed=seed,
+        split_counts=counts,
+        points=points,
+        units=units.value,
+        images=not no_images,
+        preview=preview,
+        image_size=size,
+    )
+    done = prepare_root(out_dir, config)
+    total = len(scene_plan(config))
+    if done:
+        info(f"{out_dir}: resuming, {done} of {total} scenes already written")
+    seconds: list[float] = []
+    start = time.perf_counter()
+    with progress() as bar:
+        task = bar.add_task("synth", total=total, status="")
+
+        def on_scene(report) -> None:
+            if not report.skipped:
+                seconds.append(report.seconds)
+                steps = ", ".join(f"{k} {v:.2f}s" for k, v in report.timings.items())
+                detail(f"scene {report.scene_id:05d} ({report.split}): {report.rooms} rooms, {report.points} points, {steps}")
+            bar.update(task, advance=1, status=f"{report.split}/{report.scene_id:05d}")
+
+        generate_dataset(out_dir, config, workers=workers, on_scene=on_scene)
+    elapsed = time.perf_counter() - start
+    counts_text = ", ".join(f"{k} {v}" for k, v in config.counts().items())
+    per_scene = f", {statistics.median(seconds):.2f} s per scene (median, one worker)" if seconds else ""
+    info(f"wrote {out_dir}: {total} scenes ({counts_text}) in {elapsed:.1f} s{per_scene}")
+    if len(seconds) < total:
+        info(f"{total - len(seconds)} scenes were already there and kept")
+
+
+def _parse_split_counts(text: str | None) -> tuple[int, int, int] | None:
+    if text is None:
+        return None
+    parts = text.replace(" ", "").split(",")
+    try:
+        values = tuple(int(p) for p in parts)
+    except ValueError:
+        raise UsageError(f"--split-counts must be three integers TRAIN,VAL,TEST, got {text!r}") from None
+    if len(values) != 3 or min(values) < 0:
+        raise UsageError(f"--split-counts must be three non-negative integers TRAIN,VAL,TEST, got {text!r}")
+    return values
+
+
+def register(app: typer.Typer) -> None:
+    app.command("synth")(synth)

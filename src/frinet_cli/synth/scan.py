@@ -1,0 +1,285 @@
+"""Layout -> a 3-D point cloud like a real RGB-D or LiDAR scan of the flat (vectorised numpy).
+
+The scan has both faces of every interior wall, the inner face of the exterior walls, floors,
+ceilings at 2.4-3.2 m, door and window openings with their reveals, furniture, a few scanner stations
+per room whose point density falls off with distance and incidence, occlusion behind furniture and
+around corners, random holes, sometimes a partly missing wall, 1-2 cm noise, outliers and points seen
+through windows. The result is optionally rotated about z, moved far from the origin and written in
+millimetres (Structured3D's own clouds are in mm).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from shapely import Point
+from shapely.prepared import prep
+
+from frinet_cli.errors import ConfigError
+from frinet_cli.synth import surfaces as sf
+from frinet_cli.synth.furniture import CLUTTER_LEVELS, CLUTTER_WEIGHTS, Box, furnish
+from frinet_cli.synth.layout import Layout
+from frinet_cli.synth.openings import polygon_edges
+from frinet_cli.synth.scene import Style, scene_flats, scene_rectangles
+from frinet_cli.synth.stations import place_stations
+from frinet_cli.synth.visibility import pocket_edges, scanner_weights
+
+UNITS = {"m": 1.0, "mm": 1000.0}
+
+
+@dataclass(frozen=True)
+class ScanConfig:
+    """How scans are drawn. Ranges are sampled once per scene; lengths in metres."""
+
+    points: int = 200_000
+    noise: tuple[float, float] = (0.008, 0.02)  # Gaussian sigma per axis
+    registration_noise: float = 0.004  # offset of each scanner station's points
+    outlier_fraction: tuple[float, float] = (0.0005, 0.004)
+    window_spill_probability: float = 0.35  # points of things outside, seen through a window
+    window_spill_fraction: tuple[float, float] = (0.002, 0.012)  # of all points, when there is spill
+    missing_wall_probability: float = 0.3
+    holes: tuple[int, int] = (1, 6)  # random spherical gaps (glossy surfaces, unmodelled clutter)
+    clutter: str = "random"  # "random" or one of furniture.CLUTTER_LEVELS
+    scanner_height: tuple[float, float] = (1.2, 1.7)
+    mobile_probability: float = 0.25  # a walked (hand-held, trolley) scan: more stations, evener density
+    saturation_distance: tuple[float, float] = (1.5, 3.0)  # closer than this, density stops growing
+    floor_density: tuple[float, float] = (0.5, 1.0)  # relative to walls
+    ceiling_density: tuple[float, float] = (0.3, 1.0)
+    ceiling_missing_probability: float = 0.08
+    rotate_probability: float = 0.5  # an arbitrary yaw; otherwise a multiple of 90 degrees
+    translate_probability: float = 0.5
+    translation: float = 50.0  # metres, the largest offset of a far-from-origin scan
+    units: str = "m"  # units written to the file: "m" or "mm"
+
+
+@dataclass
+class Scan:
+    points: np.ndarray  # (N, 3) float64, metres, scan frame
+    colors: np.ndarray  # (N, 3) uint8
+    kind: np.ndarray  # (N,) uint8, surfaces.KIND_NAMES index
+    yaw: float  # rotation about z from the layout frame to the scan frame, radians
+    translation: np.ndarray  # (3,) metres, applied after the rotation
+    units: str
+    clutter: str
+    scanners: np.ndarray  # (S, 3) scan frame
+
+    def file_points(self) -> np.ndarray:
+        """Points as the PLY stores them: float32 in the scan's units."""
+        return (self.points * UNITS[self.units]).astype(np.float32)
+
+    def to_scan_frame(self, xy: np.ndarray) -> np.ndarray:
+        """Layout-frame (x, y) metres -> scan-frame (x, y) metres."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        xy = np.asarray(xy, dtype=np.float64)
+        return np.stack(
+            [c * xy[..., 0] - s * xy[..., 1] + self.translation[0], s * xy[..., 0] + c * xy[..., 1] + self.translation[1]],
+            axis=-1,
+        )
+
+
+def synthesize_scan(layout: Layout, config: ScanConfig = ScanConfig(), rng: np.random.Generator | None = None) -> Scan:
+    """A scan of ``layout``; all randomness comes from ``rng``."""
+    if config.units not in UNITS:
+        raise ConfigError(f"scan units must be one of {sorted(UNITS)}, got {config.units!r}")
+    rng = rng if rng is not None else np.random.default_rng()
+    clutter = config.clutter
+    if clutter == "random":
+        names = list(CLUTTER_WEIGHTS)
+        clutter = names[rng.choice(len(names), p=np.array([CLUTTER_WEIGHTS[n] for n in names]))]
+    elif clutter not in CLUTTER_LEVELS:
+        raise ConfigError(f"clutter must be 'random' or one of {sorted(CLUTTER_LEVELS)}, got {clutter!r}")
+    boxes = furnish(rng, layout, clutter)
+    scanners, scanner_room = place_stations(rng, layout, boxes, config.scanner_height, config.mobile_probability)
+    style = Style(rng, layout)
+    rects = scene_rectangles(rng, layout, boxes, style, config.missing_wall_probability)
+    floor_density = rng.uniform(*config.floor_density)
+    ceiling_density = 0.0 if rng.random() < config.ceiling_missing_probability else rng.uniform(*config.ceiling_density)
+    flats = scene_flats(layout, style, floor_density, ceiling_density)
+    table = sf.SurfaceTable.build(rects, flats)
+
+    n_outliers = int(config.points * rng.uniform(*config.outlier_fraction))
+    spill = layout.windows and rng.random() < config.window_spill_probability
+    n_spill = int(config.points * rng.uniform(*config.window_spill_fraction)) if spill else 0
+    n_surface = max(config.points - n_outliers - n_spill, 0)
+    registration = rng.normal(0.0, config.registration_noise, (len(scanners), 3)) * [1, 1, 0.3]
+    sampler = _Sampler(layout, rects, flats, table, scanners, scanner_room, boxes)
+    kept, station = sampler.visible(rng, n_surface, rng.uniform(*config.saturation_distance), config.holes)
+
+    sigma = rng.uniform(*config.noise)
+    xyz = kept.xyz + rng.normal(0.0, sigma, kept.xyz.shape) + registration[station]
+    colour = _shade(rng, table, kept.surface)
+    kind = table.kind[kept.surface]
+    extra_xyz, extra_colour = _outliers(rng, layout, n_outliers, n_spill)
+    xyz = np.vstack([xyz, extra_xyz])
+    colour = np.vstack([colour, extra_colour])
+    kind = np.concatenate([kind, np.full(len(extra_xyz), sf.OUTLIER)])
+    order = rng.permutation(len(xyz))
+    xyz, colour, kind = xyz[order], colour[order], kind[order]
+
+    yaw, translation = _pose(rng, config)
+    return Scan(
+        points=_rigid(xyz, yaw, translation),
+        colors=np.clip(np.round(colour), 0, 255).astype(np.uint8),
+        kind=kind.astype(np.uint8),
+        yaw=yaw,
+        translation=translation,
+        units=config.units,
+        clutter=clutter,
+        scanners=_rigid(scanners, yaw, translation),
+    )
+
+
+class _Sampler:
+    """Candidate points on every surface, kept as the stations would see them."""
+
+    def __init__(self, layout, rects, flats, table, scanners, scanner_room, boxes):
+        self.layout, self.rects, self.flats, self.table = layout, rects, flats, table
+        self.scanners, self.scanner_room, self.boxes = scanners, scanner_room, boxes
+        self.weighted_area = float(np.sum(rects.area * rects.density)) + sum(f.polygon.area * f.density for f in flats)
+
+    def visible(self, rng, n: int, saturation: float, hole_count: tuple[int, int]):
+        """``n`` seen points and the station that saw each best.
+
+        A candidate is kept with probability ``min(1, saturation**2 * cos / d**2)``: closer than the
+        saturation distance the density stops growing. Candidates are drawn in passes, the first
+        sized by the usual keep rate (about one half), until ``n`` survive.
+        """
+        parts: list[sf.Samples] = []
+        stations: list[np.ndarray] = []
+        holes = None
+        n_kept, n_tried = 0, 0
+        candidates = 2.1 * n
+        for _ in range(4):
+            samples = sf.sample_surfaces(self.rects, self.flats, candidates / max(self.weighted_area, 1e-9), rng)
+            weight, best = _visibility(samples, self.table, self.scanners, self.scanner_room, self.boxes, self.layout)
+            keep = rng.random(len(samples)) < np.minimum(1.0, weight * saturation**2)
+            if holes is None:
+                holes = _holes(rng, samples.xyz[keep], hole_count)
+            keep &= ~_in_holes(samples.xyz, holes)
+            parts.append(samples.take(keep))
+            stations.append(best[keep])
+            n_kept += int(keep.sum())
+            n_tried += len(samples)
+            if n_kept >= n or n_kept == 0:
+                break
+            candidates = (n - n_kept) / max(n_kept / n_tried, 1e-3) * 1.15
+        kept, station = sf.Samples.concat(parts), np.concatenate(stations)
+        if len(kept) > n:
+            pick = rng.permutation(len(kept))[:n]
+            kept, station = kept.take(pick), station[pick]
+        return kept, station
+
+
+def _visibility(samples: sf.Samples, table: sf.SurfaceTable, scanners, scanner_room, boxes: list[Box], layout: Layout):
+    """Sampling weight of every candidate, and the index of the station that sees it best."""
+    weight = np.zeros(len(samples))
+    best = np.zeros(len(samples), int)
+    room_of = table.room[samples.surface]
+    order = np.argsort(room_of, kind="stable")
+    rooms_sorted = room_of[order]
+    bounds = np.searchsorted(rooms_sorted, np.arange(len(layout.rooms) + 1))
+    by_room: dict[int, list[Box]] = {}
+    for box in boxes:
+        by_room.setdefault(box.room, []).append(box)
+    for room in layout.rooms:
+        idx = order[bounds[room.id] : bounds[room.id + 1]]
+        stations = np.nonzero(scanner_room == room.id)[0]
+        if len(idx) == 0 or len(stations) == 0:
+            continue
+        polygon = room.polygon
+        convex = polygon.convex_hull.area - polygon.area < 1e-3 * polygon.area
+        edges = None if convex else pocket_edges(polygon_edges(polygon), polygon_edges(polygon.convex_hull))
+        xyz, normal = samples.xyz[idx], table.normal[samples.surface[idx]]
+        room_boxes = by_room.get(room.id, [])
+        per_station = [scanner_weights(xyz, normal, scanners[[s]], room_boxes, edges) for s in stations]
+        if len(stations) == 1:
+            weight[idx], best[idx] = per_station[0], stations[0]
+        else:
+            stacked = np.stack(per_station)
+            weight[idx] = stacked.max(axis=0)
+            best[idx] = stations[stacked.argmax(axis=0)]
+    return weight, best
+
+
+def _holes(rng, xyz: np.ndarray, count: tuple[int, int]) -> np.ndarray:
+    """Spheres (x, y, z, r) of missing points, centred on surface points."""
+    n = int(rng.integers(count[0], count[1] + 1)) if len(xyz) else 0
+    if n == 0:
+        return np.zeros((0, 4))
+    centres = xyz[rng.integers(len(xyz), size=n)]
+    return np.column_stack([centres, rng.uniform(0.15, 0.6, n)])
+
+
+def _in_holes(xyz: np.ndarray, holes: np.ndarray) -> np.ndarray:
+    inside = np.zeros(len(xyz), bool)
+    for x, y, z, r in holes:
+        inside |= (xyz[:, 0] - x) ** 2 + (xyz[:, 1] - y) ** 2 + (xyz[:, 2] - z) ** 2 < r * r
+    return inside
+
+
+def _shade(rng, table: sf.SurfaceTable, surface: np.ndarray) -> np.ndarray:
+    """Surface colour lit by a soft light from above, plus sensor colour noise."""
+    light = np.array([0.3, 0.2, 0.93]) / np.linalg.norm([0.3, 0.2, 0.93])
+    lit = 0.78 + 0.22 * np.abs(table.normal @ light)  # per surface, so cheap
+    colour = (table.colour * lit[:, None])[surface]
+    return colour + rng.normal(0, 4.0, colour.shape)
+
+
+def _outliers(rng, layout: Layout, n_outliers: int, n_spill: int):
+    """Stray returns in and around the flat, and things outside seen through the windows."""
+    x0, y0, x1, y1 = layout.footprint.bounds
+    ceiling = layout.ceiling
+    stray = np.column_stack(
+        [
+            rng.uniform(x0 - 0.5, x1 + 0.5, n_outliers),
+            rng.uniform(y0 - 0.5, y1 + 0.5, n_outliers),
+            rng.uniform(-0.2, ceiling + 0.2, n_outliers),
+        ]
+    )
+    spill = np.zeros((0, 3))
+    if n_spill and layout.windows:
+        chosen = rng.choice(len(layout.windows), size=min(len(layout.windows), int(rng.integers(1, 4))), replace=False)
+        per = np.array_split(np.arange(n_spill), len(chosen))
+        pieces = []
+        inside = prep(layout.footprint)
+        for w_index, ids in zip(chosen, per):
+            w = layout.windows[w_index]
+            u = (w.end - w.start) / max(w.width, 1e-9)
+            n = np.array([-u[1], u[0]])
+            mid = (w.start + w.end) / 2
+            if inside.contains(Point(mid + n * (w.thickness / 2 + 0.2))):
+                n = -n  # point outward
+            k = len(ids)
+            depth = rng.uniform(0.5, 4.0, k)
+            lateral = rng.uniform(-0.5, 0.5, k) * (w.width + depth)
+            xy = mid + np.outer(depth, n) + np.outer(lateral, u)
+            pieces.append(np.column_stack([xy, rng.uniform(0.0, 2.6, k)]))
+        spill = np.vstack(pieces)
+    xyz = np.vstack([stray, spill])
+    colour = rng.uniform(30, 230, (len(xyz), 3))
+    return xyz, colour
+
+
+def _pose(rng, config: ScanConfig) -> tuple[float, np.ndarray]:
+    if rng.random() < config.rotate_probability:
+        yaw = rng.uniform(-math.pi, math.pi)
+    else:
+        yaw = math.pi / 2 * int(rng.integers(4))
+    if rng.random() < config.translate_probability:
+        xy = rng.uniform(-config.translation, config.translation, 2)
+    else:
+        xy = rng.uniform(-3.0, 3.0, 2)
+    z = rng.uniform(-1.8, 0.5)  # many scanners put the origin at the first station
+    return float(yaw), np.array([xy[0], xy[1], z])
+
+
+def _rigid(xyz: np.ndarray, yaw: float, translation: np.ndarray) -> np.ndarray:
+    """Rotate about z by ``yaw``, then translate."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    out = np.empty_like(xyz)
+    out[:, 0] = c * xyz[:, 0] - s * xyz[:, 1] + translation[0]
+    out[:, 1] = s * xyz[:, 0] + c * xyz[:, 1] + translation[1]
+    out[:, 2] = xyz[:, 2] + translation[2]
+    return out
