@@ -3,8 +3,8 @@
 * ``<id>.json``: ``{"rooms": [[[x, y], ...], ...]}`` in pixel coordinates of the scene's image. Any method
   can be scored this way, e.g. RoomFormer's ``.npy`` outputs converted to this JSON.
 * ``<id>.geojson``: a plan written by frinet (read with :func:`frinet_cli.writers.geojson.read_geojson`),
-  in metres, mapped to pixels with the plan's own ``ImageTransform`` or, when it has none, with the
-  dataset's transform sidecar for the scene.
+  in metres, mapped to pixels with the dataset's transform sidecar for the scene or, when there is
+  none, with the plan's own ``ImageTransform``.
 
 ``<id>`` may be ``03250``, ``3250`` or ``scene_03250``.
 """
@@ -73,7 +73,9 @@ def _geojson_rooms(data, path: Path, fallback: ImageTransform | None) -> list[np
     if not kinds & {"Polygon", "MultiPolygon"}:
         return []
     plan = read_geojson(path)
-    transform = plan.transform or fallback
+    # Metres are the common frame: the dataset's own transform puts the plan on the GT's pixel grid even
+    # when the plan came from a fresh preprocess (whose RANSAC/alignment may differ slightly).
+    transform = fallback or plan.transform
     if transform is None:
         raise FormatError("plan has no transform and the dataset has no transform sidecar for this scene", path)
     return [_polygon(transform.world_to_pixel(room.coords), path, f"room {room.id}") for room in plan.rooms]

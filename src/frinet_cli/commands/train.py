@@ -1,0 +1,166 @@
+"""``frinet train``: the three-phase FRI-Net training on a model-ready dataset folder."""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+import time
+from pathlib import Path
+
+import typer
+
+from frinet_cli.commands.common import console, info, progress, settings, warn
+from frinet_cli.errors import UsageError
+
+
+def _int_list(text: str | None, option: str) -> list[int] | None:
+    if text is None:
+        return None
+    try:
+        return [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise UsageError(f"{option} takes comma-separated integers, got {text!r}") from None
+
+
+def _float_list(text: str | None, option: str) -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise UsageError(f"{option} takes comma-separated numbers, got {text!r}") from None
+    if any(v <= 0 for v in values):
+        raise UsageError(f"{option} values must be > 0, got {text!r}")
+    return values
+
+
+def _given(*flags: str) -> bool:
+    return any(arg == f or arg.startswith(f + "=") for arg in sys.argv[1:] for f in flags)
+
+
+def train(
+    data: Path = typer.Option(..., "--data", "-d", help="Dataset folder in the COCO layout (train/, val/, annotations/), e.g. from 'frinet synth'."),
+    preset: str = typer.Option("cpu", "--preset", "-p", help="'paper' (the paper's ResNet-50 model and schedule) or 'cpu' (a small model for 2 CPU cores)."),
+    out: Path = typer.Option(..., "--out", "-o", help="Run folder: checkpoints (last.pt, best.pt, phase<k>.pt), config.json, metrics.jsonl."),
+    phases: str | None = typer.Option(None, "--phases", help="Phases to train, e.g. '0,1,2' (default: all). 0 = axis lines/soft union, 1 = all lines/soft, 2 = all lines/hard."),
+    epochs: int | None = typer.Option(None, "--epochs", min=0, help="Epochs per phase, replacing the preset's (paper: 600; cpu: 100, normally cut by the time budget)."),
+    time_budget_min: float | None = typer.Option(None, "--time-budget-min", min=0, help="Wall-clock minutes for the whole run, split over the phases by the preset (cpu: 75 min as 50/25/25 %). 0 = no limit."),
+    phase_minutes: str | None = typer.Option(None, "--phase-minutes", help="Explicit minutes per trained phase, e.g. '40,20,20' (overrides --time-budget-min)."),
+    batch_size: int | None = typer.Option(None, "--batch-size", min=1, help="Images per step and process (default: the preset's)."),
+    workers: int | None = typer.Option(None, "--workers", min=0, help="Data-loading processes (default: the preset's)."),
+    checkpoint_every: int | None = typer.Option(None, "--checkpoint-every", min=1, help="Optimizer steps between checkpoints to last.pt (default: the preset's; every epoch end saves too)."),
+    log_every: int | None = typer.Option(None, "--log-every", min=1, help="Optimizer steps between training records in metrics.jsonl (default: the preset's)."),
+    resume: bool = typer.Option(False, "--resume", help="Continue the run in --out from its last checkpoint, exactly where it stopped."),
+    device: str = typer.Option("auto", "--device", help="auto, cpu or cuda (under torchrun: one GPU per process)."),
+    backbone_weights: Path | None = typer.Option(None, "--backbone-weights", help="A torchvision ResNet state dict to start the backbone from (nothing is downloaded)."),
+    seed: int | None = typer.Option(None, "--seed", help="Random seed (default: the preset's)."),
+) -> None:
+    """Train FRI-Net in its three phases and write checkpoints that 'frinet predict' loads.
+
+    Phase 0 learns rooms from axis-aligned lines with the soft union, phase 1 adds diagonal lines, phase 2 switches to the exact min-union. Each phase validates every epoch (occupancy IoU, room recall and precision on the validation grid) and best.pt keeps the best model of the latest phase. Stop at any time and continue with --resume; with a time budget each phase ends when its share is spent. Distributed: torchrun --nproc_per_node N -m frinet_cli.cli train ...
+
+    Examples:
+
+        frinet train --data synth/ --preset cpu --out runs/cpu
+
+        frinet train --data synth/ --preset cpu --out runs/cpu --resume
+
+        frinet train --data s3d/ --preset paper --out runs/paper --device cuda
+    """
+    from frinet_cli.model.config import get_preset
+    from frinet_cli.training.checkpoint import run_config
+    from frinet_cli.training.datasets import training_datasets
+    from frinet_cli.training.distributed import init_distributed, shutdown
+    from frinet_cli.training.trainer import Trainer, TrainOptions
+
+    config = get_preset(preset)
+    last = out / "last.pt"
+    if resume and last.is_file():
+        # Continue with the run's own config; options given now override it explicitly.
+        config = run_config(last)
+        if config.name != preset and _given("--preset", "-p"):
+            raise UsageError(f"{out} holds a '{config.name}' run; it cannot resume as '{preset}'")
+    changes = {}
+    if epochs is not None:
+        changes["phases"] = tuple(dataclasses.replace(p, epochs=epochs) for p in config.train.phases)
+    if time_budget_min is not None:
+        changes["time_budget_min"] = time_budget_min
+    if batch_size is not None:
+        changes["batch_size"] = batch_size
+    if workers is not None:
+        changes["num_workers"] = workers
+    if seed is not None:
+        changes["seed"] = seed
+    if checkpoint_every is not None:
+        changes["checkpoint_every"] = checkpoint_every
+    if log_every is not None:
+        changes["log_every"] = log_every
+    config = dataclasses.replace(config, train=dataclasses.replace(config.train, **changes)).validate()
+    if not data.is_dir():
+        raise UsageError(f"--data {data} is not a folder")
+    ctx = init_distributed(device)
+    try:
+        options = TrainOptions(out=out, phases=_int_list(phases, "--phases"), resume=resume,
+                               phase_minutes=_float_list(phase_minutes, "--phase-minutes"),
+                               backbone_weights=backbone_weights)
+        train_set, val_set, collate = training_datasets(data, config)
+        if ctx.is_main:
+            info(f"training preset '{config.name}' on {len(train_set)} images "
+                 f"({len(val_set) if val_set is not None else 0} for validation), device {ctx.device}"
+                 f"{f' x {ctx.world_size} processes' if ctx.distributed else ''}")
+            if val_set is None:
+                warn("no validation split: best.pt follows nothing, keep the last phase's weights")
+        started = time.perf_counter()
+        with _ProgressReporter(enabled=ctx.is_main and not settings.quiet) as reporter:
+            state = Trainer(config, train_set, val_set, collate, options, ctx, reporter).run()
+        if ctx.is_main:
+            minutes = (time.perf_counter() - started) / 60
+            best = f", best {config.train.best_metric} {state.best_value:.3f}" if state.best_value is not None else ""
+            info(f"done in {minutes:.1f} min: {state.step} steps{best}; checkpoints in {out}")
+    finally:
+        shutdown(ctx)
+
+
+class _ProgressReporter:
+    """Rich progress per phase: steps, loss, images/s and the remaining time budget."""
+
+    def __init__(self, enabled: bool):
+        self.enabled = enabled
+        self.bar = progress() if enabled else None
+        self.task = None
+        self._last_refresh = 0.0
+
+    def __enter__(self):
+        if self.bar is not None:
+            self.bar.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.__exit__(*exc)
+        return False
+
+    def phase_start(self, name: str, total_steps: int, done_steps: int) -> None:
+        if self.bar is not None:
+            self.task = self.bar.add_task(f"phase {name}", total=total_steps, completed=done_steps, status="")
+
+    def step(self, loss: float, images_per_s: float, budget_left_s: float | None) -> None:
+        if self.bar is None or self.task is None:
+            return
+        left = f" | {budget_left_s / 60:.1f} min left" if budget_left_s is not None else ""
+        self.bar.update(self.task, advance=1, status=f"loss {loss:.4f} | {images_per_s:.1f} img/s{left}")
+
+    def validation(self, metrics: dict) -> None:
+        if self.bar is not None:
+            text = ", ".join(f"{k} {v:.3f}" for k, v in metrics.items() if k != "images")
+            self.bar.console.print(f"  validation: {text}")
+
+    def phase_end(self, name: str, reason: str) -> None:
+        if self.bar is not None:
+            self.bar.console.print(f"  phase {name} finished ({reason})")
+        elif not settings.quiet:
+            console.print(f"phase {name} finished ({reason})")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("train")(train)

@@ -1,0 +1,74 @@
+"""Multi-scale deformable attention (Deformable-DETR) in pure PyTorch, the same code on CPU and GPU.
+
+The sampling is bilinear ``grid_sample`` with ``align_corners=False`` and zero padding, which is the
+reference the official CUDA kernel is tested against; at FRI-Net's token counts it is cheap enough
+that no compiled extension is needed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+
+def ms_deform_attn(value: torch.Tensor, shapes: list[tuple[int, int]], locations: torch.Tensor,
+                   weights: torch.Tensor) -> torch.Tensor:
+    """value [N, S, heads, dh]; locations [N, Lq, heads, levels, points, 2] in [0, 1] (x, y);
+    weights [N, Lq, heads, levels, points] -> [N, Lq, heads * dh]."""
+    n, _, heads, dh = value.shape
+    _, lq, _, levels, points, _ = locations.shape
+    per_level = value.split([h * w for h, w in shapes], dim=1)
+    grids = 2 * locations - 1
+    sampled = []
+    for level, (h, w) in enumerate(shapes):
+        v = per_level[level].flatten(2).transpose(1, 2).reshape(n * heads, dh, h, w)
+        g = grids[:, :, :, level].transpose(1, 2).flatten(0, 1)  # [N*heads, Lq, points, 2]
+        sampled.append(F.grid_sample(v, g, mode="bilinear", padding_mode="zeros", align_corners=False))
+    stacked = torch.stack(sampled, dim=-2).flatten(-2)  # [N*heads, dh, Lq, levels*points]
+    w = weights.transpose(1, 2).reshape(n * heads, 1, lq, levels * points)
+    out = (stacked * w).sum(-1).view(n, heads * dh, lq)
+    return out.transpose(1, 2).contiguous()
+
+
+class MSDeformAttn(nn.Module):
+    def __init__(self, d_model: int, n_levels: int, n_heads: int, n_points: int):
+        super().__init__()
+        self.d_model, self.n_levels, self.n_heads, self.n_points = d_model, n_levels, n_heads, n_points
+        self.sampling_offsets = nn.Linear(d_model, n_heads * n_levels * n_points * 2)
+        self.attention_weights = nn.Linear(d_model, n_heads * n_levels * n_points)
+        self.value_proj = nn.Linear(d_model, d_model)
+        self.output_proj = nn.Linear(d_model, d_model)
+        self.reset_parameters()
+
+    def reset_parameters(self) -> None:
+        """Deformable-DETR's init: offsets start on a circle whose radius grows with the point index."""
+        nn.init.constant_(self.sampling_offsets.weight, 0.0)
+        angles = torch.arange(self.n_heads, dtype=torch.float32) * (2.0 * math.pi / self.n_heads)
+        grid = torch.stack([angles.cos(), angles.sin()], -1)
+        grid = grid / grid.abs().max(-1, keepdim=True)[0]
+        grid = grid.view(self.n_heads, 1, 1, 2).repeat(1, self.n_levels, self.n_points, 1)
+        grid = grid * torch.arange(1, self.n_points + 1, dtype=torch.float32).view(1, 1, -1, 1)
+        with torch.no_grad():
+            self.sampling_offsets.bias.copy_(grid.view(-1))
+        nn.init.constant_(self.attention_weights.weight, 0.0)
+        nn.init.constant_(self.attention_weights.bias, 0.0)
+        nn.init.xavier_uniform_(self.value_proj.weight)
+        nn.init.constant_(self.value_proj.bias, 0.0)
+        nn.init.xavier_uniform_(self.output_proj.weight)
+        nn.init.constant_(self.output_proj.bias, 0.0)
+
+    def forward(self, query: torch.Tensor, reference_points: torch.Tensor, memory: torch.Tensor,
+                shapes: list[tuple[int, int]]) -> torch.Tensor:
+        """query [N, Lq, d]; reference_points [N, Lq, levels, 2] in [0, 1]; memory [N, S, d]."""
+        n, lq, _ = query.shape
+        value = self.value_proj(memory).view(n, memory.shape[1], self.n_heads, self.d_model // self.n_heads)
+        offsets = self.sampling_offsets(query).view(n, lq, self.n_heads, self.n_levels, self.n_points, 2)
+        weights = self.attention_weights(query).view(n, lq, self.n_heads, self.n_levels * self.n_points)
+        weights = weights.softmax(-1).view(n, lq, self.n_heads, self.n_levels, self.n_points)
+        normaliser = torch.tensor([[w, h] for h, w in shapes], dtype=query.dtype, device=query.device)
+        locations = reference_points[:, :, None, :, None, :] + offsets / normaliser[None, None, None, :, None, :]
+        out = ms_deform_attn(value, shapes, locations, weights)
+        return self.output_proj(out)

@@ -1,0 +1,128 @@
+"""FRI-Net: backbone + deformable transformer -> m room codes -> room-wise implicit decoder.
+
+Resolution: the backbone always sees ``config.image_size``. A larger input is reduced by area averaging
+(box filter: exact block means for integer factors such as 256 -> 128), a smaller one enlarged
+bilinearly with ``align_corners=False``; both keep the image extent [-0.5, W - 0.5] fixed, so pixel
+centres stay where the project's frame convention puts them. Query points are given in pixel coordinates of the *input*
+image and mapped to query space with that image's own width/height, ``q = (p + 0.5) / W - 0.5``, so
+the decoder's lines are the same whatever resolution the image came in at.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from frinet_cli.errors import ConfigError
+from frinet_cli.model.backbone import Backbone
+from frinet_cli.model.config import LINE_SETS, UNIONS, ModelConfig
+from frinet_cli.model.position_encoding import sine_map_encoding
+from frinet_cli.model.room_decoder import RoomDecoder
+from frinet_cli.model.transformer import DeformableTransformer
+
+
+def pixels_to_query(query_px: torch.Tensor, width: int, height: int) -> torch.Tensor:
+    """Pixel (x = column, y = row; integers are pixel centres) -> query space [-0.5, 0.5]."""
+    size = torch.tensor([width, height], dtype=query_px.dtype, device=query_px.device)
+    return (query_px + 0.5) / size - 0.5
+
+
+def resize_images(images: torch.Tensor, size: int) -> torch.Tensor:
+    """[B, C, H, W] -> [B, C, size, size]: area averaging to shrink, bilinear to enlarge."""
+    if images.shape[-1] >= size and images.shape[-2] >= size:
+        return F.interpolate(images, size=(size, size), mode="area")
+    return F.interpolate(images, size=(size, size), mode="bilinear", align_corners=False)
+
+
+def _projection(in_channels: int, d: int, stride: int) -> nn.Sequential:
+    kernel = 1 if stride == 1 else 3
+    conv = nn.Conv2d(in_channels, d, kernel_size=kernel, stride=stride, padding=kernel // 2)
+    nn.init.xavier_uniform_(conv.weight, gain=1)
+    nn.init.constant_(conv.bias, 0)
+    return nn.Sequential(conv, nn.GroupNorm(32, d))
+
+
+class FRINet(nn.Module):
+    def __init__(self, config: ModelConfig):
+        super().__init__()
+        config.validate()
+        self.config = config
+        d = config.d_model
+        self.backbone = Backbone(config)
+        channels = self.backbone.out_channels
+        projections = [_projection(c, d, 1) for c in channels]
+        # Extra levels: the first on the raw last-stage output (official), the next ones on the previous.
+        projections += [_projection(channels[-1] if i == 0 else d, d, 2) for i in range(config.extra_levels)]
+        self.input_proj = nn.ModuleList(projections)
+        self.transformer = DeformableTransformer(config)
+        self.room_decoder = RoomDecoder(config.room_code_dim, config.line_mlp_hidden,
+                                        config.lines_per_family, config.convexes)
+        self.lines = "axis"
+        self.union = "soft"
+        self.set_phase("axis", "soft")
+
+    def set_phase(self, lines: str, union: str) -> None:
+        """Switch the line set and union; ``lines="all"`` grows T and W once (never shrinks them).
+
+        Parameters a phase does not use stop requiring gradients, so DDP and the optimizer skip them:
+        the diagonal MLP until diagonals are on, W under the hard union.
+        """
+        if lines not in LINE_SETS or union not in UNIONS:
+            raise ConfigError(f"unknown phase lines={lines!r} union={union!r}")
+        decoder = self.room_decoder
+        if lines == "axis" and decoder.uses_diagonals:
+            raise ConfigError("this model already uses diagonal lines; it cannot go back to axis lines only")
+        if lines == "all":
+            decoder.add_diagonal_lines()
+        self.lines, self.union = lines, union
+        decoder.diagonal_line_mlp.requires_grad_(lines == "all")
+        decoder.merge.requires_grad_(union == "soft")
+
+    @property
+    def phase(self) -> dict:
+        return {"lines": self.lines, "union": self.union}
+
+    def room_codes(self, images: torch.Tensor) -> torch.Tensor:
+        """[B, C, H, W] in [0, 1] -> room codes [B, m, k * d]."""
+        size = self.config.image_size
+        if images.shape[-2:] != (size, size):
+            images = resize_images(images, size)
+        features = self.backbone(images)
+        sources = [proj(f) for proj, f in zip(self.input_proj, features)]
+        for proj in self.input_proj[len(features):]:
+            sources.append(proj(features[-1] if len(sources) == len(features) else sources[-1]))
+        positions = [sine_map_encoding(s.shape[2], s.shape[3], self.config.d_model, s) for s in sources]
+        decoded = self.transformer(sources, positions)  # [B, Q, d], rooms are consecutive blocks of k
+        return decoded.reshape(decoded.shape[0], self.config.num_rooms, self.config.room_code_dim)
+
+    def forward(self, images: torch.Tensor, query_px: torch.Tensor) -> dict:
+        """images [B, C, H, W]; query_px [B, n, 2] or [n, 2] pixel coordinates of ``images``.
+
+        Returns ``line_params`` [B, m, L, 3] (query space), ``selection`` [L, C] (block T),
+        ``merge`` [C, 1] (None under the hard union), ``convex_blocks``, ``occupancy`` [B, m, n]
+        (soft: 1 = inside; hard: 0 = inside), ``room_score`` [B, m] in [0, 1] (how inside the most
+        inside query point is) and ``phase``.
+        """
+        height, width = images.shape[-2:]
+        codes = self.room_codes(images)
+        query = pixels_to_query(query_px.float(), width, height)
+        decoder = self.room_decoder
+        with torch.autocast(device_type=images.device.type, enabled=False):
+            # The implicit decoder stays in float32: h1 sums many line distances.
+            lines = decoder.line_params(codes.float())
+            convex = decoder.convex_distances(lines, query)
+            occupancy = decoder.occupancy(convex, self.union)
+        if self.union == "soft":
+            score = occupancy.max(-1).values
+        else:
+            score = 1 - occupancy.min(-1).values.clamp(0, 1)
+        return {
+            "line_params": lines,
+            "selection": decoder.selection_matrix(),
+            "merge": decoder.merge if self.union == "soft" else None,
+            "convex_blocks": decoder.convex_blocks(),
+            "occupancy": occupancy,
+            "room_score": score,
+            "phase": self.phase,
+        }

@@ -1,0 +1,1 @@
+"""Three-phase FRI-Net training: schedule as data, checkpoints, validation metrics, DDP."""

@@ -1,0 +1,373 @@
+"""The training loop: phases from the config, matching + loss, checkpoints, validation, budgets.
+
+Run folder::
+
+    config.json     the full Preset of the run
+    last.pt         resumable state (model, optimizer, scaler, RNG, schedule position), atomic
+    best.pt         best validation model of the most advanced phase reached (what predict should load)
+    phase<k>.pt     the weights at the end of phase k
+    metrics.jsonl   one record per log step and per validation (+ tensorboard/ if installed)
+
+Resuming continues from ``last.pt`` exactly: the data order and augmentation seeds depend only on
+(seed, phase, epoch, position), and every RNG is restored, so without a wall-clock budget an
+interrupted-and-resumed run reproduces the uninterrupted loss curve.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import random
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.utils.data import DataLoader, Dataset, Subset
+
+from frinet_cli.atomic import write_text
+from frinet_cli.errors import ConfigError, InputError, UsageError
+from frinet_cli.model.backbone import load_backbone_weights
+from frinet_cli.model.config import Preset
+from frinet_cli.model.frinet import FRINet
+from frinet_cli.model.losses import phase_loss
+from frinet_cli.model.matcher import match_rooms, matched_target
+from frinet_cli.training.checkpoint import model_from_payload, read_checkpoint, save_checkpoint
+from frinet_cli.training.data_order import EpochBatches, SeededSamples, batches_per_epoch
+from frinet_cli.training.distributed import (
+    DistContext,
+    barrier,
+    broadcast_flag,
+    mean_across_ranks,
+    wrap_model,
+)
+from frinet_cli.training.run_log import RunLog
+from frinet_cli.training.schedule import LRDrop, build_optimizer, phase_budgets_s
+from frinet_cli.training.validation import validate
+
+
+EPOCH_ID_STRIDE = 100_000  # epoch ids handed to datasets: phase * stride + epoch
+
+
+@dataclass
+class TrainState:
+    """Where the run is; JSON-serialised into every checkpoint."""
+
+    phase_index: int = 0
+    epoch: int = 0            # within the phase
+    batch: int = 0            # next batch within the epoch
+    step: int = 0             # optimizer steps over the whole run
+    phase_step: int = 0
+    phase_elapsed_s: float = 0.0
+    wall_s: float = 0.0       # training wall-clock over all sessions of this run
+    lr_dropped: bool = False
+    best_value: float | None = None
+    best_phase: int = -1
+    metrics_lines: int = 0
+    phases_done: list[int] = field(default_factory=list)
+
+
+@dataclass
+class TrainOptions:
+    out: Path
+    phases: list[int] | None = None          # phase indices to train in this call (default: all)
+    resume: bool = False
+    phase_minutes: list[float] | None = None  # explicit per-phase budgets, overriding the run budget
+    backbone_weights: Path | None = None
+
+
+class Reporter:
+    """Progress callbacks; the CLI shows them with Rich, the library default is silent."""
+
+    def phase_start(self, name: str, total_steps: int, done_steps: int) -> None:
+        """A phase begins (or resumes) with ``done_steps`` of ``total_steps`` already taken."""
+
+    def step(self, loss: float, images_per_s: float, budget_left_s: float | None) -> None:
+        """One optimizer step finished."""
+
+    def validation(self, metrics: dict) -> None:
+        """A validation pass finished."""
+
+    def phase_end(self, name: str, reason: str) -> None:
+        """A phase finished; ``reason`` is 'epochs' or 'time budget'."""
+
+
+def _autocast_dtype(config: Preset, device: torch.device) -> torch.dtype | None:
+    if device.type != "cuda" or not config.train.amp:
+        return None
+    return torch.bfloat16 if torch.cuda.is_bf16_supported() else torch.float16
+
+
+def _rng_state(device: torch.device) -> dict:
+    np_state = np.random.get_state()
+    return {
+        "torch": torch.get_rng_state(),
+        "cuda": torch.cuda.get_rng_state_all() if device.type == "cuda" else [],
+        "numpy": json.dumps([np_state[0], np_state[1].tolist(), *np_state[2:]]),
+        "python": json.dumps(random.getstate()),
+    }
+
+
+def _restore_rng(state: dict, device: torch.device) -> None:
+    torch.set_rng_state(state["torch"])
+    if device.type == "cuda" and state["cuda"]:
+        torch.cuda.set_rng_state_all(state["cuda"])
+    name, keys, *rest = json.loads(state["numpy"])
+    np.random.set_state((name, np.asarray(keys, dtype=np.uint32), *rest))
+    version, internal, gauss = json.loads(state["python"])
+    random.setstate((version, tuple(internal), gauss))
+
+
+def seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+class Trainer:
+    def __init__(self, config: Preset, train_set: Dataset, val_set: Dataset | None, collate,
+                 options: TrainOptions, ctx: DistContext, reporter: Reporter | None = None):
+        self.config = config.validate()
+        self.options = options
+        self.ctx = ctx
+        self.reporter = reporter or Reporter()
+        self.train_set = SeededSamples(train_set)
+        limit = config.train.val_max_images
+        if val_set is not None and limit and len(val_set) > limit:
+            val_set = Subset(val_set, range(limit))
+        self.val_set = val_set
+        self.collate = collate
+        self.out = Path(options.out)
+        self.device = ctx.device
+        self.autocast_dtype = _autocast_dtype(config, self.device)
+        n_phases = len(config.train.phases)
+        self.phase_indices = options.phases if options.phases is not None else list(range(n_phases))
+        if not self.phase_indices or any(not 0 <= i < n_phases for i in self.phase_indices):
+            raise UsageError(f"--phases must list phase numbers 0-{n_phases - 1}, got {self.phase_indices}")
+        if self.phase_indices != sorted(set(self.phase_indices)):
+            raise UsageError(f"--phases must be increasing and without repeats, got {self.phase_indices}")
+        if options.phase_minutes is not None and len(options.phase_minutes) != len(self.phase_indices):
+            raise UsageError("give one --phase-minutes value per trained phase")
+        self.budgets = phase_budgets_s(config.train, self.phase_indices, options.phase_minutes)
+        self.steps_per_epoch = batches_per_epoch(len(train_set), config.train.batch_size, ctx.world_size)
+        if self.steps_per_epoch == 0:
+            raise InputError(f"the training split has {len(train_set)} images, fewer than batch size "
+                             f"{config.train.batch_size} x {ctx.world_size} process(es)")
+
+    # ------------------------------------------------------------------ setup / checkpoints
+    def _fresh_model(self) -> FRINet:
+        seed_everything(self.config.train.seed)
+        model = FRINet(self.config.model)
+        if self.options.backbone_weights is not None:
+            load_backbone_weights(model.backbone, self.options.backbone_weights)
+        return model
+
+    def _save_last(self, model, optimizer, scaler, state: TrainState) -> None:
+        if not self.ctx.is_main:
+            return
+        state.metrics_lines = self.log.lines
+        training = {
+            "state": json.dumps(dataclasses.asdict(state)),
+            "optimizer": optimizer.state_dict() if optimizer is not None else {},
+            "scaler": scaler.state_dict() if scaler is not None else {},
+            "rng": _rng_state(self.device),
+        }
+        save_checkpoint(self.out / "last.pt", model, self.config, training=training,
+                        extra={"step": state.step, "phase": state.phase_index})
+
+    def _load_last(self) -> tuple[FRINet, TrainState, dict]:
+        path = self.out / "last.pt"
+        payload = read_checkpoint(path)
+        model, stored = model_from_payload(payload, path)
+        if stored.model != self.config.model:
+            raise ConfigError("the run's checkpoint was made with another model config; "
+                              "resume with the same preset or start a new --out folder", path)
+        training = payload.get("training")
+        if not isinstance(training, dict) or "state" not in training:
+            raise ConfigError("checkpoint has no training state to resume from", path)
+        state = TrainState(**json.loads(training["state"]))
+        return model, state, training
+
+    # ------------------------------------------------------------------ main entry
+    def run(self) -> TrainState:
+        self.out.mkdir(parents=True, exist_ok=True)
+        training = None
+        if self.options.resume and (self.out / "last.pt").exists():
+            model, state, training = self._load_last()
+        else:
+            if self.options.resume is False and (self.out / "last.pt").exists():
+                raise UsageError(f"{self.out} already holds a run; pass --resume to continue it "
+                                 "or choose another --out folder")
+            model = self._fresh_model()
+            state = TrainState(phase_index=self.phase_indices[0])
+        model.to(self.device)
+        self.model = model
+        if self.ctx.is_main:
+            write_text(self.out / "config.json", json.dumps(self.config.to_dict(), indent=2) + "\n")
+        self.log = RunLog(self.out / "metrics.jsonl", keep_lines=state.metrics_lines if training else 0) \
+            if self.ctx.is_main else None
+        try:
+            for index in self.phase_indices:
+                if index in state.phases_done or index < state.phase_index:
+                    continue
+                if index > state.phase_index:  # a phase skipped by --phases: start this one fresh
+                    state = dataclasses.replace(state, phase_index=index, epoch=0, batch=0, phase_step=0,
+                                                phase_elapsed_s=0.0, lr_dropped=False)
+                    training = None
+                self._run_phase(model, state, training)
+                training = None
+        finally:
+            if self.log is not None:
+                self.log.close()
+        return state
+
+    # ------------------------------------------------------------------ one phase
+    def _run_phase(self, model: FRINet, state: TrainState, training: dict | None) -> None:
+        """Train phase ``state.phase_index`` from the position ``state`` holds."""
+        tc = self.config.train
+        index = state.phase_index
+        phase = tc.phases[index]
+        if training is not None:
+            # Before set_phase: growing T/W for the diagonals draws from the restored RNG, as it did
+            # in the uninterrupted run.
+            _restore_rng(training["rng"], self.device)
+        model.set_phase(phase.lines, phase.union)
+        model.to(self.device)
+        model.train()
+        net = wrap_model(model, self.ctx)
+        optimizer = build_optimizer(model, tc.lr, tc.weight_decay)
+        scaler = torch.amp.GradScaler("cuda") if self.autocast_dtype == torch.float16 else None
+        budget = self.budgets[index]
+        total_steps = phase.epochs * self.steps_per_epoch
+        lr_drop = LRDrop(phase, total_steps, budget, dropped=state.lr_dropped)
+        if training is not None and training["optimizer"]:  # empty at a phase boundary
+            optimizer.load_state_dict(training["optimizer"])
+            if scaler is not None and training["scaler"]:
+                scaler.load_state_dict(training["scaler"])
+        lr_drop.apply(optimizer)
+        self.reporter.phase_start(phase.name, total_steps, state.phase_step)
+        session_start = time.perf_counter()
+        start_elapsed, start_wall = state.phase_elapsed_s, state.wall_s
+        stop_reason = "epochs"
+
+        def clock() -> None:
+            spent = time.perf_counter() - session_start
+            state.phase_elapsed_s = start_elapsed + spent
+            state.wall_s = start_wall + spent
+
+        window_start, window_images = time.perf_counter(), 0
+        while state.epoch < phase.epochs and stop_reason == "epochs":
+            batches = EpochBatches(len(self.train_set), tc.batch_size, tc.seed, index, state.epoch,
+                                   rank=self.ctx.rank, world_size=self.ctx.world_size, start_batch=state.batch)
+            self._set_epoch(index, state.epoch)
+            loader = self._loader(self.train_set, batches, tc.seed * 7919 + index * 131 + state.epoch)
+            for batch in loader:
+                losses = self._train_step(net, model, optimizer, scaler, batch, phase.union)
+                state.batch += 1
+                state.step += 1
+                state.phase_step += 1
+                window_images += len(batch["occupancy"]) * self.ctx.world_size
+                clock()
+                lr_drop.update(optimizer, state.phase_step, state.phase_elapsed_s)
+                state.lr_dropped = lr_drop.dropped
+                rate = window_images / max(time.perf_counter() - window_start, 1e-9)
+                left = budget - state.phase_elapsed_s if budget > 0 else None
+                self.reporter.step(losses["loss"], rate, left)
+                if state.step % tc.log_every == 0:
+                    losses = mean_across_ranks(losses, self.ctx)
+                    self._record({"type": "train", "phase": index, "epoch": state.epoch, "step": state.step,
+                                  "lr": optimizer.param_groups[0]["lr"], "images_per_s": rate,
+                                  "wall_s": state.wall_s} | losses)
+                    window_start, window_images = time.perf_counter(), 0
+                if state.step % tc.checkpoint_every == 0:
+                    self._save_last(model, optimizer, scaler, state)
+                if broadcast_flag(budget > 0 and state.phase_elapsed_s >= budget, self.ctx):
+                    stop_reason = "time budget"
+                    break
+            if stop_reason == "epochs":
+                state.epoch += 1
+                state.batch = 0
+            self._validate_and_select(model, state)
+            clock()
+            self._save_last(model, optimizer, scaler, state)
+            barrier(self.ctx)
+        # The phase is over: record its weights and move the state to the next phase.
+        if self.ctx.is_main:
+            save_checkpoint(self.out / f"phase{index}.pt", model, self.config,
+                            extra={"phase": index, "step": state.step, "reason": stop_reason})
+        state.phases_done.append(index)
+        next_index = index + 1
+        state.phase_index, state.epoch, state.batch, state.phase_step = next_index, 0, 0, 0
+        state.phase_elapsed_s, state.lr_dropped = 0.0, False
+        self._save_last(model, None, None, state)
+        barrier(self.ctx)
+        self.reporter.phase_end(phase.name, stop_reason)
+
+    def _set_epoch(self, phase_index: int, epoch: int) -> None:
+        """Datasets that draw augmentation from (seed, epoch, index) get an epoch id unique per phase."""
+        inner = self.train_set.dataset
+        if hasattr(inner, "set_epoch"):
+            inner.set_epoch(phase_index * EPOCH_ID_STRIDE + epoch)
+
+    def _loader(self, dataset: Dataset, batches, seed: int) -> DataLoader:
+        g = torch.Generator()
+        g.manual_seed(seed)  # the loader draws its worker base seed here, never from the global RNG
+        workers = self.config.train.num_workers
+        return DataLoader(dataset, batch_sampler=batches, collate_fn=self.collate, num_workers=workers,
+                          generator=g, persistent_workers=False)
+
+    def _train_step(self, net, model: FRINet, optimizer, scaler, batch: dict, union: str) -> dict[str, float]:
+        images = batch["image"].to(self.device, non_blocking=True)
+        query = batch["query"].to(self.device, non_blocking=True)
+        gt = [g.to(self.device) for g in batch["occupancy"]]
+        dtype = self.autocast_dtype
+        with torch.autocast(self.device.type, dtype=dtype, enabled=dtype is not None):
+            out = net(images, query)
+        occupancy = out["occupancy"]
+        matches = match_rooms(occupancy.detach(), gt, union)
+        target = matched_target(occupancy, gt, matches)
+        decoder = model.room_decoder
+        losses = phase_loss(union, occupancy, target, decoder.selection, decoder.merge, model.config.gamma)
+        optimizer.zero_grad(set_to_none=True)
+        if scaler is not None:
+            scaler.scale(losses["loss"]).backward()
+            scaler.unscale_(optimizer)
+        else:
+            losses["loss"].backward()
+        if self.config.train.grad_clip > 0:
+            torch.nn.utils.clip_grad_norm_([p for p in model.parameters() if p.requires_grad],
+                                           self.config.train.grad_clip)
+        if scaler is not None:
+            scaler.step(optimizer)
+            scaler.update()
+        else:
+            optimizer.step()
+        return {k: float(v.detach()) for k, v in losses.items()}
+
+    def _validate_and_select(self, model: FRINet, state: TrainState) -> None:
+        if self.val_set is None or len(self.val_set) == 0 or not self.ctx.is_main:
+            return
+        tc = self.config.train
+        g = torch.Generator()
+        g.manual_seed(tc.seed)
+        loader = DataLoader(self.val_set, batch_size=tc.batch_size, shuffle=False, collate_fn=self.collate,
+                            num_workers=0, generator=g)
+        metrics = validate(model, loader, tc.metrics, self.device, self.autocast_dtype)
+        value = metrics[tc.best_metric]
+        improved = (state.best_phase < state.phase_index or state.best_value is None
+                    or value > state.best_value)
+        if improved:
+            state.best_value, state.best_phase = value, state.phase_index
+            save_checkpoint(self.out / "best.pt", model, self.config,
+                            extra={"phase": state.phase_index, "epoch": state.epoch, "step": state.step,
+                                   "metrics": metrics})
+        self._record({"type": "val", "phase": state.phase_index, "epoch": state.epoch, "step": state.step,
+                      "wall_s": state.wall_s, "best": improved} | metrics)
+        self.reporter.validation(metrics)
+
+    def _record(self, record: dict) -> None:
+        if self.log is not None:
+            self.log.write(record)
+
+

@@ -1,0 +1,31 @@
+"""Validation pass: occupancy of every room on the validation grid, scored by the configured metrics."""
+
+from __future__ import annotations
+
+import torch
+from torch.utils.data import DataLoader
+
+from frinet_cli.model.frinet import FRINet
+from frinet_cli.training.metrics import build_metrics, image_rooms, inside_mask
+
+
+@torch.no_grad()
+def validate(model: FRINet, loader: DataLoader, metric_names, device: torch.device,
+             autocast_dtype: torch.dtype | None = None) -> dict[str, float]:
+    metrics = build_metrics(metric_names)
+    was_training = model.training
+    model.eval()
+    images = 0
+    try:
+        for batch in loader:
+            with torch.autocast(device.type, dtype=autocast_dtype, enabled=autocast_dtype is not None):
+                out = model(batch["image"].to(device), batch["query"].to(device))
+            inside = inside_mask(out["occupancy"], model.union)
+            for b, gt in enumerate(batch["occupancy"]):
+                rooms = image_rooms(inside[b], gt)
+                for metric in metrics:
+                    metric.update(rooms)
+            images += len(batch["occupancy"])
+    finally:
+        model.train(was_training)
+    return {"images": images} | {m.name: m.compute() for m in metrics}

@@ -1,0 +1,86 @@
+"""``frinet train`` end to end on a tiny COCO-layout dataset written by the test."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import torch
+from PIL import Image
+
+from frinet_cli.data.coco import CocoImage, write_coco
+from frinet_cli.training.checkpoint import load_checkpoint
+from frinet_cli.training.run_log import read_records
+
+
+def frinet(*args, **kwargs):
+    return subprocess.run([sys.executable, "-m", "frinet_cli.cli", *map(str, args)], capture_output=True,
+                          text=True, **kwargs)
+
+
+def rooms_of(index: int) -> list[np.ndarray]:
+    r = lambda x0, y0, x1, y1: np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=np.float64)
+    plans = [[r(20, 20, 60, 100), r(62, 20, 108, 100)], [r(16, 16, 110, 60), r(16, 62, 110, 112)]]
+    return plans[index % 2]
+
+
+def write_split(root, split: str, count: int) -> None:
+    (root / split).mkdir(parents=True)
+    images = []
+    for i in range(count):
+        rooms = rooms_of(i)
+        image = np.zeros((128, 128), dtype=np.uint8)
+        for room in rooms:  # walls: bright outlines
+            x0, y0 = room.min(0).astype(int)
+            x1, y1 = room.max(0).astype(int)
+            image[y0:y1 + 1, [x0, x1]] = 255
+            image[[y0, y1], x0:x1 + 1] = 255
+        name = f"{i:05d}.png"
+        Image.fromarray(image).save(root / split / name)
+        images.append(CocoImage(image_id=i, file_name=name, width=128, height=128, rooms=rooms,
+                                categories=[2] * len(rooms)))
+    (root / "annotations").mkdir(exist_ok=True)
+    write_coco(root / "annotations" / f"{split}.json", images)
+
+
+@pytest.fixture
+def dataset(tmp_path):
+    root = tmp_path / "data"
+    write_split(root, "train", 4)
+    write_split(root, "val", 2)
+    return root
+
+
+def test_killed_run_resumes_trains_all_phases_and_the_checkpoint_loads(dataset, tmp_path):
+    out = tmp_path / "run"
+    args = ["train", "--data", dataset, "--preset", "cpu", "--out", out, "--batch-size", "2", "--workers", "0",
+            "--epochs", "200", "--time-budget-min", "0", "--log-every", "1"]
+    process = subprocess.Popen([sys.executable, "-m", "frinet_cli.cli", *map(str, args)],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while not (out / "last.pt").exists() and time.time() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    saved = json.loads(torch.load(out / "last.pt", weights_only=True)["training"]["state"])
+    assert saved["phase_index"] == 0 and saved["step"] >= 2
+    resume = ["train", "--data", dataset, "--out", out, "--resume", "--phase-minutes", "0.02,0.01,0.01"]
+    result = frinet(*resume)
+    assert result.returncode == 0, result.stderr
+    # One record per step, none lost or repeated across the kill; training went on past it.
+    _, _, state = load_checkpoint(out / "last.pt")
+    final = json.loads(state["training"]["state"])
+    assert final["phases_done"] == [0, 1, 2] and final["step"] > saved["step"]
+    train_steps = [r["step"] for r in read_records(out / "metrics.jsonl") if r["type"] == "train"]
+    assert train_steps == list(range(1, final["step"] + 1))
+    model, config, _ = load_checkpoint(out / "best.pt")
+    assert config.name == "cpu" and model.phase == {"lines": "all", "union": "hard"}
+    assert config.train.batch_size == 2  # the resumed run kept the run's own config
+    validated = {r["phase"] for r in read_records(out / "metrics.jsonl") if r["type"] == "val"}
+    assert validated == {0, 1, 2}
+    again = frinet("train", "--data", dataset, "--preset", "cpu", "--out", out, "--batch-size", "2")
+    assert again.returncode == 2 and "--resume" in again.stderr

@@ -1,0 +1,92 @@
+import json
+
+import pytest
+import torch
+
+from frinet_cli.errors import UsageError
+from frinet_cli.training.checkpoint import load_checkpoint
+from frinet_cli.training.distributed import DistContext
+from frinet_cli.training.run_log import read_records
+from frinet_cli.training.trainer import Reporter, Trainer, TrainOptions
+
+CPU = DistContext(rank=0, world_size=1, device=torch.device("cpu"))
+
+
+class KillAt(Reporter):
+    """Raises at the given optimizer step of this session, like a kill between two checkpoints."""
+
+    def __init__(self, step: int):
+        self.step_count, self.kill = 0, step
+
+    def step(self, loss, images_per_s, budget_left_s):
+        self.step_count += 1
+        if self.step_count == self.kill:
+            raise KeyboardInterrupt
+
+
+def train_losses(out) -> list[tuple[int, float]]:
+    return [(r["step"], r["loss"]) for r in read_records(out / "metrics.jsonl") if r["type"] == "train"]
+
+
+def test_tiny_model_overfits_two_scenes(tmp_path, toy):
+    config = toy.preset(epochs=24)
+    scenes = toy.scenes(count=2, size=64, grid=16)
+    state = Trainer(config, toy.repeated(scenes, 8), scenes, toy.collate, TrainOptions(out=tmp_path, phases=[0]), CPU).run()
+    assert state.best_value >= 0.9
+    model, _, extra = load_checkpoint(tmp_path / "best.pt")
+    assert extra["extra"]["metrics"]["occupancy_iou"] >= 0.9
+    assert model.phase == {"lines": "axis", "union": "soft"}
+
+
+def test_resume_after_kills_reproduces_the_uninterrupted_run(tmp_path, toy):
+    config = toy.preset(epochs=1, checkpoint_every=3)
+    scenes = toy.scenes(count=4, size=64, grid=16, augment=True)
+    train_set, val_set = toy.repeated(scenes, 2), toy.scenes(count=2, size=64, grid=16)
+    Trainer(config, train_set, val_set, toy.collate, TrainOptions(out=tmp_path / "a"), CPU).run()
+    out = tmp_path / "b"
+    # Killed mid-epoch (resumes from the step-3 checkpoint), then right after the phase 0 -> 1 boundary.
+    for kill in (4, 3):
+        with pytest.raises(KeyboardInterrupt):
+            Trainer(config, train_set, val_set, toy.collate, TrainOptions(out=out, resume=True), CPU,
+                    KillAt(kill)).run()
+    state = Trainer(config, train_set, val_set, toy.collate, TrainOptions(out=out, resume=True), CPU).run()
+    assert state.phases_done == [0, 1, 2] and state.step == 12
+    expected, resumed = train_losses(tmp_path / "a"), train_losses(out)
+    assert [s for s, _ in resumed] == list(range(1, 13))
+    assert resumed == expected
+    val_a = [r for r in read_records(tmp_path / "a" / "metrics.jsonl") if r["type"] == "val"]
+    val_b = [r for r in read_records(out / "metrics.jsonl") if r["type"] == "val"]
+    assert [v["occupancy_iou"] for v in val_a] == [v["occupancy_iou"] for v in val_b]
+    final_a, _, _ = load_checkpoint(tmp_path / "a" / "phase2.pt")
+    final_b, _, _ = load_checkpoint(out / "phase2.pt")
+    for (name, a), (_, b) in zip(final_a.state_dict().items(), final_b.state_dict().items()):
+        assert torch.equal(a, b), name
+
+
+def test_time_budget_ends_each_phase_and_all_phases_still_run(tmp_path, toy):
+    config = toy.preset(epochs=50)
+    scenes = toy.scenes(count=2, size=64, grid=16)
+    options = TrainOptions(out=tmp_path, phase_minutes=[1e-5, 1e-5, 1e-5])
+    state = Trainer(config, toy.repeated(scenes, 4), scenes, toy.collate, options, CPU).run()
+    assert state.phases_done == [0, 1, 2]
+    steps = [r["phase"] for r in read_records(tmp_path / "metrics.jsonl") if r["type"] == "train"]
+    assert steps == [0, 1, 2]  # the budget stops every phase after its first step
+    for k in range(3):
+        _, _, info = load_checkpoint(tmp_path / f"phase{k}.pt")
+        assert info["extra"]["reason"] == "time budget"
+    model, _, _ = load_checkpoint(tmp_path / "best.pt")
+    assert model.phase == {"lines": "all", "union": "hard"}
+    assert json.loads((tmp_path / "config.json").read_text())["name"] == "tiny"
+
+
+def test_existing_run_needs_resume_and_bad_phases_are_refused(tmp_path, toy):
+    config = toy.preset(epochs=1)
+    scenes = toy.scenes(count=2, size=64, grid=16)
+    Trainer(config, scenes, None, toy.collate, TrainOptions(out=tmp_path, phases=[0]), CPU).run()
+    with pytest.raises(UsageError, match="--resume"):
+        Trainer(config, scenes, None, toy.collate, TrainOptions(out=tmp_path, phases=[0]), CPU).run()
+    with pytest.raises(UsageError, match="--phases"):
+        Trainer(config, scenes, None, toy.collate, TrainOptions(out=tmp_path, phases=[2, 1]), CPU)
+    # Continue the same run with the remaining phases.
+    state = Trainer(config, scenes, None, toy.collate, TrainOptions(out=tmp_path, phases=[1, 2], resume=True), CPU).run()
+    assert state.phases_done == [0, 1, 2]
