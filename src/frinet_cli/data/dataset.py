@@ -76,8 +76,13 @@ class FloorplanDataset(torch.utils.data.Dataset):
         return len(self.images)
 
     def set_epoch(self, epoch: int) -> None:
-        """Draw new augmentations and random queries for the next epoch."""
+        """Draw new augmentations and random queries for the next epoch.
+
+        The visit counts restart too, so that a resumed run (a fresh process) draws exactly what the
+        uninterrupted run drew in the same epoch.
+        """
         self.epoch = int(epoch)
+        self._visits = {}
 
     def __getitem__(self, index: int) -> dict:
         entry = self.images[index]
