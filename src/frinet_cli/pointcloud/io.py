@@ -1,0 +1,162 @@
+"""Read a scan file into an (N, 3) float64 array in the file's own units and axes.
+
+Formats: PLY (frinet's own numpy reader, :mod:`frinet_cli.pointcloud.ply`), PCD / XYZ / XYZN / XYZRGB
+(Open3D), Leica PTS (numpy: Open3D returns uninitialised points for a malformed PTS row), LAS / LAZ
+(laspy with lazrs), E57 (pye57, every scan merged with its pose applied). Every failure is a
+:class:`FormatError` naming the file and the reason.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+
+from frinet_cli.errors import FormatError, InputError
+from frinet_cli.pointcloud.ply import read_ply
+
+OPEN3D_EXTENSIONS = (".pcd", ".xyz", ".xyzn", ".xyzrgb")
+LAS_EXTENSIONS = (".las", ".laz")
+SUPPORTED_EXTENSIONS = (".ply", *OPEN3D_EXTENSIONS, ".pts", *LAS_EXTENSIONS, ".e57")
+
+
+def read_points(path: str | Path, with_colors: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """Points (N, 3) float64 and, when the file has them and ``with_colors``, colours (N, 3) float32 in [0, 1]."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("no such file" if not path.exists() else "not a file", path)
+    suffix = path.suffix.lower()
+    if suffix not in SUPPORTED_EXTENSIONS:
+        raise FormatError(
+            f"unknown point-cloud extension {path.suffix or '(none)'!r}; supported: {', '.join(SUPPORTED_EXTENSIONS)}",
+            path,
+        )
+    if path.stat().st_size == 0:
+        raise FormatError("the file is empty", path)
+    if suffix == ".ply":
+        points, colors = read_ply(path, with_colors)
+    elif suffix in LAS_EXTENSIONS:
+        points, colors = _read_las(path, with_colors)
+    elif suffix == ".e57":
+        points, colors = _read_e57(path, with_colors)
+    elif suffix == ".pts":
+        points, colors = _read_pts(path, with_colors)
+    else:
+        points, colors = _read_open3d(path, with_colors)
+    if len(points) == 0:
+        raise FormatError("the file holds no points", path)
+    return points, colors
+
+
+def file_sha256(path: str | Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 22), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _read_open3d(path: Path, with_colors: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    import open3d as o3d
+
+    o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
+    cloud = o3d.io.read_point_cloud(str(path), format=path.suffix.lower().lstrip("."))
+    if cloud.is_empty():
+        # Open3D answers an unreadable file with an empty cloud, not an exception.
+        if path.suffix.lower() != ".pcd" and _first_row_width(path) == 2:
+            raise FormatError("the rows have only x and y: this is 2-D data, not a 3-D scan", path)
+        raise FormatError(f"no points could be read (not a valid {path.suffix.lower()} file?)", path)
+    points = np.asarray(cloud.points, dtype=np.float64).copy()
+    colors = np.asarray(cloud.colors, dtype=np.float32) if with_colors and cloud.has_colors() else None
+    return points, colors
+
+
+def _read_las(path: Path, with_colors: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    import laspy
+    from laspy.errors import LaspyException
+
+    try:
+        las = laspy.read(path)
+    except (LaspyException, OSError, ValueError, RuntimeError) as exc:  # lazrs raises a RuntimeError subclass
+        raise FormatError(f"not a readable LAS/LAZ file ({_first_line(exc)})", path) from None
+    points = np.ascontiguousarray(las.xyz, dtype=np.float64)
+    colors = None
+    if with_colors and {"red", "green", "blue"} <= set(las.point_format.dimension_names):
+        rgb = np.stack([las.red, las.green, las.blue], axis=1).astype(np.float32)
+        # LAS colours are 16-bit by the spec, but many writers store 8-bit values.
+        colors = rgb / np.float32(65535.0 if rgb.max(initial=0) > 255 else 255.0)
+    return points, colors
+
+
+def _read_e57(path: Path, with_colors: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    import pye57
+    from pye57.libe57 import E57Exception
+
+    try:
+        e57 = pye57.E57(str(path))
+        scans = [
+            e57.read_scan(i, colors=with_colors, ignore_missing_fields=True, transform=True)
+            for i in range(e57.scan_count)
+        ]
+    except (E57Exception, RuntimeError, ValueError, OSError, KeyError) as exc:
+        raise FormatError(f"not a readable E57 file ({_first_line(exc)})", path) from None
+    if not scans:
+        raise FormatError("the E57 file holds no scans", path)
+    points = np.concatenate(
+        [np.stack([s["cartesianX"], s["cartesianY"], s["cartesianZ"]], axis=1) for s in scans]
+    ).astype(np.float64)
+    colors = None
+    if with_colors and all("colorRed" in s for s in scans):
+        rgb = np.concatenate([np.stack([s["colorRed"], s["colorGreen"], s["colorBlue"]], axis=1) for s in scans])
+        rgb = rgb.astype(np.float32)
+        colors = rgb / np.float32(255.0 if rgb.max(initial=0) > 1 else 1.0)
+    return points, colors
+
+
+def _read_pts(path: Path, with_colors: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    """Leica PTS: blocks of a point-count line then rows of x y z [intensity] [r g b] (0-255)."""
+    lines = path.read_bytes().splitlines()
+    blocks, line = [], 0
+    while line < len(lines):
+        head = lines[line].split()
+        if not head:
+            line += 1
+            continue
+        if len(head) != 1 or not head[0].isdigit():
+            raise FormatError(f"PTS line {line + 1} should be a point count, got {lines[line][:60]!r}", path)
+        count = int(head[0])
+        rows = lines[line + 1 : line + 1 + count]
+        if len(rows) < count:
+            raise FormatError(f"truncated PTS: a block promises {count} points but holds {len(rows)}", path)
+        try:
+            block = np.loadtxt(rows, dtype=np.float64, ndmin=2) if count else np.empty((0, 3))
+        except ValueError as exc:
+            raise FormatError(f"truncated or malformed PTS rows ({exc})", path) from None
+        if block.shape[1] not in (3, 4, 6, 7):
+            raise FormatError(f"PTS rows have {block.shape[1]} columns; expected x y z [i] [r g b]", path)
+        blocks.append(block)
+        line += 1 + count
+    if len({b.shape[1] for b in blocks}) > 1:
+        raise FormatError("PTS blocks have different columns", path)
+    if not blocks:
+        raise FormatError("the file holds no points", path)
+    table = np.concatenate(blocks)
+    colors = None
+    if with_colors and table.shape[1] >= 6:
+        colors = (table[:, -3:] / 255.0).astype(np.float32)
+    return np.ascontiguousarray(table[:, :3]), colors
+
+
+def _first_row_width(path: Path) -> int:
+    with open(path, "rb") as handle:
+        for raw in handle:
+            words = raw.split()
+            if words and not raw.lstrip().startswith(b"#"):
+                return len(words)
+    return 0
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return text[0] if text else exc.__class__.__name__

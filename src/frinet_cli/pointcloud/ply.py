@@ -1,0 +1,144 @@
+"""A PLY vertex reader in numpy: fast on big binary scans, and strict about truncated files.
+
+Open3D's reader takes about 2 s for a 5 M-point binary PLY and, on a truncated file, returns the
+promised number of points padded with zeros after only a warning. This reader maps the vertex block
+with one structured ``numpy`` dtype (binary little/big endian) or ``np.loadtxt`` (ASCII) and checks
+the file against the header's vertex count.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from frinet_cli.errors import FormatError
+
+_SCALAR_TYPES = {
+    "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1",
+    "short": "i2", "int16": "i2", "ushort": "u2", "uint16": "u2",
+    "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
+    "float": "f4", "float32": "f4", "double": "f8", "float64": "f8",
+}  # fmt: skip
+_ENCODINGS = {"binary_little_endian": "<", "binary_big_endian": ">", "ascii": "ascii"}
+_MAX_HEADER_BYTES = 1 << 20
+
+
+@dataclass
+class _Element:
+    name: str
+    count: int
+    properties: list[tuple[str, str]]  # (name, numpy scalar code); list properties keep "list"
+
+    @property
+    def has_lists(self) -> bool:
+        return any(code == "list" for _, code in self.properties)
+
+
+@dataclass
+class _Header:
+    encoding: str
+    elements: list[_Element]
+    data_offset: int
+
+
+def read_ply(path: Path, with_colors: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """The vertices of a PLY file as (N, 3) float64 and, when present, colours as (N, 3) float32 in [0, 1]."""
+    header = _read_header(path)
+    vertex_index = next((i for i, e in enumerate(header.elements) if e.name == "vertex"), None)
+    if vertex_index is None:
+        raise FormatError("PLY file has no vertex element", path)
+    vertex = header.elements[vertex_index]
+    names = [name for name, _ in vertex.properties]
+    missing = [axis for axis in "xyz" if axis not in names]
+    if missing:
+        raise FormatError(f"PLY vertices have no {', '.join(missing)} coordinate: it is not a 3-D point cloud", path)
+    if vertex.has_lists:
+        raise FormatError("PLY vertex element has list properties; only scalar vertex properties are supported", path)
+    if header.encoding == "ascii":
+        table = _read_ascii_vertices(path, header, vertex_index)
+    else:
+        table = _read_binary_vertices(path, header, vertex_index)
+    points = np.stack([np.asarray(table[axis], dtype=np.float64) for axis in "xyz"], axis=1)
+    colors = None
+    if with_colors and all(c in names for c in ("red", "green", "blue")):
+        code = dict(vertex.properties)["red"]
+        full_scale = 1.0 if code.startswith("f") else float(np.iinfo(np.dtype(code)).max)
+        colors = np.stack([np.asarray(table[c], dtype=np.float32) for c in ("red", "green", "blue")], axis=1)
+        colors /= np.float32(full_scale)
+    return points, colors
+
+
+def _read_header(path: Path) -> _Header:
+    with open(path, "rb") as handle:
+        head = handle.read(_MAX_HEADER_BYTES)
+    if not head.startswith(b"ply"):
+        raise FormatError("not a PLY file (it does not start with 'ply')", path)
+    end = head.find(b"end_header")
+    if end < 0:
+        raise FormatError("PLY header has no end_header line (truncated or corrupt file)", path)
+    newline = head.find(b"\n", end)
+    if newline < 0:
+        raise FormatError("PLY file ends right after its header", path)
+    lines = head[:end].decode("ascii", errors="replace").splitlines()
+    encoding, elements = None, []
+    for line in lines[1:]:
+        words = line.split()
+        if not words or words[0] in ("comment", "obj_info"):
+            continue
+        try:
+            if words[0] == "format":
+                encoding = _ENCODINGS[words[1]]
+            elif words[0] == "element":
+                elements.append(_Element(words[1], int(words[2]), []))
+            elif words[0] == "property" and words[1] == "list":
+                elements[-1].properties.append((words[-1], "list"))
+            elif words[0] == "property":
+                elements[-1].properties.append((words[2], _SCALAR_TYPES[words[1]]))
+        except (IndexError, KeyError, ValueError):
+            raise FormatError(f"PLY header line not understood: {line.strip()!r}", path) from None
+    if encoding is None:
+        raise FormatError("PLY header has no valid format line", path)
+    return _Header(encoding, elements, newline + 1)
+
+
+def _read_binary_vertices(path: Path, header: _Header, vertex_index: int) -> np.ndarray:
+    """A structured array with one field per vertex property."""
+    offset = header.data_offset
+    for element in header.elements[:vertex_index]:
+        if element.has_lists:
+            raise FormatError(f"PLY element {element.name!r} with list properties precedes the vertices", path)
+        offset += element.count * _dtype(element, header.encoding).itemsize
+    vertex = header.elements[vertex_index]
+    dtype = _dtype(vertex, header.encoding)
+    available = (path.stat().st_size - offset) // dtype.itemsize
+    if available < vertex.count:
+        raise FormatError(
+            f"truncated PLY: the header promises {vertex.count} vertices but the file holds {max(available, 0)}", path
+        )
+    return np.fromfile(path, dtype=dtype, count=vertex.count, offset=offset)
+
+
+def _read_ascii_vertices(path: Path, header: _Header, vertex_index: int) -> dict[str, np.ndarray]:
+    vertex = header.elements[vertex_index]
+    skip = sum(e.count for e in header.elements[:vertex_index])
+    with open(path, "rb") as handle:
+        handle.seek(header.data_offset)
+        try:
+            rows = np.loadtxt(
+                handle, dtype=np.float64, skiprows=skip, max_rows=vertex.count, ndmin=2,
+                usecols=range(len(vertex.properties)),
+            )  # fmt: skip
+        except ValueError as exc:
+            raise FormatError(f"truncated or malformed PLY vertex rows ({exc})", path) from None
+    if rows.shape[0] < vertex.count:
+        raise FormatError(
+            f"truncated PLY: the header promises {vertex.count} vertices but the file holds {rows.shape[0]}", path
+        )
+    names = [name for name, _ in vertex.properties]
+    return {name: rows[:, i] for i, name in enumerate(names)}
+
+
+def _dtype(element: _Element, byte_order: str) -> np.dtype:
+    return np.dtype([(name, byte_order + code) for name, code in element.properties])

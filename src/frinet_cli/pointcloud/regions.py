@@ -1,0 +1,64 @@
+"""Region growing on normals with a curvature gate, as connected components of a neighbour graph.
+
+PCL's region growing (what FRI-Net uses) adds a neighbour to a region when the two normals agree within
+the smoothness angle, and lets only low-curvature points grow the region further. The same rule as a
+graph: an edge joins two neighbours whose normals agree and which are both smooth (curvature under the
+gate); regions are the connected components. Rough points (near creases, clutter) join the region of
+their nearest agreeing smooth neighbour but connect nothing, so a region cannot leak around a corner
+through the gradually turning normals there (formats-ecosystem.md §3.5).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+
+from frinet_cli.pointcloud.normals import Neighbours
+
+
+def grow_regions(
+    normals: np.ndarray,
+    curvature: np.ndarray,
+    neighbours: Neighbours,
+    valid: np.ndarray,
+    smoothness_deg: float,
+    max_curvature: float,
+    max_edge: float,
+) -> np.ndarray:
+    """Region label per point, 0..R-1 in order of decreasing size, -1 for points in no region."""
+    count, k = neighbours.index.shape
+    index = neighbours.index
+    agree = np.abs(np.einsum("nkc,nc->nk", normals[index], normals)) >= np.cos(np.radians(smoothness_deg))
+    agree &= neighbours.distance <= max_edge
+    agree &= valid[index]
+    smooth = valid & (curvature <= max_curvature)
+    edge = agree & smooth[:, None] & smooth[index]
+    # Rows of the kNN table are the CSR rows; a non-edge becomes a harmless self loop.
+    columns = np.where(edge, index, np.arange(count)[:, None])
+    graph = csr_matrix(
+        (np.ones(count * k, dtype=np.int8), columns.ravel(), np.arange(0, count * k + 1, k)), shape=(count, count)
+    )
+    _, labels = connected_components(graph, directed=False)
+    labels = np.where(smooth, labels, -1)
+
+    rough = valid & ~smooth
+    joinable = agree[rough] & smooth[index[rough]]
+    has_smooth_neighbour = joinable.any(axis=1)
+    nearest = index[rough][np.arange(joinable.shape[0]), np.argmax(joinable, axis=1)]  # columns sorted by distance
+    rough_labels = np.where(has_smooth_neighbour, labels[nearest], -1)
+    labels[np.flatnonzero(rough)] = rough_labels
+    return _by_size(labels)
+
+
+def _by_size(labels: np.ndarray) -> np.ndarray:
+    """Renumber so that region 0 is the largest; -1 stays -1."""
+    member = labels >= 0
+    if not member.any():
+        return labels
+    sizes = np.bincount(labels[member])
+    rank = np.empty(len(sizes), dtype=np.int64)
+    rank[np.argsort(-sizes, kind="stable")] = np.arange(len(sizes))
+    out = np.full(len(labels), -1, dtype=np.int64)
+    out[member] = rank[labels[member]]
+    return out
