@@ -1,6 +1,6 @@
 """SceneCAD as RoomFormer distributes it: ``{train,val}/<id:06d>.png`` and one room per image.
 
-The image id of ScanNet scan ``sceneXXXX_YY`` is ``XXXX * 100 + YY`` (``scene0011_01`` -> 1101, file
+The image id of ScanNet scan ``sceneAAAA_BB`` is ``AAAA * 100 + BB`` (``scene0011_01`` -> 1101, file
 ``001101.png``); the only category is 0, ``room``. There is no test split.
 """
 
@@ -20,7 +20,7 @@ def scenecad_image_id(scene: str) -> int:
     """``scene0011_01`` -> 1101."""
     match = _SCENE.match(scene)
     if match is None:
-        raise InputError(f"not a ScanNet scan name (sceneXXXX_YY): {scene!r}")
+        raise InputError(f"not a ScanNet scan name (sceneAAAA_BB): {scene!r}")
     return int(match.group(1)) * 100 + int(match.group(2))
 
 

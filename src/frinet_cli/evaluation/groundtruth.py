@@ -25,7 +25,7 @@ CANVAS = (256, 256)  # the official evaluators' fixed canvas (options.height / w
 
 STRUCTURED3D_DATA_HELP = (
     "Structured3D is scored against MonteFloor's ground-truth pack, laid out as "
-    "DIR/<split>/scene_XXXXX/annotation_3d.json (+ density.png), e.g. DIR/test/scene_03250/ ... scene_03499/. "
+    "DIR/<split>/scene_NNNNN/annotation_3d.json (+ density.png), e.g. DIR/test/scene_03250/ ... scene_03499/. "
     "Download it from https://drive.google.com/file/d/1XpKm3vjvw4lOw32pX81w0U0YL_PBuzez "
     "(linked in https://github.com/ywyue/RoomFormer#evaluation), extract it and pass "
     "--data-root path/to/montefloor_data. The model inputs (for --checkpoint) are RoomFormer's processed "

@@ -137,7 +137,7 @@ def _summary_header(summary: Summary) -> str:
 
 
 def write_report(result: EvaluationResult, out_dir: str | Path) -> Path:
-    """Write ``scene_XXXXX.png`` for every scene with GT and ``index.html``; returns the index path."""
+    """Write ``scene_NNNNN.png`` for every scene with GT and ``index.html``; returns the index path."""
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -1,6 +1,6 @@
 """Structured3D ground truth: MonteFloor's GT pack, read as the official ``S3DLoader`` reads it (§2.1).
 
-``montefloor_data/<split>/scene_XXXXX/annotation_3d.json`` (+ ``density.png``, used for its size and as
+``montefloor_data/<split>/scene_NNNNN/annotation_3d.json`` (+ ``density.png``, used for its size and as
 the report background). Every floor plane of a semantic becomes a polygon (the first loop of its chained
 lines); the building outline comes from the floor-level lines of the ``outwall`` planes minus the lines
 shared with doors and windows; the ignore mask is the filled outline minus the GT rooms dilated by 2 px.
@@ -119,7 +119,7 @@ def wall_ignore_mask(
 
 
 class MonteFloorGroundTruth:
-    """``montefloor_data/<split>/scene_XXXXX/`` folders (also found below ``DIR/montefloor_data``)."""
+    """``montefloor_data/<split>/scene_NNNNN/`` folders (also found below ``DIR/montefloor_data``)."""
 
     def __init__(self, root: str | Path, split: str, protocol: Protocol):
         self.protocol, self.split = protocol, split
