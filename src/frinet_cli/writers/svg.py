@@ -21,6 +21,7 @@ def write_svg(
     background: np.ndarray | None = None,
     pixels_per_metre: float = 50.0,
     margin_m: float = 0.5,
+    stroke_m: float = 0.05,
 ) -> Path:
     """Write ``plan`` as SVG. ``background`` (H x W in [0, 1]) is drawn under the rooms when the plan has a
     transform that places it."""
@@ -48,8 +49,8 @@ def write_svg(
                 fill=PALETTE[index % len(PALETTE)],
                 fill_opacity=0.6,
                 stroke="#222222",
-                stroke_width=2,
-                vector_effect="non-scaling-stroke",
+                stroke_width=stroke_m,  # in metres: vector-effect is not honoured by every renderer
+                stroke_linejoin="miter",
             )
         )
         anchor = room.polygon.representative_point()
