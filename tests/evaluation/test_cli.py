@@ -41,10 +41,16 @@ def test_structured3d_without_data_explains_where_to_get_it(tmp_path, monkeypatc
     assert "annotation_3d.json" in err and "montefloor_data" in err and "Traceback" not in err
 
 
-@pytest.mark.parametrize("extra", [[], ["--predictions", "p", "--checkpoint", "c"]])
-def test_exactly_one_source(tmp_path, monkeypatch, capsys, extra):
+def test_exactly_one_source(tmp_path, monkeypatch, capsys):
+    extra = ["--predictions", "p", "--checkpoint", "c"]
     code, _, err = _run(monkeypatch, capsys, "evaluate", "-d", "synthetic", "--data-root", tmp_path, *extra)
     assert code == 2 and "exactly one of --predictions" in err
+
+
+def test_no_source_without_a_bundled_model_is_a_usage_error(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr("frinet_cli.inference.bundled_checkpoint", lambda: None)
+    code, _, err = _run(monkeypatch, capsys, "evaluate", "-d", "synthetic", "--data-root", tmp_path)
+    assert code == 2 and "no bundled model" in err
 
 
 def test_unwritable_json_fails_before_scoring(tmp_path, monkeypatch, capsys, coco_dataset, predictions_folder):

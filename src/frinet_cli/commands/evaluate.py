@@ -29,7 +29,9 @@ def evaluate(
     predictions: Path | None = typer.Option(
         None, "--predictions", help="Folder of <id>.json (a 'rooms' list of pixel polygons) or <id>.geojson plans."
     ),
-    checkpoint: Path | None = typer.Option(None, "--checkpoint", help="Run this FRI-Net checkpoint on the split."),
+    checkpoint: Path | None = typer.Option(
+        None, "--checkpoint", help="Run this FRI-Net checkpoint on the split (default: the bundled model)."
+    ),
     images: Path | None = typer.Option(
         None, "--images", help="With --checkpoint: model inputs in the COCO layout (<split>/<id>.png, height/...)."
     ),
@@ -64,8 +66,15 @@ def evaluate(
     from frinet_cli.atomic import check_writable, write_text
     from frinet_cli.evaluation.runner import evaluate_checkpoint, evaluate_predictions
 
-    if (predictions is None) == (checkpoint is None):
+    if predictions is not None and checkpoint is not None:
         raise UsageError("give exactly one of --predictions DIR or --checkpoint CKPT")
+    if predictions is None and checkpoint is None:
+        from frinet_cli.inference import bundled_checkpoint
+
+        checkpoint = bundled_checkpoint()
+        if checkpoint is None:
+            raise UsageError("give exactly one of --predictions DIR or --checkpoint CKPT (this build has no bundled model)")
+        info(f"no --predictions or --checkpoint: running the bundled model ({checkpoint.name})")
     if predictions is not None and (images is not None or save_predictions is not None):
         raise UsageError("--images and --save-predictions only apply to --checkpoint")
     if json_path is not None:
