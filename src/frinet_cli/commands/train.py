@@ -80,21 +80,11 @@ def train(
         config = run_config(last)
         if config.name != preset and _given("--preset", "-p"):
             raise UsageError(f"{out} holds a '{config.name}' run; it cannot resume as '{preset}'")
-    changes = {}
+    overrides = {"time_budget_min": time_budget_min, "batch_size": batch_size, "num_workers": workers,
+                 "seed": seed, "checkpoint_every": checkpoint_every, "log_every": log_every}
+    changes = {key: value for key, value in overrides.items() if value is not None}
     if epochs is not None:
         changes["phases"] = tuple(dataclasses.replace(p, epochs=epochs) for p in config.train.phases)
-    if time_budget_min is not None:
-        changes["time_budget_min"] = time_budget_min
-    if batch_size is not None:
-        changes["batch_size"] = batch_size
-    if workers is not None:
-        changes["num_workers"] = workers
-    if seed is not None:
-        changes["seed"] = seed
-    if checkpoint_every is not None:
-        changes["checkpoint_every"] = checkpoint_every
-    if log_every is not None:
-        changes["log_every"] = log_every
     config = dataclasses.replace(config, train=dataclasses.replace(config.train, **changes)).validate()
     if not data.is_dir():
         raise UsageError(f"--data {data} is not a folder")
