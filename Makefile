@@ -17,8 +17,10 @@ test: $(STAMP)
 demo: $(STAMP)
 	VENV=$(VENV) DEMO_OUT=$(DEMO_OUT) bash examples/demo.sh
 
+# Speed benchmarks (minutes on 2 cores). Accuracy needs a dataset:
+#   $(BIN)/python benchmarks/accuracy.py --data DIR [--checkpoint CKPT]
 bench: $(STAMP)
-	for b in benchmarks/*.py; do $(BIN)/python $$b || exit 1; done
+	for b in synth preprocess train_throughput predict_latency; do $(BIN)/python benchmarks/$$b.py || exit 1; done
 
 clean:
 	rm -rf $(DEMO_OUT) .pytest_cache
