@@ -9,7 +9,6 @@ rectangle) becomes the segment joining the midpoints of its two short sides.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,6 +20,7 @@ from frinet_cli.core.transform import ImageTransform
 from frinet_cli.data.categories import ROOM_TYPES, room_category_id
 from frinet_cli.data.coco import CocoImage
 from frinet_cli.errors import FormatError
+from frinet_cli.jsonfile import read_json
 
 MM_PER_M = 1000.0
 # Scenes RoomFormer, HEAT and MonteFloor leave out for broken annotations (36 train, 3 val, 9 test).
@@ -78,12 +78,7 @@ class Structured3DAnnotation:
 def read_annotation_3d(path: str | Path) -> Structured3DAnnotation:
     """Room polygons (metres), doors and windows of one scene's ``annotation_3d.json``."""
     path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise FormatError("annotation file is missing", path) from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise FormatError(f"not a readable JSON file ({exc})", path) from None
+    data = read_json(path, "annotation file")
     if not isinstance(data, dict):
         raise FormatError("not a Structured3D annotation: the top level must be an object", path)
     for key in ("junctions", "planes", "semantics", "planeLineMatrix", "lineJunctionMatrix"):

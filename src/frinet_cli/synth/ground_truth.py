@@ -13,6 +13,7 @@ import numpy as np
 
 from frinet_cli.atomic import write_text
 from frinet_cli.errors import FormatError
+from frinet_cli.jsonfile import read_json
 from frinet_cli.synth.layout import GENERATOR_VERSION, Layout
 from frinet_cli.synth.scan import Scan
 
@@ -65,12 +66,7 @@ def write_ground_truth(path: str | Path, gt: dict) -> Path:
 def read_ground_truth(path: str | Path) -> dict:
     """A ground-truth file, checked enough that later steps can trust its shape."""
     path = Path(path)
-    try:
-        gt = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise FormatError("ground-truth file is missing", path) from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise FormatError(f"ground truth is not readable JSON ({exc})", path) from None
+    gt = read_json(path, "ground-truth file")
     if not isinstance(gt, dict) or not isinstance(gt.get("rooms"), list) or "scene_id" not in gt:
         raise FormatError("ground truth needs 'scene_id' and a 'rooms' list", path)
     for i, room in enumerate(gt["rooms"]):
