@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from shapely import Polygon, box
 
-from frinet_cli.errors import ConfigError, InputError
+from frinet_cli.errors import ConfigError, InputError, UsageError
 from frinet_cli.inference import Predictor
 
 
@@ -36,5 +36,5 @@ def test_checkpoint_errors_are_clear(tmp_path):
     junk.write_bytes(b"not a checkpoint")
     with pytest.raises(ConfigError):
         Predictor.from_checkpoint(junk, device="cpu")
-    with pytest.raises(ConfigError, match="device"):
+    with pytest.raises(UsageError, match="device"):
         Predictor.from_checkpoint(junk, device="tpu")

@@ -72,6 +72,7 @@ class Predictor:
         cls, path: str | Path | None = None, device: str = "auto", config: InferenceConfig = InferenceConfig()
     ) -> Predictor:
         from frinet_cli.training.checkpoint import load_checkpoint
+        from frinet_cli.training.distributed import resolve_device
 
         if path is None:
             path = bundled_checkpoint()
@@ -157,18 +158,6 @@ class Predictor:
         timings["rooms"] = time.perf_counter() - clock
         plan = Floorplan(rooms=rooms, transform=transform, provenance=provenance)
         return Prediction(floorplan=plan, pixel_polygons=pixel_polygons, timings=timings)
-
-
-def resolve_device(device: str):
-    import torch
-
-    if device == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    if device == "cuda" and not torch.cuda.is_available():
-        raise ConfigError("--device cuda was asked for but no CUDA device is available")
-    if device not in ("cpu", "cuda") and not device.startswith("cuda:"):
-        raise ConfigError(f"unknown device {device!r}; use auto, cpu or cuda")
-    return torch.device(device)
 
 
 def _grid_pixels(n: int, size: int) -> np.ndarray:
