@@ -35,11 +35,11 @@ def test_ground_truth_plan_scores_perfectly_on_the_example_dataset(tmp_path):
 
 @pytest.mark.skipif(bundled_checkpoint() is None, reason="this build has no bundled model")
 def test_bundled_model_predicts_rooms_inside_the_example_scan():
-    from frinet_cli.inference.inputs import read_grey_png
+    from frinet_cli.data.folders import read_gray
 
     root = EXAMPLES / "dataset"
     transform = ImageTransform.from_json((root / "transforms" / "test" / "00000.json").read_text())
-    density, height = read_grey_png(root / "test" / "00000.png"), read_grey_png(root / "height" / "test" / "00000.png")
+    density, height = read_gray(root / "test" / "00000.png"), read_gray(root / "height" / "test" / "00000.png")
     predictor = Predictor.from_checkpoint(device="cpu")
     image = np.maximum(density, height)[None] if predictor.input_channels == 1 else np.stack([density, height])
     plan = predictor.predict_image(image, transform).floorplan

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from frinet_cli.core import ImageTransform
+from frinet_cli.data.folders import read_gray
 from frinet_cli.errors import FormatError, InputError, UsageError
 from frinet_cli.pointcloud.preprocess import PreprocessConfig, PreprocessResult, preprocess_file
 
@@ -42,29 +43,15 @@ def load_input(
     return preprocess_file(path, preprocess_config or PreprocessConfig(), timings=timings)
 
 
-def read_grey_png(path: Path) -> np.ndarray:
-    from PIL import Image, UnidentifiedImageError
-
-    try:
-        with Image.open(path) as image:
-            image.load()
-            mode = image.mode
-            array = np.asarray(image.convert("I;16") if mode in ("I", "I;16") else image.convert("L"), dtype=np.float32)
-    except (UnidentifiedImageError, OSError, ValueError) as exc:
-        raise FormatError(f"not a readable image ({exc.__class__.__name__})", path) from None
-    scale = 65535.0 if mode in ("I", "I;16") else 255.0
-    return array / scale
-
-
 def _image_input(path: Path, metres_per_pixel: float | None, height_image) -> PreprocessResult:
     if metres_per_pixel is None:
         raise UsageError(f"{path}: a density image needs --metres-per-pixel (its pixel size in metres)")
     if not np.isfinite(metres_per_pixel) or metres_per_pixel <= 0:
         raise UsageError(f"--metres-per-pixel must be a positive number, got {metres_per_pixel}")
-    density = read_grey_png(path)
+    density = read_gray(path)
     height = np.zeros_like(density)
     if height_image is not None:
-        height = read_grey_png(Path(height_image))
+        height = read_gray(Path(height_image))
         if height.shape != density.shape:
             raise FormatError(f"height image is {height.shape[::-1]}, density is {density.shape[::-1]}", height_image)
     rows, cols = density.shape
