@@ -54,6 +54,10 @@ def test_height_channel_fused_or_stacked(tmp_path):
     np.testing.assert_allclose(fused[0].numpy(), np.maximum(density, height))
     both = FloorplanDataset(root, "train", channels=2)[1]["image"]
     np.testing.assert_allclose(both.numpy(), np.stack([density, height]))
+    density_only = FloorplanDataset(root, "train", channels=1, use_height=False)[1]["image"]
+    np.testing.assert_allclose(density_only[0].numpy(), density)
+    with pytest.raises(ConfigError, match="height"):
+        FloorplanDataset(root, "train", channels=2, use_height=False)
 
 
 def test_flat_height_folder_of_the_official_code(tmp_path):

@@ -103,8 +103,9 @@ def test_bad_room_lists_fail_only_their_scene(tmp_path, synthetic, predictions_f
 class FakePredictor:
     """Stands in for frinet_cli.inference.Predictor: returns the GT of the scene the image belongs to."""
 
-    def __init__(self, answers, input_channels=1, fail_on=()):
+    def __init__(self, answers, input_channels=1, fail_on=(), uses_height=True):
         self.answers, self.input_channels, self.fail_on, self.seen = answers, input_channels, fail_on, []
+        self.uses_height = uses_height
 
     def predict_image(self, image, transform):
         self.seen.append((image.shape, image.dtype, float(image.min()), float(image.max()), transform))
@@ -131,6 +132,14 @@ def test_predictor_path_builds_inputs_scores_and_saves(tmp_path, coco_dataset):
     assert [s.scene_id for s in result.failed] == [2] and "CUDA out of memory" in result.failed[0].reason
     with pytest.raises(ConfigError):
         evaluate_predictor(FakePredictor({}, input_channels=3), "synthetic", data)
+
+
+def test_density_only_model_gets_density_alone(tmp_path, coco_dataset):
+    data = coco_dataset(tmp_path / "data", {1: [ROOM_1]}, heights=True)
+    fake = FakePredictor({1: [ROOM_1]}, uses_height=False)
+    evaluate_predictor(fake, "synthetic", data)
+    shape, _, low, high, _ = fake.seen[0]
+    assert shape == (1, 256, 256) and low == 0.0 and high == pytest.approx(200 / 255)  # no height floor of 40
 
 
 def test_two_channel_model_without_height_maps_fails_the_scenes(tmp_path, coco_dataset):

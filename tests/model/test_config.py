@@ -41,6 +41,8 @@ def test_bad_values_are_refused():
     p = cpu_preset()
     with pytest.raises(ConfigError, match="backbone"):
         dataclasses.replace(p.model, backbone="vgg16").validate()
+    with pytest.raises(ConfigError, match="height"):
+        dataclasses.replace(p.model, in_channels=2, use_height=False).validate()
     bad_phase = dataclasses.replace(p.train.phases[0], union="fuzzy")
     with pytest.raises(ConfigError, match="union"):
         dataclasses.replace(p.train, phases=(bad_phase,)).validate()
@@ -48,3 +50,9 @@ def test_bad_values_are_refused():
     data["model"]["d_model"] = "wide"
     with pytest.raises(ConfigError, match="d_model"):
         Preset.from_dict(data)
+
+
+def test_checkpoint_configs_without_newer_fields_load_with_defaults():
+    data = cpu_preset().to_dict()
+    del data["model"]["use_height"]
+    assert Preset.from_dict(data).model.use_height is True

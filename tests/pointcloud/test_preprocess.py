@@ -85,6 +85,9 @@ def test_images_are_float32_in_unit_range(result):
     assert result.density.max() == 1.0
     np.testing.assert_array_equal(result.channels(1)[0], np.maximum(result.density, result.height))
     np.testing.assert_array_equal(result.channels(2), np.stack([result.density, result.height]))
+    np.testing.assert_array_equal(result.channels(1, use_height=False)[0], result.density)
+    with pytest.raises(ConfigError):
+        result.channels(2, use_height=False)
     with pytest.raises(ConfigError):
         result.channels(3)
 

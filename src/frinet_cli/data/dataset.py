@@ -16,6 +16,7 @@ from PIL import Image
 from frinet_cli.data.augment import augment_image, augment_points, sample_augmentation
 from frinet_cli.data.coco import CocoImage, read_coco
 from frinet_cli.data.folders import DatasetFolder, read_gray
+from frinet_cli.pointcloud.result import model_channels
 from frinet_cli.data.occupancy import grid_queries, occupancy, random_queries
 from frinet_cli.errors import ConfigError, FormatError, InputError
 
@@ -23,8 +24,8 @@ from frinet_cli.errors import ConfigError, FormatError, InputError
 class FloorplanDataset(torch.utils.data.Dataset):
     """Samples of one split of a dataset folder.
 
-    ``channels``: 1 = the fused input max(density, height) (density alone without a height folder),
-    2 = [density, height]. ``query``: "grid" (the official fixed ``grid_size``^2 grid) or "random"
+    ``channels``: 1 = the fused input max(density, height) (density alone without a height folder or
+    with ``use_height`` off), 2 = [density, height]. The height images are not read when unused. ``query``: "grid" (the official fixed ``grid_size``^2 grid) or "random"
     (``n_random`` uniform points per sample). ``augment``: random flips and quarter turns applied exactly
     to image, polygons and queries. ``image_size``: resample images (and coordinates) to this square size.
     Randomness comes from ``(seed, epoch, index, visit)``; call :meth:`set_epoch` once per epoch.
@@ -35,6 +36,7 @@ class FloorplanDataset(torch.utils.data.Dataset):
         root: str | Path,
         split: str = "train",
         channels: int = 1,
+        use_height: bool = True,
         query: str = "grid",
         grid_size: int = 64,
         n_random: int = 4096,
@@ -51,6 +53,7 @@ class FloorplanDataset(torch.utils.data.Dataset):
         self.folder = DatasetFolder(root)
         self.split = split
         self.channels = channels
+        self.use_height = use_height
         self.query = query
         self.grid_size = grid_size
         self.n_random = n_random
@@ -68,7 +71,8 @@ class FloorplanDataset(torch.utils.data.Dataset):
             path = self.folder.image(split, image.file_name)
             if not path.is_file():
                 raise InputError(f"image listed in {annotations.name} is missing", path)
-        self.has_height = bool(self.images) and self.folder.height(split, self.images[0].file_name) is not None
+        self.has_height = (use_height and bool(self.images)
+                           and self.folder.height(split, self.images[0].file_name) is not None)
         if channels == 2 and not self.has_height:
             raise ConfigError(f"channels=2 needs wall-height images in {self.folder.root / 'height'}; use channels=1")
 
@@ -128,9 +132,7 @@ class FloorplanDataset(torch.utils.data.Dataset):
         height = read_gray(height_path)
         if height.shape != density.shape:
             raise FormatError(f"wall-height image is {height.shape}, its density image {density.shape}", height_path)
-        if self.channels == 1:
-            return np.maximum(density, height)[None]
-        return np.stack([density, height])
+        return model_channels(density, height, self.channels)
 
 
 def collate_rooms(batch: list[dict]) -> dict:

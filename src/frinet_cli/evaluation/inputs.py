@@ -5,44 +5,24 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
 
+from frinet_cli.data.folders import read_gray
 from frinet_cli.errors import ConfigError, FormatError, InputError
-
-_EIGHT_BIT_MODES = {"L", "P", "LA", "RGB", "RGBA"}
-_SIXTEEN_BIT_MODES = {"I;16", "I;16B", "I;16L"}
+from frinet_cli.pointcloud.result import model_channels
 
 
-def read_gray(path: str | Path) -> np.ndarray:
-    """(H, W) float32 in [0, 1] from an 8-bit (or 16-bit) PNG, as RoomFormer's loader scales it."""
-    path = Path(path)
-    try:
-        with Image.open(path) as img:
-            if img.mode in _SIXTEEN_BIT_MODES:
-                return (np.asarray(img, dtype=np.float64) / 65535.0).astype(np.float32)
-            if img.mode not in _EIGHT_BIT_MODES:
-                raise FormatError(f"unsupported image mode {img.mode!r}; expected an 8-bit grey PNG", path)
-            return np.asarray(img.convert("L"), dtype=np.float32) / 255.0
-    except FileNotFoundError:
-        raise InputError("image not found", path) from None
-    except OSError as exc:
-        raise FormatError(f"cannot read image ({exc})", path) from None
-
-
-def model_input(density_path: str | Path, height_path: str | Path | None, channels: int) -> np.ndarray:
-    """``[C, H, W]`` float32 input: 1 channel = max(density, height) (density alone without a height map),
-    2 channels = [density, height]."""
+def model_input(density_path: str | Path, height_path: str | Path | None, channels: int,
+                use_height: bool = True) -> np.ndarray:
+    """``[C, H, W]`` float32 input of a scene, as :func:`model_channels` builds it."""
     if channels not in (1, 2):
         raise ConfigError(f"the model asks for {channels} input channels; frinet images have 1 or 2")
+    if channels == 2 and height_path is None:
+        raise InputError("the model needs a wall-height map (2 channels) and this scene has none", density_path)
     density = read_gray(density_path)
-    height = read_gray(height_path) if height_path is not None else None
+    height = read_gray(height_path) if height_path is not None and use_height else None
     if height is not None and height.shape != density.shape:
         raise FormatError(f"height map is {height.shape}, the density map is {density.shape}", height_path)
-    if channels == 1:
-        return (density if height is None else np.maximum(density, height))[None]
-    if height is None:
-        raise InputError("the model needs a wall-height map (2 channels) and this scene has none", density_path)
-    return np.stack([density, height])
+    return model_channels(density, height, channels, use_height)
 
 
 def scene_image_paths(

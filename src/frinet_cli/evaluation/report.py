@@ -11,7 +11,7 @@ from PIL import Image, ImageDraw
 
 from frinet_cli.atomic import atomic_path, write_text
 from frinet_cli.errors import OutputError
-from frinet_cli.evaluation.inputs import read_gray
+from frinet_cli.data.folders import read_gray
 from frinet_cli.evaluation.runner import EvaluationResult, SceneRecord
 from frinet_cli.evaluation.summary import Summary, f1_score
 

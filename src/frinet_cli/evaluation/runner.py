@@ -300,6 +300,7 @@ def _run_predictor(predictor, protocol, split, source, images, save_predictions,
     channels = getattr(predictor, "input_channels", None)
     if channels not in (1, 2):
         raise ConfigError(f"predictor reports input_channels={channels!r}; expected 1 or 2")
+    uses_height = getattr(predictor, "uses_height", True)
     out_dir = Path(save_predictions) if save_predictions is not None else None
     if out_dir is not None:
         try:
@@ -309,7 +310,7 @@ def _run_predictor(predictor, protocol, split, source, images, save_predictions,
 
     def predict(gt: GroundTruthScene):
         density, height = scene_image_paths(gt.scene_id, gt.file_name, split, gt.image_path, gt.height_path, images)
-        image = model_input(density, height, channels)
+        image = model_input(density, height, channels, uses_height)
         start = time.perf_counter()
         try:
             result = predictor.predict_image(image, gt.transform)

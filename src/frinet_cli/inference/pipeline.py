@@ -56,7 +56,7 @@ def predict_file(
     model_input = load_input(source, options.preprocess_config(), options.metres_per_pixel, options.height_image, stages)
     timings.update({f"preprocess:{k}": v for k, v in stages.items()} or {"read": time.perf_counter() - clock})
 
-    image = model_input.channels(predictor.input_channels)
+    image = model_input.channels(predictor.input_channels, predictor.uses_height)
     prediction = predictor.predict_image(image, model_input.transform)
     timings.update(prediction.timings)
     prediction.floorplan.provenance.update(

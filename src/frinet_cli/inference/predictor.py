@@ -89,6 +89,11 @@ class Predictor:
     def input_channels(self) -> int:
         return self.preset.model.in_channels
 
+    @property
+    def uses_height(self) -> bool:
+        """False for a model trained on density alone: its input must not contain the height map."""
+        return self.preset.model.use_height
+
     def predict_image(self, image: np.ndarray, transform: ImageTransform | None = None) -> Prediction:
         """``image`` [C, H, W] float in [0, 1] with C = ``input_channels``; ``transform`` maps its
         pixels to metres (without one, 1 pixel = 1 m and the plan says so in its provenance)."""

@@ -28,6 +28,7 @@ class ModelConfig:
 
     image_size: int = 256            # the backbone sees image_size x image_size (inputs are resized to it)
     in_channels: int = 1             # 1 = fused max(density, height); 2 = [density, height]
+    use_height: bool = True          # False = density alone (the paper's "w/o pre-processing" ablation)
     backbone: str = "resnet50"
     backbone_norm: str = "frozen_bn"  # frozen_bn for pretrained weights; batch_norm trains the statistics
     freeze_stem: bool = True         # official: conv1, bn1 and layer1 never train
@@ -67,6 +68,8 @@ class ModelConfig:
             raise ConfigError(f"unknown backbone_norm {self.backbone_norm!r}; choose one of {BACKBONE_NORMS}")
         if self.in_channels not in (1, 2):
             raise ConfigError(f"in_channels must be 1 or 2, got {self.in_channels}")
+        if self.in_channels == 2 and not self.use_height:
+            raise ConfigError("in_channels 2 is [density, height]; a model without the height map has 1")
         if not self.feature_layers or any(s not in (1, 2, 3, 4) for s in self.feature_layers):
             raise ConfigError(f"feature_layers must be ResNet stages 1-4, got {self.feature_layers}")
         if list(self.feature_layers) != sorted(set(self.feature_layers)):

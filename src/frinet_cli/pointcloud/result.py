@@ -18,6 +18,21 @@ OUTPUT_SUFFIX = ".frinet.npz"
 _NPZ_KEYS = ("density", "height", "transform", "meta")
 
 
+def model_channels(density: np.ndarray, height: np.ndarray | None, n: int, use_height: bool = True) -> np.ndarray:
+    """The model's [n, H, W] input from the two images: ``n == 1`` is the official fused
+    max(density, height), or density alone when ``use_height`` is off (the paper's "w/o pre-processing"
+    ablation) or there is no height map; ``n == 2`` is [density, height]."""
+    if n == 1:
+        if height is None or not use_height:
+            return density[None]
+        return np.maximum(density, height)[None]
+    if n == 2:
+        if height is None or not use_height:
+            raise ConfigError("a 2-channel model needs the wall-height map")
+        return np.stack([density, height])
+    raise ConfigError(f"a preprocessed image has 1 (fused) or 2 (density, height) channels, not {n}")
+
+
 @dataclass
 class PreprocessResult:
     density: np.ndarray  # (H, W) float32 in [0, 1]
@@ -29,13 +44,9 @@ class PreprocessResult:
         """The official single-channel input: pixel-wise max of density and height, (H, W) float32."""
         return np.maximum(self.density, self.height)
 
-    def channels(self, n: int) -> np.ndarray:
-        """Model input: (1, H, W) fused for ``n == 1``, (2, H, W) [density, height] for ``n == 2``."""
-        if n == 1:
-            return self.fused()[None]
-        if n == 2:
-            return np.stack([self.density, self.height])
-        raise ConfigError(f"a preprocessed image has 1 (fused) or 2 (density, height) channels, not {n}")
+    def channels(self, n: int, use_height: bool = True) -> np.ndarray:
+        """Model input, as :func:`model_channels` builds it."""
+        return model_channels(self.density, self.height, n, use_height)
 
     def save(self, path: str | Path) -> Path:
         """Write ``.frinet.npz`` atomically; it loads with ``allow_pickle=False``."""

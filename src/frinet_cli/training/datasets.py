@@ -20,7 +20,7 @@ def training_datasets(root: str | Path, config: Preset):
     if not (root / "annotations" / "train.json").is_file():
         raise InputError("not a dataset folder: no annotations/train.json (make one with 'frinet synth')", root)
     model, train = config.model, config.train
-    common = dict(channels=model.in_channels, query="grid", grid_size=train.grid_size,
+    common = dict(channels=model.in_channels, use_height=model.use_height, query="grid", grid_size=train.grid_size,
                   image_size=model.image_size, seed=train.seed)
     train_set = FloorplanDataset(root, split="train", augment=train.augment, **common)
     val_set = None
