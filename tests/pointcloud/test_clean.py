@@ -23,6 +23,14 @@ def test_voxelise_keeps_the_centroid_of_each_occupied_voxel():
     np.testing.assert_allclose(cloud.coarse[pair], cloud.fine[cloud.coarse_of_fine == pair].mean(axis=0))
 
 
+def test_voxelise_keeps_a_centroid_past_the_coarse_grid_end():
+    # the box is 0.099 wide: the last fine voxel (1.5 cm) ends at 0.105, the last coarse one (5 cm) at 0.1
+    points = np.array([[0.01, 0.01, 0.01], [0.1025, 0.01, 0.01]])
+    cloud = voxelise(points, 0.015, 0.05, np.zeros(3), np.full(3, 0.099))
+    assert len(cloud.fine) == 2 and len(cloud.coarse_of_fine) == 2 and cloud.dropped == 0
+    np.testing.assert_allclose(cloud.coarse[cloud.coarse_of_fine[1]], points[1])
+
+
 def test_statistical_inliers_drop_isolated_points_but_not_surface_edges():
     distances = np.r_[np.full(990, 0.05), np.full(9, 0.07), [3.0]]
     keep = statistical_inliers(distances, std_ratio=3.0, min_distance=0.15)

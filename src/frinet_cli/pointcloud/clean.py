@@ -43,7 +43,9 @@ def voxelise(
     rows = order if inside is None else inside[order]
     sizes = np.diff(np.append(starts, len(rows)))
     fine = np.add.reduceat(points[rows], starts, axis=0) / sizes[:, None]
-    coarse_keys, _ = _voxel_keys(fine, lower, upper, coarse_size)
+    # A centroid can sit past the coarse grid's end when the fine grid's last voxel reaches further:
+    # it belongs to the last coarse voxel, so clip rather than drop.
+    coarse_keys, _ = _voxel_keys(fine, lower, upper, coarse_size, drop_outside=False)
     coarse_of_fine, coarse_counts = _unique_inverse(coarse_keys)
     sums = [np.bincount(coarse_of_fine, weights=fine[:, axis], minlength=len(coarse_counts)) for axis in range(3)]
     coarse = np.stack(sums, axis=1) / coarse_counts[:, None]
@@ -111,9 +113,10 @@ def _strongest_level(z: np.ndarray, weights: np.ndarray, bin_size: float, min_co
 
 
 def _voxel_keys(
-    points: np.ndarray, lower: np.ndarray, upper: np.ndarray, size: float
+    points: np.ndarray, lower: np.ndarray, upper: np.ndarray, size: float, drop_outside: bool = True
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """Flat int64 voxel index of the points inside the box, and which rows those are (None: all).
+    With ``drop_outside`` off, every point is kept in its nearest voxel of the box.
 
     One axis at a time, so that no (N, 3) temporaries are made for a 5 M-point cloud.
     """
@@ -128,7 +131,7 @@ def _voxel_keys(
         np.clip(position, 0, shape[axis] - 1, out=position)
         flat *= shape[axis]
         flat += position.astype(np.int64)
-    if inside.all():
+    if not drop_outside or inside.all():
         return flat, None
     rows = np.flatnonzero(inside)
     return flat[rows], rows
