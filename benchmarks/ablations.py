@@ -2,7 +2,8 @@
 training, line count l and convex count u.
 
 Every variant is the ``cpu`` preset with one change, trained by the library's Trainer for the same
-wall-clock budget (default 15 min, split 50/25/25 over the phases like the preset) and scored on the
+wall-clock budget (default 20 min, split 40/20/40 over the phases: a phase 2 shorter than a few
+hundred steps leaves the hard union empty) and scored on the
 test split with the RoomFormer protocol, exactly as ``benchmarks/accuracy.py`` scores the bundled model.
 The schedule is a small fraction of the bundled model's, so compare the rows with each other, not
 with the bundled model or the paper.
@@ -67,15 +68,16 @@ VARIANTS = {
 }
 
 
-def variant_preset(name: str, minutes: float) -> Preset:
+def variant_preset(name: str, minutes: float, shares: tuple[float, float, float]) -> Preset:
     base = get_preset("cpu")
-    preset = VARIANTS[name](base)
+    phases = tuple(dataclasses.replace(p, time_fraction=f) for p, f in zip(base.train.phases, shares))
+    preset = VARIANTS[name](dataclasses.replace(base, train=dataclasses.replace(base.train, phases=phases)))
     train = dataclasses.replace(preset.train, time_budget_min=minutes)
     return dataclasses.replace(preset, name="cpu", train=train).validate()
 
 
-def train_variant(name: str, data: Path, run: Path, minutes: float) -> dict:
-    preset = variant_preset(name, minutes)
+def train_variant(name: str, data: Path, run: Path, minutes: float, shares: tuple[float, float, float]) -> dict:
+    preset = variant_preset(name, minutes, shares)
     resume = (run / "last.pt").is_file()
     ctx = init_distributed("cpu")
     try:
@@ -115,7 +117,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, required=True, help="synthetic dataset root (frinet synth)")
     parser.add_argument("--runs", type=Path, default=Path("runs/ablations"), help="one run folder per variant")
-    parser.add_argument("--minutes", type=float, default=15.0, help="training wall-clock per variant")
+    parser.add_argument("--minutes", type=float, default=20.0, help="training wall-clock per variant")
+    parser.add_argument("--shares", default="0.4,0.2,0.4",
+                        help="the budget's split over the three phases (short runs need a long phase 2)")
     parser.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated subset, in order")
     parser.add_argument("--split", default="test")
     parser.add_argument("--out", type=Path, default=RESULTS)
@@ -125,10 +129,14 @@ def main() -> None:
     if unknown:
         raise SystemExit(f"unknown variants {unknown}; choose from {', '.join(VARIANTS)}")
 
+    shares = tuple(float(x) for x in args.shares.split(","))
+    if len(shares) != 3 or abs(sum(shares) - 1) > 1e-6 or min(shares) <= 0:
+        raise SystemExit(f"--shares needs three positive fractions summing to 1, got {args.shares}")
     table = json.loads(args.out.read_text()) if args.out.is_file() else {}
-    if table.get("minutes") not in (None, args.minutes) or table.get("data") not in (None, str(args.data)):
+    settings = {"minutes": args.minutes, "data": str(args.data), "shares": list(shares)}
+    if any(table.get(k) not in (None, v) for k, v in settings.items()):
         raise SystemExit(f"{args.out} holds runs with other settings; pass another --out")
-    table.update({"minutes": args.minutes, "data": str(args.data), "split": args.split,
+    table.update({**settings, "split": args.split,
                   "preset": "cpu", "hardware": "2 CPU cores, 1 thread per run"})
     table.setdefault("variants", {})
     for name in names:
@@ -137,7 +145,7 @@ def main() -> None:
             continue
         run = args.runs / name
         print(f"{name}: training {args.minutes:g} min in {run}", flush=True)
-        trained = train_variant(name, args.data, run, args.minutes)
+        trained = train_variant(name, args.data, run, args.minutes, shares)
         print(f"{name}: scoring {run / 'best.pt'} on {args.split}", flush=True)
         table["variants"][name] = {**trained, **score(run / "best.pt", args.data, args.split)}
         _save(args.out, table)
