@@ -15,5 +15,7 @@ def read_json(path: str | Path, what: str = "file"):
         return json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise FormatError(f"{what} is missing", path) from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise FormatError(f"{what} is not readable JSON ({exc})", path) from None
+    except json.JSONDecodeError as exc:
+        raise FormatError(f"{what} is not JSON ({exc})", path) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise FormatError(f"{what} is not readable ({exc})", path) from None

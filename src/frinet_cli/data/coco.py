@@ -19,6 +19,7 @@ from shapely import Polygon
 from frinet_cli.atomic import write_text
 from frinet_cli.data.categories import DOOR_ID, STRUCTURED3D_CATEGORIES, WINDOW_ID
 from frinet_cli.errors import FormatError
+from frinet_cli.jsonfile import read_json
 
 
 @dataclass
@@ -38,14 +39,7 @@ class CocoImage:
 def read_coco(path: str | Path) -> list[CocoImage]:
     """All images of a COCO floorplan file, in file order; a malformed file raises FormatError."""
     path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise FormatError("annotation file is missing", path) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise FormatError(f"annotation file is not readable ({exc})", path) from None
-    except json.JSONDecodeError as exc:
-        raise FormatError(f"not JSON ({exc})", path) from None
+    data = read_json(path, "annotation file")
     if not isinstance(data, dict) or not isinstance(data.get("images"), list):
         raise FormatError("not a COCO file: no 'images' list", path)
     annotations = data.get("annotations", [])

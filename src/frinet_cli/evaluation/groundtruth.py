@@ -8,7 +8,6 @@ synthetic set adds ``transforms/<split>/<id>.json`` (an ImageTransform), which g
 
 from __future__ import annotations
 
-import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -63,15 +62,6 @@ def scene_id_from_name(name: str) -> int | None:
     """``03250``, ``3250``, ``scene_03250`` (with or without extension) -> 3250; anything else -> None."""
     match = re.fullmatch(r"(?:scene_)?(\d+)", Path(name).name.split(".")[0])
     return int(match.group(1)) if match else None
-
-
-def read_json(path: Path):
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise FormatError("file not found", path) from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise FormatError(f"not valid JSON ({exc})", path) from None
 
 
 def image_shape(path: Path) -> tuple[int, int]:

@@ -21,6 +21,7 @@ from frinet_cli.core.transform import ImageTransform
 from frinet_cli.errors import FormatError, InputError
 from frinet_cli.evaluation.groundtruth import scene_id_from_name
 from frinet_cli.evaluation.raster import MAX_COORDINATE
+from frinet_cli.jsonfile import read_json
 from frinet_cli.writers.geojson import read_geojson
 
 PREDICTION_SUFFIXES = (".json", ".geojson")
@@ -84,12 +85,7 @@ def _geojson_rooms(data, path: Path, fallback: ImageTransform | None) -> list[np
 def read_prediction(path: str | Path, transform: ImageTransform | None = None) -> list[np.ndarray]:
     """Pixel polygons ``(k, 2)`` of one prediction file; ``transform`` is the dataset's, for GeoJSON plans."""
     path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise FormatError(f"not valid JSON ({exc})", path) from None
-    except OSError as exc:
-        raise FormatError(f"cannot read ({exc.strerror})", path) from None
+    data = read_json(path, "prediction")
     if path.suffix.lower() == ".geojson":
         return _geojson_rooms(data, path, transform)
     return _json_rooms(data, path)

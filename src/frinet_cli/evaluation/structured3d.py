@@ -20,11 +20,11 @@ from frinet_cli.evaluation.groundtruth import (
     STRUCTURED3D_DATA_HELP,
     GroundTruthScene,
     image_shape,
-    read_json,
     scene_id_from_name,
 )
 from frinet_cli.evaluation.protocol import Protocol, prepare_ground_truth
 from frinet_cli.evaluation.raster import dilate, fill_polygon
+from frinet_cli.jsonfile import read_json
 
 NON_ROOM_TYPES = frozenset({"outwall", "door", "window"})
 SPLIT_RANGES = {"train": range(0, 3000), "val": range(3000, 3250), "test": range(3250, 3500)}
@@ -149,7 +149,7 @@ class MonteFloorGroundTruth:
     def load(self, scene_id: int) -> GroundTruthScene:
         folder = self.scene_dirs[scene_id]
         path = folder / "annotation_3d.json"
-        annos = read_json(path)
+        annos = read_json(path, "annotation file")
         if not isinstance(annos, dict):
             raise FormatError("annotation must be a JSON object", path)
         try:

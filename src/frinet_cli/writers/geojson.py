@@ -19,6 +19,7 @@ from frinet_cli import __version__
 from frinet_cli.atomic import write_text
 from frinet_cli.core import Floorplan, ImageTransform, Room
 from frinet_cli.errors import FormatError
+from frinet_cli.jsonfile import read_json
 
 
 COORDINATE_NOTE = "local Cartesian metres in the scan's own frame (x east-like, y north-like); not WGS84"
@@ -71,10 +72,7 @@ def read_geojson(path: str | Path, warnings: list[str] | None = None) -> Floorpl
     warnings = [] if warnings is None else warnings
     if not path.is_file():
         raise FormatError("no such file", path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise FormatError(f"not JSON ({exc})", path) from None
+    data = read_json(path, "plan")
     if not isinstance(data, dict):
         raise FormatError("not a GeoJSON object", path)
     if data.get("type") == "Feature":
