@@ -4,12 +4,13 @@ Keeps the weights and the full config (no optimizer state), stores the weights a
 (``load_checkpoint`` copies them into the float32 model), records where they came from, and checks
 that the packaged file loads back and predicts the same lines as the original.
 
-    .venv/bin/python scripts/package_model.py runs/cpu-shipped/best.pt src/frinet_cli/models/frinet-cpu.pt \
-        --tune-gamma /path/to/synth
+    .venv/bin/python scripts/package_model.py runs/cpu-3k/best.pt src/frinet_cli/models/frinet-cpu.pt \
+        --tune-on /path/to/synth
 
-``--tune-gamma DATA`` picks the selection-matrix binarisation threshold (FRI-Net's gamma, 0.01) on the
-*validation* split of DATA: a short CPU schedule leaves T far from binary, and the threshold that
-turns it into line selections then matters. The chosen value is stored in the packaged config, which
+``--tune-on DATA`` picks two post-processing settings on the *validation* split of DATA, one after
+the other, by the mean of room, corner and angle F1: the selection-matrix threshold (FRI-Net's
+gamma, ``--gammas``) and the line level drawn as a room's outline (``--boundary-levels``, see
+``ModelConfig.boundary_level``). The chosen values are stored in the packaged config, which
 ``frinet predict`` reads.
 """
 
@@ -33,19 +34,23 @@ def main() -> None:
     parser.add_argument("target", type=Path)
     parser.add_argument("--half", action="store_true", help="store float tensors as float16")
     parser.add_argument("--note", default="", help="free text recorded in the checkpoint")
-    parser.add_argument("--tune-gamma", type=Path, default=None, help="dataset root whose val split picks gamma")
-    parser.add_argument("--gammas", default="0.01,0.03,0.1,0.2,0.3")
+    parser.add_argument("--tune-on", type=Path, default=None, help="dataset root whose val split picks the settings")
+    parser.add_argument("--gammas", default="0.01", help="gamma values to try (the paper's 0.01 alone: no sweep)")
+    parser.add_argument("--boundary-levels", default="0,0.25,0.5,0.75")
     args = parser.parse_args()
 
     model, preset, state = load_checkpoint(args.source)
-    sweep = None
-    if args.tune_gamma is not None:
-        sweep = tune_gamma(model, preset, args.tune_gamma, [float(g) for g in args.gammas.split(",")])
-        best = max(sweep, key=lambda row: row["mean_f1"])
-        preset = dataclasses.replace(preset, model=dataclasses.replace(preset.model, gamma=best["gamma"]))
-        print(json.dumps({"gamma_sweep_on_val": sweep, "chosen": best["gamma"]}))
+    sweeps = None
+    if args.tune_on is not None:
+        sweeps = {}
+        for name, values in (("gamma", args.gammas), ("boundary_level", args.boundary_levels)):
+            rows = sweep(model, preset, args.tune_on, name, [float(v) for v in values.split(",")])
+            best = max(rows, key=lambda row: row["mean_f1"])
+            preset = dataclasses.replace(preset, model=dataclasses.replace(preset.model, **{name: best[name]}))
+            sweeps[name] = {"on_val": rows, "chosen": best[name]}
+        print(json.dumps(sweeps))
     extra = dict(state.get("extra") or {}, packaged_from=args.source.name, note=args.note,
-                 source_sha256=hashlib.sha256(args.source.read_bytes()).hexdigest(), gamma_sweep_on_val=sweep)
+                 source_sha256=hashlib.sha256(args.source.read_bytes()).hexdigest(), sweeps_on_val=sweeps)
     if args.half:
         model_to_save = _half_copy(model, preset)
     else:
@@ -63,17 +68,19 @@ def main() -> None:
     print(json.dumps({"target": str(args.target), "size_mb": round(size_mb, 2), "relative_line_drift": drift}))
 
 
-def tune_gamma(model, preset, data_root: Path, gammas: list[float]) -> list[dict]:
-    """Room / corner / angle F1 on the val split for each threshold (all scenes counted)."""
+def sweep(model, preset, data_root: Path, name: str, values: list[float]) -> list[dict]:
+    """Room / corner / angle F1 on the val split for each value of the model setting ``name``
+    (every scene counted, as ``benchmarks/accuracy.py`` counts them)."""
     from frinet_cli.evaluation.runner import evaluate_predictor
-    from frinet_cli.inference import InferenceConfig, Predictor
+    from frinet_cli.inference import Predictor
 
     rows = []
-    for gamma in gammas:
-        predictor = Predictor(model, preset, torch.device("cpu"), InferenceConfig(gamma=gamma))
+    for value in values:
+        trial = dataclasses.replace(preset, model=dataclasses.replace(preset.model, **{name: value}))
+        predictor = Predictor(model, trial, torch.device("cpu"))
         summary = evaluate_predictor(predictor, "synthetic", data_root, split="val").all_scenes
         f1 = (summary.room.f1, summary.corner.f1, summary.angle.f1)
-        rows.append({"gamma": gamma, "room_f1": f1[0], "corner_f1": f1[1], "angle_f1": f1[2], "mean_f1": sum(f1) / 3})
+        rows.append({name: value, "room_f1": f1[0], "corner_f1": f1[1], "angle_f1": f1[2], "mean_f1": sum(f1) / 3})
         print(json.dumps(rows[-1]), flush=True)
     return rows
 

@@ -43,6 +43,18 @@ def test_rectangle():
     assert shapely.equals_exact(room.pixel.normalize(), Polygon([[10, 20], [100, 20], [100, 80], [10, 80]]).normalize(), 1e-9)
 
 
+def test_boundary_level_moves_every_edge_out_by_level_over_slope():
+    lines, sel = room_from_convexes([[10, 20], [100, 20], [100, 80], [10, 80]])
+    slope = 32.0  # the line value grows by 32 per query unit (= SIZE pixels)
+    lines = lines / np.linalg.norm(lines[:, :2], axis=1, keepdims=True) * slope
+    room = polygonize_room(lines, sel, SIZE, level=0.5)
+    grow = 0.5 / slope * SIZE  # 4 px
+    expected = Polygon([[10 - grow, 20 - grow], [100 + grow, 20 - grow], [100 + grow, 80 + grow], [10 - grow, 80 + grow]])
+    assert shapely.equals_exact(room.pixel.normalize(), expected.normalize(), 1e-9)
+    assert shapely.equals_exact(polygonize_room(lines, sel, SIZE).pixel.normalize(),
+                                Polygon([[10, 20], [100, 20], [100, 80], [10, 80]]).normalize(), 1e-9)
+
+
 def test_l_shape_from_two_convexes():
     lines, sel = room_from_convexes([[10, 10], [100, 10], [100, 50], [10, 50]], [[10, 10], [40, 10], [40, 120], [10, 120]])
     room = polygonize_room(lines, sel, SIZE)

@@ -43,6 +43,10 @@ def test_bad_values_are_refused():
         dataclasses.replace(p.model, backbone="vgg16").validate()
     with pytest.raises(ConfigError, match="height"):
         dataclasses.replace(p.model, in_channels=2, use_height=False).validate()
+    with pytest.raises(ConfigError, match="boundary_level"):
+        dataclasses.replace(p.model, boundary_level=1.5).validate()
+    with pytest.raises(ConfigError, match="query"):
+        dataclasses.replace(p.train, query="spiral").validate()
     bad_phase = dataclasses.replace(p.train.phases[0], union="fuzzy")
     with pytest.raises(ConfigError, match="union"):
         dataclasses.replace(p.train, phases=(bad_phase,)).validate()
@@ -54,5 +58,6 @@ def test_bad_values_are_refused():
 
 def test_checkpoint_configs_without_newer_fields_load_with_defaults():
     data = cpu_preset().to_dict()
-    del data["model"]["use_height"]
-    assert Preset.from_dict(data).model.use_height is True
+    del data["model"]["use_height"], data["model"]["boundary_level"], data["train"]["query"]
+    old = Preset.from_dict(data)
+    assert (old.model.use_height, old.model.boundary_level, old.train.query) == (True, 0.0, "grid")

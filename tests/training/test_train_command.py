@@ -84,3 +84,17 @@ def test_killed_run_resumes_trains_all_phases_and_the_checkpoint_loads(dataset, 
     assert validated == {0, 1, 2}
     again = frinet("train", "--data", dataset, "--preset", "cpu", "--out", out, "--batch-size", "2")
     assert again.returncode == 2 and "--resume" in again.stderr
+
+
+def test_random_queries_train_on_fresh_points_and_validate_on_the_grid(dataset):
+    import dataclasses
+
+    from frinet_cli.model.config import get_preset
+    from frinet_cli.training.datasets import training_datasets
+
+    preset = get_preset("cpu")
+    preset = dataclasses.replace(preset, train=dataclasses.replace(preset.train, query="random", augment=False))
+    train_set, val_set, _ = training_datasets(dataset, preset)
+    first, again = train_set[0]["query"], train_set[0]["query"]
+    assert first.shape == (preset.train.grid_size**2, 2) and not torch.equal(first, again)
+    assert torch.equal(val_set[0]["query"], val_set[0]["query"])  # the fixed grid

@@ -54,6 +54,7 @@ def train(
     device: str = typer.Option("auto", "--device", help="auto, cpu or cuda (under torchrun: one GPU per process)."),
     backbone_weights: Path | None = typer.Option(None, "--backbone-weights", help="A torchvision ResNet state dict to start the backbone from (nothing is downloaded)."),
     seed: int | None = typer.Option(None, "--seed", help="Random seed (default: the preset's)."),
+    query: str | None = typer.Option(None, "--query", help="Training query points: 'grid' (the official fixed grid, the presets' default) or 'random' (as many uniform points, new at every visit)."),
 ) -> None:
     """Train FRI-Net in its three phases and write checkpoints that 'frinet predict' loads.
 
@@ -81,7 +82,7 @@ def train(
         if config.name != preset and _given("--preset", "-p"):
             raise UsageError(f"{out} holds a '{config.name}' run; it cannot resume as '{preset}'")
     overrides = {"time_budget_min": time_budget_min, "batch_size": batch_size, "num_workers": workers,
-                 "seed": seed, "checkpoint_every": checkpoint_every, "log_every": log_every}
+                 "seed": seed, "checkpoint_every": checkpoint_every, "log_every": log_every, "query": query}
     changes = {key: value for key, value in overrides.items() if value is not None}
     if epochs is not None:
         changes["phases"] = tuple(dataclasses.replace(p, epochs=epochs) for p in config.train.phases)

@@ -102,16 +102,19 @@ def polygonize_room(
     image_size: int,
     transform: ImageTransform | None = None,
     cleanup: CleanupConfig = CleanupConfig(),
+    level: float = 0.0,
 ) -> RoomPolygon | None:
     """Build one room's polygon from its lines ``(L, 3)`` and a boolean selection ``(L, C)``.
 
-    ``image_size`` is the side of the (square) image the query space refers to. Returns ``None`` when no
-    convex survives or the room is smaller than ``cleanup.min_room_area_px``.
+    ``image_size`` is the side of the (square) image the query space refers to. ``level``: every
+    half-plane is ``a*x + b*y + c <= level`` (0 = the lines themselves). Returns ``None`` when no convex
+    survives or the room is smaller than ``cleanup.min_room_area_px``.
     """
-    lines = np.asarray(lines, dtype=np.float64)
+    lines = np.array(lines, dtype=np.float64)
     selection = np.asarray(selection, dtype=bool)
     if lines.ndim != 2 or lines.shape[1] != 3 or selection.ndim != 2 or selection.shape[0] != len(lines):
         raise ValueError(f"lines must be (L, 3) and selection (L, C); got {lines.shape} and {selection.shape}")
+    lines[:, 2] -= level
     finite = np.isfinite(lines).all(axis=1)
     if not finite.all():  # a convex that uses a broken line is unknown, not larger: drop it
         selection = selection & ~selection[~finite].any(axis=0, keepdims=True)

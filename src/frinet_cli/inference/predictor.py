@@ -37,6 +37,7 @@ class InferenceConfig:
     """Post-processing knobs. Areas are in pixels of the input image."""
 
     gamma: float | None = None          # T binarisation and inside threshold; None = the model's (0.01)
+    boundary_level: float | None = None  # the line level drawn as the outline; None = the model's
     validity_grid: int = 64             # coarse grid per axis for the valid-room test and scores
     min_score: float = 0.0              # rooms scoring below are dropped
     cleanup: CleanupConfig = field(default_factory=CleanupConfig)
@@ -66,6 +67,8 @@ class Predictor:
         self.config = config
         self.source = source
         self.gamma = config.gamma if config.gamma is not None else preset.model.gamma
+        level = config.boundary_level
+        self.boundary_level = level if level is not None else preset.model.boundary_level
 
     @classmethod
     def from_checkpoint(
@@ -139,7 +142,8 @@ class Predictor:
         frame = box(-0.5, -0.5, width - 0.5, height - 0.5)
         candidates, scores = [], []
         for slot in np.flatnonzero(inside_np.any(axis=1)):
-            room = polygonize_room(lines_np[slot], selection, width, cleanup=self.config.cleanup)
+            room = polygonize_room(lines_np[slot], selection, width, cleanup=self.config.cleanup,
+                                   level=self.boundary_level)
             if room is None:
                 continue
             polygon = room.pixel.intersection(frame)

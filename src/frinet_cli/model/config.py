@@ -19,6 +19,7 @@ BACKBONES = ("resnet18", "resnet34", "resnet50", "resnet101")
 BACKBONE_NORMS = ("frozen_bn", "batch_norm")
 LINE_SETS = ("axis", "all")
 UNIONS = ("soft", "hard")
+QUERY_MODES = ("grid", "random")
 
 
 @dataclass(frozen=True)
@@ -47,6 +48,10 @@ class ModelConfig:
     convexes: int = 64
     line_mlp_hidden: int = 512
     gamma: float = 0.01              # T binarisation / inside threshold of the hard union
+    # The level of every line drawn as a room's outline: 0 = the lines' zero set (the paper's). Training
+    # asks S* = 0 inside and >= 1 outside, so a line crosses 0 to 1 over the last gap between query
+    # samples; a level between 0 and 1 draws the outline inside that gap instead of at its inner end.
+    boundary_level: float = 0.0
 
     @property
     def num_levels(self) -> int:
@@ -85,6 +90,8 @@ class ModelConfig:
                      "convexes", "line_mlp_hidden", "ffn_dim"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if not 0 <= self.boundary_level < 1:
+            raise ConfigError(f"boundary_level must be in [0, 1), got {self.boundary_level}")
         if self.dec_layers < 1:
             raise ConfigError(f"dec_layers must be >= 1 (the last one holds the room attention), got {self.dec_layers}")
 
@@ -132,6 +139,10 @@ class TrainConfig:
     weight_decay: float = 1e-4
     phases: tuple[PhaseConfig, ...] = ()
     grid_size: int = 64              # training query grid per axis (64 x 64 = 4096 points)
+    # "grid": the official fixed grid; "random": grid_size^2 uniform points drawn anew at every visit, so
+    # that a room's boundary is supervised everywhere and not only at the grid's samples (validation
+    # always uses the grid).
+    query: str = "grid"
     augment: bool = True
     seed: int = 42
     num_workers: int = 2
@@ -147,6 +158,8 @@ class TrainConfig:
     def validate(self) -> None:
         if min(self.batch_size, self.grid_size, self.checkpoint_every, self.log_every) < 1:
             raise ConfigError("batch_size, grid_size, checkpoint_every and log_every must be >= 1")
+        if self.query not in QUERY_MODES:
+            raise ConfigError(f"query must be one of {QUERY_MODES}, got {self.query!r}")
         if not self.phases:
             raise ConfigError("a training config needs at least one phase")
         for phase in self.phases:

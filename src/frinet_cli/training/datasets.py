@@ -20,10 +20,11 @@ def training_datasets(root: str | Path, config: Preset):
     if not (root / "annotations" / "train.json").is_file():
         raise InputError("not a dataset folder: no annotations/train.json (make one with 'frinet synth')", root)
     model, train = config.model, config.train
-    common = dict(channels=model.in_channels, use_height=model.use_height, query="grid", grid_size=train.grid_size,
+    common = dict(channels=model.in_channels, use_height=model.use_height, grid_size=train.grid_size,
                   image_size=model.image_size, seed=train.seed)
-    train_set = FloorplanDataset(root, split="train", augment=train.augment, **common)
+    train_set = FloorplanDataset(root, split="train", augment=train.augment, query=train.query,
+                                 n_random=train.grid_size**2, **common)
     val_set = None
     if (root / "annotations" / "val.json").is_file():
-        val_set = FloorplanDataset(root, split="val", augment=False, **common)
+        val_set = FloorplanDataset(root, split="val", augment=False, query="grid", **common)
     return train_set, val_set, collate_rooms
