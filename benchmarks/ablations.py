@@ -2,16 +2,19 @@
 training, line count l and convex count u.
 
 Every variant is the ``cpu`` preset with one change, trained by the library's Trainer for the same
-wall-clock budget (default 20 min, split 40/20/40 over the phases: a phase 2 shorter than a few
-hundred steps leaves the hard union empty) and scored on the
-test split with the RoomFormer protocol, exactly as ``benchmarks/accuracy.py`` scores the bundled model.
-The schedule is a small fraction of the bundled model's, so compare the rows with each other, not
-with the bundled model or the paper.
+wall-clock budget (default 15 min on one thread) through the two soft-union phases only: axis lines,
+then all lines (60/40 %). The hard-union phase is left out because on this budget it cannot recover:
+a 18-minute run with a 40 % hard phase ended at room recall 0.04, its selection-matrix loss (about 1600)
+swamping the reconstruction loss (0.02), so every variant would score 0. The numbers are therefore the
+trainer's validation metrics on the whole validation split (the 32-point grid per axis, rooms paired by
+the Hungarian assignment, a match at IoU > 0.5): room precision, recall, F1 and the mean occupancy IoU of
+the GT rooms. They are not the polygon-level Room/Corner/Angle metrics and not comparable with the bundled
+model or the paper; compare the rows with each other.
 
 Variants (paper Tables 3 and 4):
-  default     the cpu preset (fused max(density, height) input, three phases, l = 48, u = 32)
+  default     the cpu preset (fused max(density, height) input, axis lines then all lines, l = 48, u = 32)
   no-height   density alone as input (the paper's "w/o pre-processing")
-  no-phasing  all lines from the start: all-soft then all-hard (the paper's "w/o training strategy")
+  no-phasing  all lines from the start (the paper's "w/o training strategy")
   l-half / l-double, u-half / u-double   lines per family and convex primitives halved or doubled
 
 Resumable: finished variants are read back from the JSON, an interrupted one continues from its
@@ -25,14 +28,13 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import time
 from pathlib import Path
 
 from frinet_cli.atomic import atomic_path
-from frinet_cli.evaluation.runner import evaluate_checkpoint
-from frinet_cli.model.config import PhaseConfig, Preset, get_preset
+from frinet_cli.model.config import Preset, get_preset
 from frinet_cli.training.datasets import training_datasets
 from frinet_cli.training.distributed import init_distributed, shutdown
+from frinet_cli.training.run_log import read_records
 from frinet_cli.training.trainer import Trainer, TrainOptions
 
 RESULTS = Path(__file__).resolve().parent / "results" / "ablations.json"
@@ -52,8 +54,8 @@ def _model(preset: Preset, **changes) -> Preset:
 
 
 def _without_phasing(preset: Preset) -> Preset:
-    soft, hard = preset.train.phases[1], preset.train.phases[2]
-    phases = (dataclasses.replace(soft, time_fraction=soft.time_fraction + preset.train.phases[0].time_fraction), hard)
+    axis, every = preset.train.phases
+    phases = (dataclasses.replace(every, time_fraction=axis.time_fraction + every.time_fraction),)
     return dataclasses.replace(preset, train=dataclasses.replace(preset.train, phases=phases))
 
 
@@ -68,33 +70,31 @@ VARIANTS = {
 }
 
 
-def variant_preset(name: str, minutes: float, shares: tuple[float, float, float]) -> Preset:
+def variant_preset(name: str, minutes: float, shares: tuple[float, float]) -> Preset:
     base = get_preset("cpu")
-    phases = tuple(dataclasses.replace(p, time_fraction=f) for p, f in zip(base.train.phases, shares))
+    soft = tuple(p for p in base.train.phases if p.union == "soft")
+    phases = tuple(dataclasses.replace(p, time_fraction=f) for p, f in zip(soft, shares))
     preset = VARIANTS[name](dataclasses.replace(base, train=dataclasses.replace(base.train, phases=phases)))
-    train = dataclasses.replace(preset.train, time_budget_min=minutes)
+    train = dataclasses.replace(preset.train, time_budget_min=minutes, val_max_images=0)
     return dataclasses.replace(preset, name="cpu", train=train).validate()
 
 
-def train_variant(name: str, data: Path, run: Path, minutes: float, shares: tuple[float, float, float]) -> dict:
+def train_variant(name: str, data: Path, run: Path, minutes: float, shares: tuple[float, float]) -> dict:
+    """Train (or finish) one variant and return its last validation record with room F1."""
     preset = variant_preset(name, minutes, shares)
     resume = (run / "last.pt").is_file()
     ctx = init_distributed("cpu")
     try:
         train_set, val_set, collate = training_datasets(data, preset)
-        started = time.perf_counter()
         state = Trainer(preset, train_set, val_set, collate, TrainOptions(out=run, resume=resume), ctx).run()
-        return {"steps": state.step, "train_min": round(state.wall_s / 60, 1),
-                "images": state.step * preset.train.batch_size, "session_s": round(time.perf_counter() - started, 1)}
     finally:
         shutdown(ctx)
-
-
-def score(checkpoint: Path, data: Path, split: str) -> dict:
-    result = evaluate_checkpoint(checkpoint, "synthetic", data, split=split, device="cpu")
-    summary = result.all_scenes  # a scene without a prediction counts as 0, as in accuracy.py
-    return {k: [round(100 * v, 1) for v in (p.precision, p.recall, p.f1)]
-            for k, p in (("room", summary.room), ("corner", summary.corner), ("angle", summary.angle))}
+    final = [r for r in read_records(run / "metrics.jsonl") if r["type"] == "val"][-1]
+    precision, recall = final["room_precision"], final["room_recall"]
+    f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
+    return {"steps": state.step, "train_min": round(state.wall_s / 60, 1), "val_images": final["images"],
+            "room": [round(100 * v, 1) for v in (precision, recall, f1)],
+            "occupancy_iou": round(100 * final["occupancy_iou"], 1)}
 
 
 def _save(path: Path, table: dict) -> None:
@@ -104,11 +104,12 @@ def _save(path: Path, table: dict) -> None:
 
 
 def print_table(table: dict) -> None:
-    print(f"{'variant':<11} {'steps':>6} {'min':>5} | {'Room P/R/F1':>17} | {'Corner P/R/F1':>17} | {'Angle P/R/F1':>17}")
+    print(f"{'variant':<11} {'steps':>6} {'min':>5} | {'room P':>6} {'room R':>6} {'room F1':>7} | {'occ. IoU':>8}")
     for name, row in table["variants"].items():
-        cells = " | ".join("{:5.1f} {:5.1f} {:5.1f}".format(*row[k]) for k in ("room", "corner", "angle"))
-        print(f"{name:<11} {row['steps']:>6} {row['train_min']:>5} | {cells}")
-    print("paper (Structured3D, full schedule, P/R):")
+        precision, recall, f1 = row["room"]
+        print(f"{name:<11} {row['steps']:>6} {row['train_min']:>5} | {precision:6.1f} {recall:6.1f} {f1:7.1f} | "
+              f"{row['occupancy_iou']:8.1f}")
+    print("paper (Structured3D, full schedule, polygon metrics, P/R):")
     for name in table["variants"]:
         print(f"  {name:<11} {PAPER_ROWS[name]}")
 
@@ -117,11 +118,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, required=True, help="synthetic dataset root (frinet synth)")
     parser.add_argument("--runs", type=Path, default=Path("runs/ablations"), help="one run folder per variant")
-    parser.add_argument("--minutes", type=float, default=20.0, help="training wall-clock per variant")
-    parser.add_argument("--shares", default="0.4,0.2,0.4",
-                        help="the budget's split over the three phases (short runs need a long phase 2)")
+    parser.add_argument("--minutes", type=float, default=15.0, help="training wall-clock per variant")
+    parser.add_argument("--shares", default="0.6,0.4", help="the budget's split over the two soft phases")
     parser.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated subset, in order")
-    parser.add_argument("--split", default="test")
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
     names = [n.strip() for n in args.variants.split(",") if n.strip()]
@@ -130,13 +129,13 @@ def main() -> None:
         raise SystemExit(f"unknown variants {unknown}; choose from {', '.join(VARIANTS)}")
 
     shares = tuple(float(x) for x in args.shares.split(","))
-    if len(shares) != 3 or abs(sum(shares) - 1) > 1e-6 or min(shares) <= 0:
-        raise SystemExit(f"--shares needs three positive fractions summing to 1, got {args.shares}")
+    if len(shares) != 2 or abs(sum(shares) - 1) > 1e-6 or min(shares) <= 0:
+        raise SystemExit(f"--shares needs two positive fractions summing to 1, got {args.shares}")
     table = json.loads(args.out.read_text()) if args.out.is_file() else {}
     settings = {"minutes": args.minutes, "data": str(args.data), "shares": list(shares)}
     if any(table.get(k) not in (None, v) for k, v in settings.items()):
         raise SystemExit(f"{args.out} holds runs with other settings; pass another --out")
-    table.update({**settings, "split": args.split,
+    table.update({**settings, "metric": "trainer validation on the whole val split (soft union, 32^2 grid)",
                   "preset": "cpu", "hardware": "2 CPU cores, 1 thread per run"})
     table.setdefault("variants", {})
     for name in names:
@@ -145,9 +144,7 @@ def main() -> None:
             continue
         run = args.runs / name
         print(f"{name}: training {args.minutes:g} min in {run}", flush=True)
-        trained = train_variant(name, args.data, run, args.minutes, shares)
-        print(f"{name}: scoring {run / 'best.pt'} on {args.split}", flush=True)
-        table["variants"][name] = {**trained, **score(run / "best.pt", args.data, args.split)}
+        table["variants"][name] = train_variant(name, args.data, run, args.minutes, shares)
         _save(args.out, table)
     print_table(table)
 
