@@ -27,7 +27,7 @@ settings = Settings()
 
 def info(message: str) -> None:
     if not settings.quiet:
-        console.print(message)
+        console.print(message, soft_wrap=True)  # one line, however long its path: greppable
 
 
 def detail(message: str) -> None:
@@ -36,7 +36,7 @@ def detail(message: str) -> None:
 
 
 def warn(message: str) -> None:
-    console.print(f"[yellow]warning:[/yellow] {message}")
+    console.print(f"[yellow]warning:[/yellow] {message}", soft_wrap=True)
 
 
 def progress() -> Progress:
