@@ -30,7 +30,7 @@ import dataclasses
 import json
 from pathlib import Path
 
-from frinet_cli.atomic import atomic_path
+from frinet_cli.atomic import write_text
 from frinet_cli.model.config import Preset, get_preset
 from frinet_cli.training.datasets import training_datasets
 from frinet_cli.training.distributed import init_distributed, shutdown
@@ -99,8 +99,7 @@ def train_variant(name: str, data: Path, run: Path, minutes: float, shares: tupl
 
 def _save(path: Path, table: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        tmp.write_text(json.dumps(table, indent=2) + "\n", encoding="utf-8")
+    write_text(path, json.dumps(table, indent=2) + "\n")
 
 
 def print_table(table: dict) -> None:

@@ -17,11 +17,10 @@ gamma, ``--gammas``) and the line level drawn as a room's outline (``--boundary-
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import json
 from pathlib import Path
-
-import dataclasses
 
 import torch
 

@@ -53,7 +53,6 @@ class FloorplanDataset(torch.utils.data.Dataset):
         self.folder = DatasetFolder(root)
         self.split = split
         self.channels = channels
-        self.use_height = use_height
         self.query = query
         self.grid_size = grid_size
         self.n_random = n_random

@@ -7,15 +7,13 @@ from pathlib import Path
 import numpy as np
 
 from frinet_cli.data.folders import read_gray
-from frinet_cli.errors import ConfigError, FormatError, InputError
+from frinet_cli.errors import FormatError, InputError
 from frinet_cli.pointcloud.result import model_channels
 
 
 def model_input(density_path: str | Path, height_path: str | Path | None, channels: int,
                 use_height: bool = True) -> np.ndarray:
     """``[C, H, W]`` float32 input of a scene, as :func:`model_channels` builds it."""
-    if channels not in (1, 2):
-        raise ConfigError(f"the model asks for {channels} input channels; frinet images have 1 or 2")
     if channels == 2 and height_path is None:
         raise InputError("the model needs a wall-height map (2 channels) and this scene has none", density_path)
     density = read_gray(density_path)
