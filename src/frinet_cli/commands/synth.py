@@ -34,6 +34,9 @@ def synth(
         False, "--no-images", help="Only scans and world ground truth: skip the preprocess, images and COCO annotations."
     ),
     preview: bool = typer.Option(False, "--preview", help="Also write preview/<split>/<id>.png: density with the GT drawn."),
+    only_splits: str | None = typer.Option(
+        None, "--only-splits", help="Write only these splits, e.g. 'test' or 'val,test'; scene ids stay those of the full set."
+    ),
 ) -> None:
     """Generate synthetic apartment scans with exact ground truth, in the Structured3D/COCO layout.
 
@@ -67,6 +70,7 @@ def synth(
         images=not no_images,
         preview=preview,
         image_size=size,
+        only_splits=tuple(p.strip() for p in only_splits.split(",")) if only_splits else None,
     )
     done = prepare_root(out_dir, config)
     total = len(scene_plan(config))

@@ -58,6 +58,7 @@ class SynthConfig:
     images: bool = True  # run the preprocess and write the model-ready images and annotations
     preview: bool = False
     image_size: int = 256
+    only_splits: tuple[str, ...] | None = None  # write these splits alone (scene ids unchanged); None = all
     layout: LayoutConfig = field(default_factory=LayoutConfig)
     scan: ScanConfig = field(default_factory=ScanConfig)  # its points and units are set from the above
 
@@ -73,6 +74,8 @@ class SynthConfig:
             raise UsageError(f"--points must be at least 1000, got {self.points}")
         if self.preview and not self.images:
             raise UsageError("--preview draws on the preprocessed images; it cannot be combined with --no-images")
+        if self.only_splits is not None and (not self.only_splits or set(self.only_splits) - set(SPLITS)):
+            raise UsageError(f"--only-splits must name some of {', '.join(SPLITS)}, got {','.join(self.only_splits)}")
         if not 32 <= self.image_size <= 4096:
             raise UsageError(f"--size must be between 32 and 4096, got {self.image_size}")
 
@@ -124,10 +127,13 @@ def default_split_counts(count: int) -> tuple[int, int, int]:
 
 
 def scene_plan(config: SynthConfig) -> list[tuple[int, str]]:
-    """(scene id, split) for every scene: ids run through train, then val, then test, as in Structured3D."""
+    """(scene id, split) for every scene to write: ids run through train, then val, then test, as in
+    Structured3D, whether or not ``config.only_splits`` leaves some splits out (so a test split made alone
+    holds the same scenes as the full dataset's)."""
     plan, next_id = [], 0
     for split, n in config.counts().items():
-        plan.extend((next_id + i, split) for i in range(n))
+        if config.only_splits is None or split in config.only_splits:
+            plan.extend((next_id + i, split) for i in range(n))
         next_id += n
     return plan
 
