@@ -10,7 +10,9 @@ Stages (the names are the keys of ``timings``):
 * **region_growing** (:mod:`~frinet_cli.pointcloud.regions`) and **ransac**: wall planes
   (:mod:`~frinet_cli.pointcloud.walls`);
 * **rasterise**: alignment yaw, wall points snapped onto their planes, the :class:`ImageTransform` fit
-  (framing walls and floor), the density and height images.
+  (framing walls and floor), the density and height images;
+* **evidence** (:mod:`~frinet_cli.pointcloud.evidence`): wall faces with extents and facing, free space
+  and the building footprint, for the fitting stage.
 
 Everything after the voxel grids costs the same whatever the raw point count. The result's world frame
 is metres, z up, x/y the scan's own axes scaled to metres (see :mod:`~frinet_cli.pointcloud.units` for
@@ -39,6 +41,7 @@ from frinet_cli.pointcloud.clean import (
     voxelise,
 )
 from frinet_cli.pointcloud.config import PreprocessConfig
+from frinet_cli.pointcloud.evidence import scene_evidence
 from frinet_cli.pointcloud.io import file_sha256, read_points
 from frinet_cli.pointcloud.normals import nearest_neighbours, normals_and_curvature
 from frinet_cli.pointcloud.raster import density_image, height_image
@@ -146,6 +149,11 @@ def _preprocess(points: np.ndarray, config: PreprocessConfig, provenance: dict, 
         transform = _fit_transform(wall_fine[:, :2], fine[floor_level, :2], fine[:, :2], yaw, config)
         density = density_image(fine[:, :2], transform)
         height = height_image(wall_fine, transform, levels.floor_z, levels.ceiling_z)
+    with timer("evidence"):
+        ceiling_level = np.abs(fine[:, 2] - levels.ceiling_z) <= 0.75 * config.analysis_voxel
+        evidence = scene_evidence(
+            candidates, walls.plane_of, walls.planes, fine[floor_level, :2], fine[ceiling_level, :2], transform
+        )
     counts = {
         "points": raw_count,
         "outside_points": voxels.dropped,
@@ -173,10 +181,11 @@ def _preprocess(points: np.ndarray, config: PreprocessConfig, provenance: dict, 
         "metres_per_pixel": transform.metres_per_pixel,
         "walls_found": bool(walls.planes),
         "wall_planes": [plane.to_dict() for plane in walls.planes],
+        "wall_faces": len(evidence.faces),
         "counts": counts,
         "params": config.to_dict(),
     }
-    return PreprocessResult(density, height, transform, meta)
+    return PreprocessResult(density, height, transform, meta, evidence)
 
 
 def _metric_points(points: np.ndarray, config: PreprocessConfig) -> tuple[np.ndarray, UnitDecision]:

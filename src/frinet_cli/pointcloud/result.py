@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from frinet_cli.atomic import atomic_path, check_writable
+from frinet_cli.core.evidence import SceneEvidence
 from frinet_cli.core.transform import ImageTransform
 from frinet_cli.errors import ConfigError, FormatError, InputError, OutputError
 
@@ -39,6 +40,7 @@ class PreprocessResult:
     height: np.ndarray  # (H, W) float32 in [0, 1], the wall-height map
     transform: ImageTransform  # world metres <-> pixels
     meta: dict = field(default_factory=dict)  # JSON-able provenance
+    evidence: SceneEvidence | None = None  # wall faces, free space, footprint (None: a file older than them)
 
     def fused(self) -> np.ndarray:
         """The official single-channel input: pixel-wise max of density and height, (H, W) float32."""
@@ -58,6 +60,7 @@ class PreprocessResult:
             height=self.height.astype(np.float32),
             transform=np.array(self.transform.to_json()),
             meta=np.array(json.dumps(self.meta)),
+            **(self.evidence.to_arrays() if self.evidence is not None else {}),
         )
         with atomic_path(path) as tmp:
             tmp.write_bytes(buffer.getvalue())
@@ -75,6 +78,7 @@ class PreprocessResult:
                     raise FormatError(f"not a frinet preprocess file: no {', '.join(missing)}", path)
                 density, height = data["density"], data["height"]
                 transform_text, meta_text = str(data["transform"]), str(data["meta"])
+                stored = {key: data[key] for key in data.files if key.startswith("evidence_")}
         except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
             raise FormatError(f"not a readable .npz file ({exc.__class__.__name__}: {exc})", path) from None
         try:
@@ -85,7 +89,13 @@ class PreprocessResult:
         shape = (transform.height, transform.width)
         if density.shape != shape or height.shape != shape:
             raise FormatError(f"images {density.shape}/{height.shape} do not match the transform's {shape}", path)
-        return cls(density.astype(np.float32, copy=False), height.astype(np.float32, copy=False), transform, meta)
+        try:
+            evidence = SceneEvidence.from_arrays(stored, shape)
+        except FormatError as exc:
+            raise FormatError(f"bad scene evidence ({exc.reason})", path) from None
+        return cls(
+            density.astype(np.float32, copy=False), height.astype(np.float32, copy=False), transform, meta, evidence
+        )
 
 
 def checked_output_path(path: str | Path) -> Path:

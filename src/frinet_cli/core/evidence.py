@@ -1,0 +1,91 @@
+"""What the scan itself says about the plan, kept beside the model's input: the contract between the
+preprocess (or an image-only reader) and the fitting stage.
+
+* **Wall faces**: each scanned face of a wall as a segment in world metres (the scan's frame), with the
+  unit normal that points into the space it was seen from. A wall seen from both rooms has two faces,
+  one per room, a wall thickness apart; a room's edge belongs on the face that looks into it.
+* **Free space**: image pixels where the floor was seen.
+* **Footprint**: image pixels inside the building: floor and ceiling both seen (gaps closed, holes filled).
+  Points seen through windows or on a landing outside have no ceiling above them and fall outside it.
+
+Everything is plain arrays so that a ``.frinet.npz`` stays loadable with ``allow_pickle=False``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from frinet_cli.errors import FormatError
+
+FACE_COLUMNS = ("x0", "y0", "x1", "y1", "nx", "ny", "z_min", "z_max", "points")
+NPZ_KEYS = {"faces": "evidence_faces", "free": "evidence_free", "footprint": "evidence_footprint"}
+
+
+@dataclass(frozen=True)
+class WallFace:
+    """A vertical wall face seen from one side, as a segment in world metres."""
+
+    start: tuple[float, float]
+    end: tuple[float, float]
+    normal: tuple[float, float]  # unit, horizontal, pointing into the free space the face was seen from
+    z_min: float = 0.0
+    z_max: float = 0.0
+    points: int = 0  # supporting points (analysis voxels, or wall pixels for image evidence)
+
+    @property
+    def length(self) -> float:
+        return float(np.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1]))
+
+    @property
+    def offset(self) -> float:
+        """``normal . p + offset = 0`` on the face."""
+        return -float(self.normal[0] * self.start[0] + self.normal[1] * self.start[1])
+
+    @property
+    def direction(self) -> np.ndarray:
+        return np.array([-self.normal[1], self.normal[0]])
+
+    def row(self) -> list[float]:
+        return [*self.start, *self.end, *self.normal, self.z_min, self.z_max, float(self.points)]
+
+    @classmethod
+    def from_row(cls, row) -> WallFace:
+        x0, y0, x1, y1, nx, ny, z_min, z_max, points = (float(v) for v in row)
+        return cls((x0, y0), (x1, y1), (nx, ny), z_min, z_max, int(points))
+
+
+@dataclass
+class SceneEvidence:
+    """Wall faces (world metres) plus the free-space and footprint masks (pixels of the model image)."""
+
+    faces: list[WallFace]
+    free: np.ndarray  # (H, W) bool
+    footprint: np.ndarray  # (H, W) bool
+    source: str = "scan"  # "scan": metric wall planes; "image": walls found in the density/height images
+    notes: list[str] = field(default_factory=list)
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        faces = np.array([f.row() for f in self.faces], dtype=np.float64).reshape(-1, len(FACE_COLUMNS))
+        return {
+            NPZ_KEYS["faces"]: faces,
+            NPZ_KEYS["free"]: self.free.astype(np.uint8),
+            NPZ_KEYS["footprint"]: self.footprint.astype(np.uint8),
+            "evidence_source": np.array(self.source),
+        }
+
+    @classmethod
+    def from_arrays(cls, arrays, shape: tuple[int, int]) -> SceneEvidence | None:
+        """The evidence stored by :meth:`to_arrays`; None when the file predates it."""
+        if not all(key in arrays for key in NPZ_KEYS.values()):
+            return None
+        faces = np.asarray(arrays[NPZ_KEYS["faces"]], dtype=np.float64)
+        free = np.asarray(arrays[NPZ_KEYS["free"]]).astype(bool)
+        footprint = np.asarray(arrays[NPZ_KEYS["footprint"]]).astype(bool)
+        if faces.ndim != 2 or faces.shape[1] != len(FACE_COLUMNS) or not np.isfinite(faces).all():
+            raise FormatError(f"wall faces must be a finite (K, {len(FACE_COLUMNS)}) array, got {faces.shape}")
+        if free.shape != shape or footprint.shape != shape:
+            raise FormatError(f"evidence masks {free.shape}/{footprint.shape} do not match the image {shape}")
+        source = str(arrays["evidence_source"]) if "evidence_source" in arrays else "scan"
+        return cls([WallFace.from_row(r) for r in faces], free, footprint, source)

@@ -1,0 +1,134 @@
+"""Scene evidence from the points: wall faces with their extents and facing, free space, footprint.
+
+A RANSAC wall plane (:mod:`~frinet_cli.pointcloud.walls`) is one face of a wall: the scanner saw it from
+one side. Its inliers, projected on the plane's horizontal direction, give the face's extent; a gap along
+it wider than ``max_gap`` with no point at any height (a floor-to-ceiling opening, a missing wall) splits
+it into several faces. Door gaps stay inside one face: the lintel above a door is on the same plane.
+
+Facing: the wall's solid lies behind a face, the room in front. Right in front of a face the floor and
+the ceiling were seen; right behind it lies the wall's own thickness, where neither is. So the side
+with more floor or ceiling points in a thin band is the one the face looks into.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from frinet_cli.core.evidence import SceneEvidence, WallFace
+from frinet_cli.core.transform import ImageTransform
+from frinet_cli.pointcloud.raster import pixel_index
+from frinet_cli.pointcloud.walls import WallPlane
+
+_SURFACE_CELL = 0.03  # metres: grid of floor/ceiling points for the facing test
+_FACING_BAND = (0.03, 0.09)  # metres in front of / behind a face
+_SAMPLE_STEP = 0.05  # metres between facing samples along a face
+_MIN_FACE_LENGTH = 0.2  # metres
+_MIN_FACE_POINTS = 8
+
+
+def scene_evidence(
+    wall_xyz: np.ndarray,
+    plane_of: np.ndarray,
+    planes: list[WallPlane],
+    floor_xy: np.ndarray,
+    ceiling_xy: np.ndarray,
+    transform: ImageTransform,
+    max_gap: float = 0.3,
+    footprint_closing_m: float = 0.3,
+) -> SceneEvidence:
+    """Evidence in world metres (faces) and in ``transform``'s pixels (masks).
+
+    ``wall_xyz`` are the analysed points with ``plane_of`` their plane index (-1: not a wall);
+    ``floor_xy`` and ``ceiling_xy`` the points seen on the floor and ceiling levels.
+    """
+    surfaces = _SurfaceGrid(np.concatenate([floor_xy, ceiling_xy]))
+    faces: list[WallFace] = []
+    order = np.argsort(plane_of, kind="stable")
+    starts = np.searchsorted(plane_of[order], np.arange(len(planes) + 1))
+    for index, plane in enumerate(planes):
+        inliers = wall_xyz[order[starts[index] : starts[index + 1]]]
+        faces.extend(_faces_of_plane(plane, inliers, surfaces, max_gap))
+    free = _mask(floor_xy, transform)
+    ceiling = _mask(ceiling_xy, transform)
+    walls = _mask(wall_xyz[plane_of >= 0, :2], transform)
+    radius = max(1, int(round(footprint_closing_m / transform.metres_per_pixel)))
+    # Walls close the rings, so that the floor hidden under a bed or a wardrobe against a wall is a hole
+    # of the floor mask, filled like any other.
+    footprint = _filled(free | walls, radius) & _filled(ceiling | walls, radius)
+    return SceneEvidence(faces, ndimage.binary_closing(free) | free, footprint, source="scan")
+
+
+def _filled(mask: np.ndarray, radius: int) -> np.ndarray:
+    return ndimage.binary_fill_holes(_closed(mask, radius))
+
+
+def _faces_of_plane(plane: WallPlane, inliers: np.ndarray, surfaces: _SurfaceGrid, max_gap: float) -> list[WallFace]:
+    if len(inliers) < _MIN_FACE_POINTS:
+        return []
+    normal = np.array(plane.normal[:2], dtype=np.float64)
+    norm = np.hypot(*normal)
+    normal /= norm
+    offset = plane.offset / norm  # the plane is vertical within a few degrees: its trace in xy
+    direction = np.array([-normal[1], normal[0]])
+    along = inliers[:, :2] @ direction
+    order = np.argsort(along)
+    along, inliers = along[order], inliers[order]
+    cuts = np.flatnonzero(np.diff(along) > max_gap) + 1
+    faces = []
+    for piece, points in zip(np.split(along, cuts), np.split(inliers, cuts)):
+        if len(piece) < _MIN_FACE_POINTS or piece[-1] - piece[0] < _MIN_FACE_LENGTH:
+            continue
+        foot = -offset * normal  # the point of the line nearest the origin
+        start, end = foot + piece[0] * direction, foot + piece[-1] * direction
+        sign = surfaces.facing(start, end, normal)
+        faces.append(
+            WallFace(
+                (float(start[0]), float(start[1])), (float(end[0]), float(end[1])),
+                (float(sign * normal[0]), float(sign * normal[1])),
+                float(points[:, 2].min()), float(points[:, 2].max()), len(piece),
+            )
+        )  # fmt: skip
+    return faces
+
+
+class _SurfaceGrid:
+    """Occupied cells of the floor and ceiling points, on a fine grid."""
+
+    def __init__(self, xy: np.ndarray):
+        self.origin = xy.min(axis=0) if len(xy) else np.zeros(2)
+        cells = np.floor((xy - self.origin) / _SURFACE_CELL).astype(np.int64) if len(xy) else np.zeros((0, 2), np.int64)
+        self.shape = tuple(cells.max(axis=0) + 1) if len(cells) else (1, 1)
+        self.occupied = np.zeros(self.shape, dtype=bool)
+        self.occupied[cells[:, 0], cells[:, 1]] = True
+
+    def hits(self, xy: np.ndarray) -> int:
+        cells = np.floor((xy - self.origin) / _SURFACE_CELL).astype(np.int64)
+        inside = (cells >= 0).all(axis=1) & (cells[:, 0] < self.shape[0]) & (cells[:, 1] < self.shape[1])
+        return int(self.occupied[cells[inside, 0], cells[inside, 1]].sum())
+
+    def facing(self, start: np.ndarray, end: np.ndarray, normal: np.ndarray) -> float:
+        """+1 when the face looks along ``normal``, -1 when against it."""
+        count = max(2, int(np.linalg.norm(end - start) / _SAMPLE_STEP))
+        along = start + np.linspace(0.0, 1.0, count)[:, None] * (end - start)
+        depths = np.linspace(*_FACING_BAND, 3)
+        ahead = sum(self.hits(along + d * normal) for d in depths)
+        behind = sum(self.hits(along - d * normal) for d in depths)
+        return 1.0 if ahead >= behind else -1.0
+
+
+def _mask(xy: np.ndarray, transform: ImageTransform) -> np.ndarray:
+    flat = np.zeros(transform.height * transform.width, dtype=bool)
+    if len(xy):
+        index = pixel_index(xy, transform)
+        flat[index[index >= 0]] = True
+    return flat.reshape(transform.height, transform.width)
+
+
+def _closed(mask: np.ndarray, radius: int) -> np.ndarray:
+    """Morphological closing with a disk, padded so that the image border does not erode the result."""
+    y, x = np.ogrid[-radius : radius + 1, -radius : radius + 1]
+    disk = x * x + y * y <= radius * radius
+    padded = np.pad(mask, radius + 1)
+    closed = ndimage.binary_closing(padded, structure=disk)
+    return closed[radius + 1 : -radius - 1, radius + 1 : -radius - 1]
