@@ -105,13 +105,18 @@ def test_pixel_world_pixel_round_trip_after_save_and_load(result, tmp_path):
 def test_saved_file_is_plain_npz(result, tmp_path):
     path = result.save(tmp_path / "scan.frinet.npz")
     with np.load(path, allow_pickle=False) as data:
-        assert sorted(data.files) == ["density", "height", "meta", "transform"]
+        assert sorted(data.files) == [
+            "density", "evidence_faces", "evidence_footprint", "evidence_free", "evidence_source", "height", "meta",
+            "transform",
+        ]  # fmt: skip
         assert data["density"].dtype == np.float32 and data["height"].dtype == np.float32
         assert ImageTransform.from_json(str(data["transform"])) == result.transform
         assert json.loads(str(data["meta"])) == result.meta
     loaded = PreprocessResult.load(path)
     np.testing.assert_array_equal(loaded.density, result.density)
     np.testing.assert_array_equal(loaded.height, result.height)
+    assert loaded.evidence.faces == result.evidence.faces
+    np.testing.assert_array_equal(loaded.evidence.footprint, result.evidence.footprint)
     assert [p.name for p in tmp_path.iterdir()] == ["scan.frinet.npz"]  # no temporary left behind
 
 
