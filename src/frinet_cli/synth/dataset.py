@@ -4,6 +4,7 @@
 ROOT/scans/<split>/<id>.ply, gt/<split>/<id>.json       raw scans and world ground truth (contract B)
 ROOT/<split>/<id>.png, height/<split>/<id>.png          8-bit density and wall-height images
 ROOT/transforms/<split>/<id>.json                       the ImageTransform of each image
+ROOT/evidence/<split>/<id>.npz                          the preprocess's scene evidence (wall faces, footprint)
 ROOT/annotations/<split>.json                           COCO polygons in pixels (as Structured3D's)
 ROOT/preview/<split>/<id>.png                           density with the ground truth drawn (optional)
 ROOT/dataset.json                                       what was generated, with which settings
@@ -16,6 +17,7 @@ the transform (or, without images, the ground truth) is written last, as the sce
 
 from __future__ import annotations
 
+import io
 import json
 import multiprocessing
 import time
@@ -30,6 +32,7 @@ from PIL import Image
 
 from frinet_cli import __version__
 from frinet_cli.atomic import atomic_path, write_text
+from frinet_cli.core.evidence import SceneEvidence
 from frinet_cli.core.transform import ImageTransform
 from frinet_cli.data.coco import CocoImage, write_coco
 from frinet_cli.errors import ConfigError, FrinetError, OutputError, UsageError
@@ -161,6 +164,7 @@ class ScenePaths:
     density: Path
     height: Path
     transform: Path
+    evidence: Path
     preview: Path
 
     @classmethod
@@ -172,6 +176,7 @@ class ScenePaths:
             root / split / f"{name}.png",
             root / "height" / split / f"{name}.png",
             root / "transforms" / split / f"{name}.json",
+            root / "evidence" / split / f"{name}.npz",
             root / "preview" / split / f"{name}.png",
         )
 
@@ -219,6 +224,8 @@ def _write_images(paths: ScenePaths, scene_id: int, gt: dict, file_points, scan:
     tick = time.perf_counter()
     _write_png(paths.density, result.density)
     _write_png(paths.height, result.height)
+    if result.evidence is not None:
+        write_evidence(paths.evidence, result.evidence)
     if config.preview:
         image = coco_image(scene_id, gt, result.transform)
         picture = preview_image(result.density, result.height, image.rooms, image.categories, image.doors, image.windows)
@@ -282,7 +289,7 @@ def prepare_root(root: str | Path, config: SynthConfig) -> int:
             )
     elif root.is_dir() and any(root.iterdir()):
         raise OutputError("output folder is not empty and holds no frinet dataset (no dataset.json)", root)
-    folders = ["scans", "gt"] + (["", "height", "transforms"] if config.images else []) + (["preview"] if config.preview else [])
+    folders = ["scans", "gt"] + (["", "height", "transforms", "evidence"] if config.images else []) + (["preview"] if config.preview else [])
     for folder in folders:
         for split in SPLITS:
             (root / folder / split).mkdir(parents=True, exist_ok=True)
@@ -357,6 +364,22 @@ def _tag_counts(root: Path, config: SynthConfig) -> dict[str, int]:
         for tag, value in gt.get("tags", {}).items():
             counts[tag] = counts.get(tag, 0) + int(bool(value))
     return counts
+
+
+def write_evidence(path: Path, evidence: SceneEvidence) -> None:
+    """A scene's evidence as a plain ``.npz`` (the evidence arrays of a ``.frinet.npz``)."""
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **evidence.to_arrays())
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(buffer.getvalue())
+
+
+def read_evidence(path: Path, transform: ImageTransform) -> SceneEvidence | None:
+    """The evidence :func:`write_evidence` wrote; None when the dataset has none for this scene."""
+    if not path.is_file():
+        return None
+    with np.load(path, allow_pickle=False) as data:
+        return SceneEvidence.from_arrays({key: data[key] for key in data.files}, (transform.height, transform.width))
 
 
 def _write_png(path: Path, image: np.ndarray) -> None:
