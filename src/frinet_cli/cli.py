@@ -13,7 +13,7 @@ import sys
 import typer
 
 from frinet_cli import __version__
-from frinet_cli.commands.common import run_guarded, settings, stdout
+from frinet_cli.commands.common import quiet_option, run_guarded, stdout, verbose_option
 
 COMMANDS = ("synth", "preprocess", "train", "predict", "evaluate", "export")
 
@@ -35,18 +35,16 @@ def _version(value: bool) -> None:
 
 @app.callback()
 def main_options(
-    verbose: bool = typer.Option(False, "--verbose", "-v", help="More detail, and a traceback on errors."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help="Only errors and warnings."),
+    verbose: bool = verbose_option(),
+    quiet: bool = quiet_option(),
     version: bool = typer.Option(
         False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
     ),
 ) -> None:
     """Turn a 3D scan of a building interior into a clean vector floorplan (FRI-Net).
 
-    All geometry written by frinet is in metres, in the scan's own frame.
+    Plans are written in the scan's own frame, in metres unless --out-units says otherwise.
     """
-    settings.verbose = verbose
-    settings.quiet = quiet and not verbose
 
 
 def _register_commands() -> None:

@@ -19,7 +19,13 @@ class FrinetError(Exception):
         self.path = None if path is None else str(path)
 
     def __str__(self) -> str:
-        return f"{self.path}: {self.reason}" if self.path else self.reason
+        return f"{printable_path(self.path)}: {self.reason}" if self.path else self.reason
+
+
+def printable_path(path: str | Path) -> str:
+    """``path`` as text any terminal can show: bytes that are not UTF-8 (kept by Python as surrogates)
+    become ``\\xNN`` escapes instead of failing the print."""
+    return str(path).encode("utf-8", "surrogateescape").decode("utf-8", "backslashreplace")
 
 
 class InputError(FrinetError):

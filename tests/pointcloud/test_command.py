@@ -47,7 +47,7 @@ def test_default_output_is_beside_the_scan(tmp_path, box_rooms):
 
 @pytest.mark.parametrize(
     "content, reason",
-    [(b"", "the file is empty"), (b"ply\nformat ascii 1.0\nelement vertex 9\nproperty float x\n", "no end_header")],
+    [(b"", "scan is empty"), (b"ply\nformat ascii 1.0\nelement vertex 9\nproperty float x\n", "no end_header")],
 )
 def test_bad_file_is_one_line_and_leaves_no_output(tmp_path, content, reason):
     scan = tmp_path / "bad.ply"

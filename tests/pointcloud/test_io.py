@@ -134,7 +134,7 @@ def test_e57_scans_are_merged_with_their_poses(tmp_path):
 
 
 def test_missing_and_unknown_files(tmp_path):
-    with pytest.raises(InputError, match="no such file"):
+    with pytest.raises(InputError, match="does not exist"):
         read_points(tmp_path / "absent.ply")
     (tmp_path / "scan.obj").write_text("v 0 0 0\n")
     with pytest.raises(FormatError, match="unknown point-cloud extension '.obj'") as info:

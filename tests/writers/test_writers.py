@@ -97,3 +97,49 @@ def test_reader_splits_multipolygons_into_rooms(tmp_path):
     path.write_text(json.dumps(multi))
     plan = read_geojson(path)
     assert [r.label for r in plan.rooms] == ["hall", "hall"] and len({r.id for r in plan.rooms}) == 2
+
+
+@pytest.mark.parametrize("units, insunits, per_metre", [("m", 6, 1.0), ("cm", 5, 100.0), ("mm", 4, 1000.0),
+                                                         ("ft", 2, 1 / 0.3048), ("in", 1, 1 / 0.0254)])
+def test_every_writer_names_the_same_output_units(plan, tmp_path, units, insunits, per_metre):
+    doc = ezdxf.readfile(write_dxf(plan, tmp_path / "p.dxf", units=units))
+    assert doc.header["$INSUNITS"] == insunits and doc.header["$MEASUREMENT"] == (units not in ("ft", "in"))
+    outlines = doc.modelspace().query('LWPOLYLINE[layer=="ROOMS"]')
+    for entity, room in zip(outlines, plan.rooms, strict=True):
+        assert np.abs(np.array([v[:2] for v in entity.vertices()]) - room.coords * per_metre).max() < 1e-9
+
+    data = json.loads(write_geojson(plan, tmp_path / "p.geojson", units=units).read_text())
+    assert data["frinet"]["units"] == units
+    ring = np.array(data["features"][0]["geometry"]["coordinates"][0])[:-1]
+    assert np.abs(ring - plan.rooms[0].coords * per_metre).max() < 1e-9
+    assert data["features"][0]["properties"]["area_m2"] == pytest.approx(plan.rooms[0].area_m2)  # m² always
+
+    root = ET.parse(write_svg(plan, tmp_path / "p.svg", units=units, margin_m=0.5)).getroot()
+    ns = {"s": "http://www.w3.org/2000/svg"}
+    assert root.find("s:desc", ns).text.startswith(f"units: {units}; 1 user unit = 1 {units};")
+    x, y, w, h = map(float, root.get("viewBox").split())
+    min_x, min_y, max_x, max_y = plan.bounds()
+    assert (x, w) == pytest.approx(((min_x - 0.5) * per_metre, (max_x - min_x + 1) * per_metre))
+    polygon = root.find(".//s:g[@id='rooms']/s:polygon", ns)
+    points = np.array([list(map(float, p.split(","))) for p in polygon.get("points").split()])
+    assert np.allclose(points, plan.rooms[0].coords * [per_metre, -per_metre])
+
+
+@pytest.mark.parametrize("units", ["m", "cm", "mm", "ft", "in"])
+def test_geojson_reads_its_units_back_to_metres(plan, tmp_path, units):
+    back = read_geojson(write_geojson(plan, tmp_path / "p.geojson", units=units))
+    for a, b in zip(plan.rooms, back.rooms, strict=True):
+        assert np.abs(a.coords - b.coords).max() < 1e-12
+    assert back.transform == plan.transform  # the pixel transform stays metric
+
+
+def test_unknown_units_are_refused(plan, tmp_path):
+    from frinet_cli.errors import UsageError
+
+    with pytest.raises(UsageError, match="--out-units"):
+        write_dxf(plan, tmp_path / "p.dxf", units="yd")
+    path = write_geojson(plan, tmp_path / "p.geojson")
+    path.write_text(path.read_text().replace('"units": "m"', '"units": "furlong"'))
+    with pytest.raises(FormatError, match="unknown plan units 'furlong'"):
+        read_geojson(path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.geojson"]

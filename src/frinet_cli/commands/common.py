@@ -1,19 +1,20 @@
-"""What every subcommand shares: the console, global flags, and the error-to-exit-code mapping."""
+"""What every subcommand shares: the console, the -v/-q flags, and the error-to-exit-code mapping."""
 
 from __future__ import annotations
 
-import sys
 import traceback
 from dataclasses import dataclass
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from frinet_cli.errors import FrinetError
+from frinet_cli.errors import FrinetError, printable_path
 
 console = Console(stderr=True, highlight=False)
 stdout = Console(highlight=False)
+MAX_REASON = 160  # characters of an error's reason; with its path the line stays about 200
 
 
 @dataclass
@@ -23,6 +24,33 @@ class Settings:
 
 
 settings = Settings()
+
+
+def _set_verbose(value: bool) -> None:
+    if value:
+        settings.verbose, settings.quiet = True, False
+
+
+def _set_quiet(value: bool) -> None:
+    if value and not settings.verbose:
+        settings.quiet = True
+
+
+def verbose_option():
+    """``-v/--verbose``, accepted before the command (``frinet -v predict``) and after it (``frinet predict -v``)."""
+    return typer.Option(False, "--verbose", "-v", help="More detail (stage times), and a traceback on errors.",
+                        callback=_set_verbose, is_eager=True, expose_value=False)
+
+
+def quiet_option():
+    """``-q/--quiet``, accepted before or after the command; ``-v`` wins over it."""
+    return typer.Option(False, "--quiet", "-q", help="Only errors and warnings.",
+                        callback=_set_quiet, is_eager=True, expose_value=False)
+
+
+def out_units_option():
+    """``--out-units``: the unit of every written plan; checked by the writers' own table."""
+    return typer.Option("m", "--out-units", help="Units of the written plan: m, cm, mm, ft or in.")
 
 
 def info(message: str) -> None:
@@ -56,16 +84,17 @@ def progress() -> Progress:
 def run_guarded(app: typer.Typer) -> int:
     """Run the Typer app and turn every failure into one line on stderr and an exit code.
 
-    1 = bad input or failed processing, 2 = usage; a traceback only with ``--verbose``.
+    1 = bad input or failed processing, 2 = usage; a traceback only with ``--verbose`` (which the option's
+    callback has put into ``settings`` by the time anything fails).
     """
-    verbose = "-v" in sys.argv[1:] or "--verbose" in sys.argv[1:]
+    settings.verbose = settings.quiet = False  # set again by the -v/-q callbacks of this run
     try:
         result = app(standalone_mode=False)
         return result if isinstance(result, int) else 0
     except FrinetError as exc:
-        if verbose:
+        if settings.verbose:
             traceback.print_exc()
-        console.print(f"[red]error:[/red] {exc}", soft_wrap=True)
+        console.print(f"[red]error:[/red] {error_line(exc)}", soft_wrap=True)
         return exc.exit_code
     except typer.Exit as exc:
         return exc.exit_code
@@ -75,13 +104,22 @@ def run_guarded(app: typer.Typer) -> int:
     except Exception as exc:
         if _is_click_exception(exc):
             return _report_click_exception(exc)
-        if verbose:  # a bug: still one line unless --verbose asks for the traceback
+        if settings.verbose:  # a bug: still one line unless --verbose asks for the traceback
             traceback.print_exc()
-        console.print(
-            f"[red]error:[/red] internal error: {exc.__class__.__name__}: {exc} (run with -v for details)",
-            soft_wrap=True,
-        )
+        reason = _one_line(f"internal error: {exc.__class__.__name__}: {exc}")
+        console.print(f"[red]error:[/red] {escape(reason)} (run with -v for details)", soft_wrap=True)
         return 1
+
+
+def error_line(exc: FrinetError) -> str:
+    """``<path>: <reason>`` on one line, the reason cut to MAX_REASON characters, safe for Rich markup."""
+    reason = _one_line(exc.reason)
+    return escape(f"{printable_path(exc.path)}: {reason}" if exc.path else reason)
+
+
+def _one_line(text: str) -> str:
+    text = " ".join(str(text).split())  # whatever a library put into it, one line
+    return text if len(text) <= MAX_REASON else text[: MAX_REASON - 1] + "…"
 
 
 def _is_click_exception(exc: Exception) -> bool:
@@ -102,7 +140,7 @@ def _report_click_exception(exc: Exception) -> int:
     if name == "NoArgsIsHelpError":
         exc.show()  # typer prints the help text for a bare group
         return 2
-    console.print(f"[red]error:[/red] {exc.format_message()}", soft_wrap=True)
+    console.print(f"[red]error:[/red] {escape(_one_line(exc.format_message()))}", soft_wrap=True)
     ctx = getattr(exc, "ctx", None)
     if ctx is not None:
         console.print(f"see '{ctx.command_path} --help'")

@@ -1,4 +1,4 @@
-"""``frinet export``: convert a saved plan (GeoJSON) to SVG, DXF or GeoJSON."""
+"""``frinet export``: convert a saved plan (GeoJSON) to SVG, DXF or GeoJSON, in the units asked for."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from frinet_cli.commands.common import info, warn
+from frinet_cli.commands.common import info, out_units_option, quiet_option, verbose_option, warn
 
 
 class ExportFormat(str, Enum):
@@ -17,23 +17,38 @@ class ExportFormat(str, Enum):
 
 
 def export(
-    plan: Path = typer.Argument(..., help="A plan as GeoJSON (as written by 'frinet predict'; any GeoJSON of polygons works)."),
+    plan: Path = typer.Argument(
+        ..., help="A plan as GeoJSON (as written by 'frinet predict'; any GeoJSON of polygons works)."
+    ),
     format: ExportFormat = typer.Option(..., "--format", "-f", help="Output format."),
-    out: Path | None = typer.Option(None, "--out", "-o", help="Output file. Default: PLAN with the format's extension."),
+    out: Path | None = typer.Option(
+        None, "--out", "-o", help="Output file. Default: PLAN with the format's extension."
+    ),
+    out_units: str = out_units_option(),
     hatch: bool = typer.Option(False, help="DXF only: add a solid fill per room on layer ROOM_FILL."),
+    verbose: bool = verbose_option(),
+    quiet: bool = quiet_option(),
 ) -> None:
-    """Convert a saved plan to SVG, DXF or GeoJSON, in metres.
+    """Convert a saved plan to SVG, DXF or GeoJSON, in metres or the unit --out-units names.
 
-    Invalid polygons (a self-crossing 'bow-tie') are repaired with a warning and their largest part is
-    kept; holes are dropped. Examples:
+    The plan's own units (its frinet.units member; metres without one) are read back, so a plan saved in
+    millimetres exports to metres, feet or millimetres alike. Invalid polygons (a self-crossing
+    'bow-tie') are repaired with a warning and their largest part is kept; holes are dropped. Examples:
 
         frinet export plan.geojson --format dxf --out plan.dxf
 
+        frinet export plan.geojson -f dxf --out-units mm
+
         frinet export plan.geojson -f svg
     """
+    from frinet_cli.atomic import check_writable
+    from frinet_cli.checks import readable_file
     from frinet_cli.writers import FORMATS, WRITERS, read_geojson
+    from frinet_cli.writers.units import UNIT_NAMES, check_out_units
 
-    target = out or plan.with_suffix(FORMATS[format.value])
+    check_out_units(out_units)
+    readable_file(plan, "plan")
+    target = check_writable(out or plan.with_suffix(FORMATS[format.value]))
     if target.suffix.lower() != FORMATS[format.value] and not (format.value == "geojson" and target.suffix.lower() == ".json"):
         warn(f"{target}: extension does not match --format {format.value}; writing {format.value} anyway")
     warnings: list[str] = []
@@ -41,8 +56,8 @@ def export(
     for message in warnings:
         warn(f"{plan}: {message}")
     options = {"hatch": hatch} if format is ExportFormat.dxf else {}
-    WRITERS[FORMATS[format.value]](floorplan, target, **options)
-    info(f"wrote {target} ({len(floorplan.rooms)} rooms, {floorplan.total_area_m2:.1f} m², metres)")
+    WRITERS[FORMATS[format.value]](floorplan, target, units=out_units, **options)
+    info(f"wrote {target} ({len(floorplan.rooms)} rooms, {floorplan.total_area_m2:.1f} m², {UNIT_NAMES[out_units]})")
 
 
 def register(app: typer.Typer) -> None:

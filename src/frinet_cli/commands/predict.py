@@ -7,9 +7,20 @@ import glob
 from pathlib import Path
 
 import typer
+from rich.markup import escape
 
-from frinet_cli.commands.common import console, detail, info, progress, settings, warn
-from frinet_cli.errors import OutputError, UsageError
+from frinet_cli.commands.common import (
+    console,
+    detail,
+    info,
+    out_units_option,
+    progress,
+    quiet_option,
+    settings,
+    verbose_option,
+    warn,
+)
+from frinet_cli.errors import InputError, OutputError, UsageError, printable_path
 
 SCAN_SUFFIXES = (".ply", ".pcd", ".xyz", ".xyzn", ".xyzrgb", ".pts", ".las", ".laz", ".e57")
 
@@ -23,26 +34,49 @@ def predict(
     out: list[Path] = typer.Option(
         [], "--out", "-o", help="Output plan; the extension picks the format (.dxf, .svg, .geojson). Repeatable."
     ),
+    out_units: str = out_units_option(),
     preview: Path | None = typer.Option(None, "--preview", help="Also write a PNG of the input with the rooms drawn."),
     out_dir: Path | None = typer.Option(None, "--out-dir", help="Batch mode: folder for the outputs (created)."),
     formats: str = typer.Option("geojson", "--formats", help="Batch mode: comma-separated formats to write per input."),
-    checkpoint: Path | None = typer.Option(None, "--checkpoint", "-c", help="Model checkpoint. Default: the bundled model."),
+    checkpoint: Path | None = typer.Option(
+        None, "--checkpoint", "-c", help="Model checkpoint. Default: the bundled model."
+    ),
     device: str = typer.Option("auto", "--device", help="auto, cpu or cuda."),
     metres_per_pixel: float | None = typer.Option(None, "--metres-per-pixel", help="Pixel size of a PNG input."),
-    height_image: Path | None = typer.Option(None, "--height-image", help="Wall-height PNG that goes with a density PNG."),
+    height_image: Path | None = typer.Option(
+        None, "--height-image", help="Wall-height PNG that goes with a density PNG."
+    ),
     units: str = typer.Option("auto", "--units", help="Scan units: m, cm, mm or auto."),
     up: str = typer.Option("z", "--up", help="Scan up axis: z or y."),
-    align: bool = typer.Option(True, "--align/--no-align", help="Axis-align the main walls before the model sees the scan."),
+    align: bool = typer.Option(
+        True, "--align/--no-align", help="Axis-align the main walls before the model sees the scan."
+    ),
     workers: int = typer.Option(1, "--workers", min=1, help="Batch mode: parallel processes."),
+    verbose: bool = verbose_option(),
+    quiet: bool = quiet_option(),
 ) -> None:
-    """Predict a floorplan from a scan: rooms as polygons in metres, in the scan's own frame.
+    """Predict a floorplan from a scan: rooms as polygons in the scan's own frame.
 
-    Examples: 'frinet predict scan.ply --out plan.dxf --out plan.geojson --preview plan.png';
-    'frinet preprocess scan.ply && frinet predict --out plan.dxf';
-    'frinet predict "scans/*.ply" --out-dir plans --formats geojson,dxf'.
+    Plans are in metres unless --out-units names another unit (the scan's own, say, so that a CAD
+    program overlays plan and scan without scaling); --units is the unit of the input scan. With -v,
+    the time of every stage is printed. Examples:
+
+        frinet predict scan.ply --out plan.dxf --out plan.geojson --preview plan.png
+
+        frinet predict scan_mm.ply --units mm --out-units mm --out plan.dxf
+
+        frinet preprocess scan.ply && frinet predict --out plan.dxf
+
+        frinet predict "scans/*.ply" --out-dir plans --formats geojson,dxf
     """
+    from frinet_cli.checks import torch_archive
+    from frinet_cli.inference.inputs import check_input
     from frinet_cli.inference.pipeline import PredictOptions
+    from frinet_cli.writers.units import check_out_units
 
+    check_out_units(out_units)
+    if checkpoint is not None:
+        torch_archive(checkpoint)  # before any input is read, so a wrong file fails in a second
     options = PredictOptions(
         checkpoint=checkpoint,
         device=device,
@@ -51,6 +85,7 @@ def predict(
         units=units,
         up=up,
         align=align,
+        out_units=out_units,
     )
     batch = _batch_inputs(input)
     if batch is not None:
@@ -61,6 +96,7 @@ def predict(
         _run_batch(batch, out_dir, formats, options, workers)
         return
     source = _single_input(input)
+    check_input(source, metres_per_pixel, height_image)
     if not out and preview is None:
         out = [source.with_name(_stem(source) + ".geojson")]
         info(f"no --out given: writing {out[0]}")
@@ -86,17 +122,22 @@ def _single_input(input: str | None) -> Path:
 
 
 def _batch_inputs(input: str | None) -> list[Path] | None:
+    """The files of a folder or glob input, or None for a single file."""
+    from frinet_cli.checks import readable_folder
+
     if input is None:
         return None
     path = Path(input)
     if path.is_dir():
-        files = sorted(p for p in path.iterdir() if _is_predictable(p))
-    elif any(ch in input for ch in "*?["):
+        files = sorted(p for p in readable_folder(path, "input folder").iterdir() if _is_predictable(p))
+        if not files:
+            raise InputError("no scans, .frinet.npz or .png files in this folder", path)
+    elif any(ch in input for ch in "*?[") and not path.exists():
         files = sorted(Path(p) for p in glob.glob(input) if _is_predictable(Path(p)))
+        if not files:
+            raise InputError("no scans, .frinet.npz or .png files match this pattern", input)
     else:
         return None
-    if not files:
-        raise UsageError(f"{input}: no scans, .frinet.npz or .png files found")
     return files
 
 
@@ -155,7 +196,7 @@ def _run_batch(files: list[Path], out_dir: Path, formats: str, options, workers:
             bar.update(task, advance=1, status=source.name)
     info(f"{len(jobs) - len(failures)} of {len(jobs)} plans written to {out_dir}")
     for source, error in failures:
-        console.print(f"[red]failed:[/red] {source}: {error}")
+        console.print(f"[red]failed:[/red] {escape(printable_path(source))}: {escape(error)}", soft_wrap=True)
     if failures:
         raise typer.Exit(1)
 

@@ -12,13 +12,16 @@ from pathlib import Path
 
 import numpy as np
 
+from frinet_cli.checks import ZIP_MAGIC, readable_file
 from frinet_cli.core import ImageTransform
 from frinet_cli.data.folders import read_gray
-from frinet_cli.errors import FormatError, InputError, UsageError
+from frinet_cli.errors import FormatError, UsageError
+from frinet_cli.pointcloud.io import check_scan
 from frinet_cli.pointcloud.preprocess import PreprocessConfig, PreprocessResult, preprocess_file
 
 NPZ_SUFFIX = ".frinet.npz"
 IMAGE_SUFFIXES = (".png",)
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 def is_preprocessed(path: Path) -> bool:
@@ -33,9 +36,7 @@ def load_input(
     timings: dict[str, float] | None = None,
 ) -> PreprocessResult:
     """Any accepted input as a PreprocessResult (a PNG without a height image gets an empty one)."""
-    path = Path(path)
-    if not path.exists():
-        raise InputError("no such file", path)
+    path = check_input(path, metres_per_pixel, height_image)
     if is_preprocessed(path):
         return PreprocessResult.load(path)
     if path.suffix.lower() in IMAGE_SUFFIXES:
@@ -43,11 +44,32 @@ def load_input(
     return preprocess_file(path, preprocess_config or PreprocessConfig(), timings=timings)
 
 
+def check_input(path: str | Path, metres_per_pixel: float | None = None, height_image=None) -> Path:
+    """Everything about an input that can be known without reading it whole: a readable file of an
+    accepted kind whose first bytes (or, for a scan, header) are right, with the options its kind needs."""
+    path = readable_file(path, "input")
+    if is_preprocessed(path):
+        _check_magic(path, ZIP_MAGIC, "not a .frinet.npz file (not a zip archive)")
+    elif path.suffix.lower() in IMAGE_SUFFIXES:
+        if metres_per_pixel is None:
+            raise UsageError(f"{path}: a density image needs --metres-per-pixel (its pixel size in metres)")
+        if not np.isfinite(metres_per_pixel) or metres_per_pixel <= 0:
+            raise UsageError(f"--metres-per-pixel must be a positive number, got {metres_per_pixel}")
+        _check_magic(path, PNG_MAGIC, "not a PNG image")
+        if height_image is not None:
+            _check_magic(readable_file(height_image, "height image"), PNG_MAGIC, "height image is not a PNG image")
+    else:
+        check_scan(path)
+    return path
+
+
+def _check_magic(path: Path, magic: bytes, reason: str) -> None:
+    with open(path, "rb") as handle:
+        if handle.read(len(magic)) != magic:
+            raise FormatError(reason, path)
+
+
 def _image_input(path: Path, metres_per_pixel: float | None, height_image) -> PreprocessResult:
-    if metres_per_pixel is None:
-        raise UsageError(f"{path}: a density image needs --metres-per-pixel (its pixel size in metres)")
-    if not np.isfinite(metres_per_pixel) or metres_per_pixel <= 0:
-        raise UsageError(f"--metres-per-pixel must be a positive number, got {metres_per_pixel}")
     density = read_gray(path)
     height = np.zeros_like(density)
     if height_image is not None:

@@ -23,6 +23,7 @@ class PredictOptions:
     units: str = "auto"
     up: str = "z"
     align: bool = True
+    out_units: str = "m"  # of the written plans; the prediction itself stays in metres
     inference: InferenceConfig = InferenceConfig()
 
     def preprocess_config(self) -> PreprocessConfig:
@@ -67,7 +68,7 @@ def predict_file(
     written = []
     for path in outputs:
         options_for = {"background": model_input.fused()} if path.suffix.lower() == ".svg" else {}
-        written.append(write_plan(prediction.floorplan, path, **options_for))
+        written.append(write_plan(prediction.floorplan, path, units=options.out_units, **options_for))
     if preview is not None:
         labels = [room.label for room in prediction.floorplan.rooms]
         written.append(write_preview(model_input.fused(), prediction.pixel_polygons, preview, labels))

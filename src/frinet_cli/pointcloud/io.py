@@ -13,8 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from frinet_cli.errors import FormatError, InputError
-from frinet_cli.pointcloud.ply import read_ply
+from frinet_cli.checks import readable_file
+from frinet_cli.errors import FormatError
+from frinet_cli.pointcloud.ply import read_ply, read_ply_header
 
 OPEN3D_EXTENSIONS = (".pcd", ".xyz", ".xyzn", ".xyzrgb")
 LAS_EXTENSIONS = (".las", ".laz")
@@ -23,17 +24,8 @@ SUPPORTED_EXTENSIONS = (".ply", *OPEN3D_EXTENSIONS, ".pts", *LAS_EXTENSIONS, ".e
 
 def read_points(path: str | Path, with_colors: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """Points (N, 3) float64 and, when the file has them and ``with_colors``, colours (N, 3) float32 in [0, 1]."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("no such file" if not path.exists() else "not a file", path)
+    path = check_scan(path)
     suffix = path.suffix.lower()
-    if suffix not in SUPPORTED_EXTENSIONS:
-        raise FormatError(
-            f"unknown point-cloud extension {path.suffix or '(none)'!r}; supported: {', '.join(SUPPORTED_EXTENSIONS)}",
-            path,
-        )
-    if path.stat().st_size == 0:
-        raise FormatError("the file is empty", path)
     if suffix == ".ply":
         points, colors = read_ply(path, with_colors)
     elif suffix in LAS_EXTENSIONS:
@@ -47,6 +39,19 @@ def read_points(path: str | Path, with_colors: bool = True) -> tuple[np.ndarray,
     if len(points) == 0:
         raise FormatError("the file holds no points", path)
     return points, colors
+
+
+def check_scan(path: str | Path) -> Path:
+    """A readable, non-empty file with a point-cloud extension (and, for PLY, a header that parses):
+    what can be known about a scan without reading its points."""
+    path = readable_file(path, "scan")
+    if path.suffix.lower() not in SUPPORTED_EXTENSIONS:
+        shown = path.suffix[:12] or "(none)"
+        supported = ", ".join(SUPPORTED_EXTENSIONS)
+        raise FormatError(f"unknown point-cloud extension {shown!r}; supported: {supported}", path)
+    if path.suffix.lower() == ".ply":
+        read_ply_header(path)
+    return path
 
 
 def file_sha256(path: str | Path) -> str:

@@ -45,7 +45,7 @@ class _Header:
 
 def read_ply(path: Path, with_colors: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """The vertices of a PLY file as (N, 3) float64 and, when present, colours as (N, 3) float32 in [0, 1]."""
-    header = _read_header(path)
+    header = read_ply_header(path)
     vertex_index = next((i for i, e in enumerate(header.elements) if e.name == "vertex"), None)
     if vertex_index is None:
         raise FormatError("PLY file has no vertex element", path)
@@ -70,12 +70,15 @@ def read_ply(path: Path, with_colors: bool = True) -> tuple[np.ndarray, np.ndarr
     return points, colors
 
 
-def _read_header(path: Path) -> _Header:
+def read_ply_header(path: Path) -> _Header:
+    """The parsed header; reads at most 1 MiB, so a corrupt or hostile file fails fast."""
     with open(path, "rb") as handle:
         head = handle.read(_MAX_HEADER_BYTES)
     if not head.startswith(b"ply"):
         raise FormatError("not a PLY file (it does not start with 'ply')", path)
     end = head.find(b"end_header")
+    if end < 0 and len(head) == _MAX_HEADER_BYTES:
+        raise FormatError("PLY header is longer than 1 MiB (corrupt file?)", path)
     if end < 0:
         raise FormatError("PLY header has no end_header line (truncated or corrupt file)", path)
     newline = head.find(b"\n", end)
@@ -97,7 +100,9 @@ def _read_header(path: Path) -> _Header:
             elif words[0] == "property":
                 elements[-1].properties.append((words[2], _SCALAR_TYPES[words[1]]))
         except (IndexError, KeyError, ValueError):
-            raise FormatError(f"PLY header line not understood: {line.strip()!r}", path) from None
+            raise FormatError(f"PLY header line not understood: {line.strip()[:60]!r}", path) from None
+        if elements and elements[-1].count < 0:
+            raise FormatError(f"PLY element {elements[-1].name[:20]!r} has a negative count", path)
     if encoding is None:
         raise FormatError("PLY header has no valid format line", path)
     return _Header(encoding, elements, newline + 1)

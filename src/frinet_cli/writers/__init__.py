@@ -1,6 +1,7 @@
 """Floorplan writers (SVG, DXF, GeoJSON) and the GeoJSON reader; shared by ``predict`` and ``export``.
 
-Writers know only :mod:`frinet_cli.core` types. ``write_plan`` picks the writer by extension.
+Writers know only :mod:`frinet_cli.core` types, whose geometry is in metres; each takes ``units`` and
+scales at its edge (:mod:`frinet_cli.writers.units`). ``write_plan`` picks the writer by extension.
 """
 
 from __future__ import annotations
@@ -12,13 +13,15 @@ from frinet_cli.errors import OutputError
 from frinet_cli.writers.dxf import write_dxf
 from frinet_cli.writers.geojson import read_geojson, write_geojson
 from frinet_cli.writers.svg import write_svg
+from frinet_cli.writers.units import DEFAULT_OUT_UNITS, OUT_UNITS
 
 WRITERS = {".svg": write_svg, ".dxf": write_dxf, ".geojson": write_geojson, ".json": write_geojson}
 FORMATS = {"svg": ".svg", "dxf": ".dxf", "geojson": ".geojson"}
 
 
 def write_plan(plan: Floorplan, path: str | Path, **options) -> Path:
-    """Write ``plan`` in the format its extension names (.svg, .dxf, .geojson/.json)."""
+    """Write ``plan`` in the format its extension names (.svg, .dxf, .geojson/.json); ``options`` go to the
+    writer (``units`` to every one)."""
     path = Path(path)
     writer = WRITERS.get(path.suffix.lower())
     if writer is None:
@@ -27,4 +30,4 @@ def write_plan(plan: Floorplan, path: str | Path, **options) -> Path:
     return writer(plan, path, **options)
 
 
-__all__ = ["FORMATS", "WRITERS", "read_geojson", "write_dxf", "write_geojson", "write_plan", "write_svg"]
+__all__ = ["DEFAULT_OUT_UNITS", "FORMATS", "OUT_UNITS", "WRITERS", "read_geojson", "write_dxf", "write_geojson", "write_plan", "write_svg"]

@@ -1,25 +1,32 @@
-"""DXF plans (ezdxf, R2013, ``$INSUNITS`` = metres): one closed LWPOLYLINE per room, labels, optional fill."""
+"""DXF plans (ezdxf, R2013): one closed LWPOLYLINE per room, labels, optional fill.
+
+Coordinates are in the chosen output unit and ``$INSUNITS`` names it, so a CAD program places the plan
+over a scan in the same unit without scaling. Labels give areas in m² whatever the unit.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import ezdxf
-from ezdxf import bbox, units, zoom
+from ezdxf import bbox, zoom
 from ezdxf.enums import TextEntityAlignment
 
 from frinet_cli.atomic import atomic_path
 from frinet_cli.core import Floorplan
 from frinet_cli.errors import OutputError
+from frinet_cli.writers.units import DEFAULT_OUT_UNITS, DXF_INSUNITS, check_out_units, from_metres
 
 ROOMS, LABELS, FILL = "ROOMS", "ROOM_LABELS", "ROOM_FILL"
 APPID = "FRINET"
 
 
-def write_dxf(plan: Floorplan, path: str | Path, hatch: bool = False, text_height: float = 0.2) -> Path:
-    """Write ``plan`` as DXF in metres. ``hatch`` adds a solid fill per room on its own layer."""
-    doc = ezdxf.new(dxfversion="R2013", setup=True, units=units.M)
-    doc.header["$MEASUREMENT"] = 1
+def write_dxf(
+    plan: Floorplan, path: str | Path, hatch: bool = False, units: str = DEFAULT_OUT_UNITS, text_height_m: float = 0.2
+) -> Path:
+    """Write ``plan`` as DXF in ``units`` (m, cm, mm, ft, in). ``hatch`` adds a solid fill per room on its own
+    layer."""
+    doc = ezdxf.new(dxfversion="R2013", setup=True, units=DXF_INSUNITS[check_out_units(units)])  # also sets $MEASUREMENT
     doc.layers.add(ROOMS, color=3)
     doc.layers.add(LABELS, color=7)
     if hatch:
@@ -27,18 +34,18 @@ def write_dxf(plan: Floorplan, path: str | Path, hatch: bool = False, text_heigh
     doc.appids.add(APPID)  # room id, label and score travel with each outline as extended data
     msp = doc.modelspace()
     for room in plan.rooms:
-        points = [tuple(p) for p in room.coords]
+        points = [tuple(p) for p in from_metres(room.coords, units)]
         if hatch:
             fill = msp.add_hatch(color=254, dxfattribs={"layer": FILL})
             fill.paths.add_polyline_path(points, is_closed=True)
         outline = msp.add_lwpolyline(points, format="xy", close=True, dxfattribs={"layer": ROOMS})
         outline.set_xdata(APPID, [(1000, f"id={room.id}"), (1000, f"label={room.label}"), (1040, room.score)])
-        anchor = room.polygon.representative_point()
+        anchor = from_metres(room.polygon.representative_point().coords[0], units)
         msp.add_text(
             f"{room.label} {room.area_m2:.1f} m²",
-            height=text_height,
+            height=float(from_metres(text_height_m, units)),
             dxfattribs={"layer": LABELS},
-        ).set_placement((anchor.x, anchor.y), align=TextEntityAlignment.MIDDLE_CENTER)
+        ).set_placement(tuple(anchor), align=TextEntityAlignment.MIDDLE_CENTER)
     # ezdxf copies the layout's stored extents into the header on save, so set them there; the
     # zoom makes CAD programs open on the plan instead of the origin.
     zoom.extents(msp)

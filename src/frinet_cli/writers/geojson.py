@@ -1,8 +1,10 @@
 """GeoJSON (RFC 7946) plans: the canonical saved form of a floorplan.
 
-Coordinates are **local metres** in the scan's frame, not WGS84 longitude/latitude: RFC 7946 §4 allows
-other coordinate systems by prior arrangement, and the top-level ``frinet`` member states it (with the
-pixel transform and provenance) so that no reader can mistake them.
+Coordinates are **local Cartesian** in the scan's frame, in metres unless the plan was written with
+other output units, not WGS84 longitude/latitude: RFC 7946 §4 allows other coordinate systems by prior
+arrangement, and the top-level ``frinet`` member states it (units, the pixel transform, provenance) so
+that no reader can mistake them. The transform and the ``area_m2`` / ``perimeter_m`` properties stay in
+metres whatever the units of the coordinates.
 """
 
 from __future__ import annotations
@@ -20,15 +22,18 @@ from frinet_cli.atomic import write_text
 from frinet_cli.core import Floorplan, ImageTransform, Room
 from frinet_cli.errors import FormatError
 from frinet_cli.jsonfile import read_json
+from frinet_cli.writers.units import DEFAULT_OUT_UNITS, UNIT_NAMES, check_out_units, from_metres, read_units, to_metres
 
 
-COORDINATE_NOTE = "local Cartesian metres in the scan's own frame (x east-like, y north-like); not WGS84"
+def coordinate_note(units: str) -> str:
+    return f"local Cartesian {UNIT_NAMES[units]} in the scan's own frame (x east-like, y north-like); not WGS84"
 
 
-def plan_to_geojson(plan: Floorplan) -> dict:
+def plan_to_geojson(plan: Floorplan, units: str = DEFAULT_OUT_UNITS) -> dict:
+    check_out_units(units)
     features = []
     for room in plan.rooms:
-        ring = np.asarray(room.polygon.exterior.coords).tolist()  # closed, counter-clockwise
+        ring = from_metres(room.polygon.exterior.coords, units).tolist()  # closed, counter-clockwise
         features.append(
             {
                 "type": "Feature",
@@ -48,16 +53,17 @@ def plan_to_geojson(plan: Floorplan) -> dict:
         "features": features,
         "frinet": {
             "version": __version__,
-            "units": plan.units,
-            "coordinates": COORDINATE_NOTE,
+            "units": units,
+            "coordinates": coordinate_note(units),
             "transform": None if plan.transform is None else plan.transform.to_dict(),
             "provenance": plan.provenance,
         },
     }
 
 
-def write_geojson(plan: Floorplan, path: str | Path) -> Path:
-    return write_text(path, json.dumps(plan_to_geojson(plan), indent=1) + "\n")
+def write_geojson(plan: Floorplan, path: str | Path, units: str = DEFAULT_OUT_UNITS) -> Path:
+    """Write ``plan`` with its coordinates in ``units`` (m, cm, mm, ft, in), named in ``frinet.units``."""
+    return write_text(path, json.dumps(plan_to_geojson(plan, units), indent=1) + "\n")
 
 
 def read_geojson(path: str | Path, warnings: list[str] | None = None) -> Floorplan:
@@ -66,7 +72,7 @@ def read_geojson(path: str | Path, warnings: list[str] | None = None) -> Floorpl
     Repairs rather than rejects: an invalid ring (a bow-tie) goes through ``shapely.make_valid`` and its
     largest part is kept; holes are dropped (a room is a simple polygon); each part of a MultiPolygon
     becomes its own room. Every repair is appended to ``warnings``. A file with no usable room is an
-    error.
+    error. Coordinates in the units that ``frinet.units`` names (metres without it) come back in metres.
     """
     path = Path(path)
     warnings = [] if warnings is None else warnings
@@ -83,20 +89,18 @@ def read_geojson(path: str | Path, warnings: list[str] | None = None) -> Floorpl
         raise FormatError("not a GeoJSON FeatureCollection or Feature", path)
 
     meta = data.get("frinet") if isinstance(data.get("frinet"), dict) else {}
-    units = meta.get("units", "m")
-    if units != "m":
-        raise FormatError(f"plan units are '{units}', frinet plans are in metres", path)
+    units = read_units(meta.get("units", "m"), path)
     transform = ImageTransform.from_dict(meta["transform"]) if meta.get("transform") else None
 
     rooms: list[Room] = []
     for index, feature in enumerate(features):
-        rooms.extend(_feature_rooms(feature, index, len(rooms), path, warnings))
+        rooms.extend(_feature_rooms(feature, index, len(rooms), units, path, warnings))
     if not rooms:
         raise FormatError("no Polygon or MultiPolygon room in the file", path)
     return Floorplan(rooms=rooms, transform=transform, provenance=dict(meta.get("provenance") or {}))
 
 
-def _feature_rooms(feature, index: int, next_id: int, path: Path, warnings: list[str]) -> list[Room]:
+def _feature_rooms(feature, index: int, next_id: int, units: str, path: Path, warnings: list[str]) -> list[Room]:
     if not isinstance(feature, dict) or not isinstance(feature.get("geometry"), dict):
         raise FormatError(f"feature {index} has no geometry", path)
     props = feature.get("properties") or {}
@@ -109,6 +113,8 @@ def _feature_rooms(feature, index: int, next_id: int, path: Path, warnings: list
         return []
     if not np.isfinite(shapely.get_coordinates(geometry)).all():
         raise FormatError(f"feature {index}: non-finite coordinates", path)
+    if units != "m":
+        geometry = shapely.transform(geometry, lambda xy: to_metres(xy, units))
     if geometry.is_valid:
         parts = [g for g in getattr(geometry, "geoms", [geometry]) if g.area > 0]
     else:  # e.g. a bow-tie: repair, and keep the largest area of the repair as the room

@@ -1,4 +1,7 @@
-"""SVG plans (svgwrite): viewBox in metres (1 user unit = 1 m, y flipped so north is up), one group per layer."""
+"""SVG plans (svgwrite): one user unit = one output unit (metres by default), y flipped so north is up.
+
+The description names the unit (``units: mm; 1 user unit = 1 mm; ...``); there is one group per layer.
+"""
 
 from __future__ import annotations
 
@@ -11,6 +14,7 @@ import svgwrite
 
 from frinet_cli.atomic import atomic_path
 from frinet_cli.core import Floorplan
+from frinet_cli.writers.units import DEFAULT_OUT_UNITS, UNITS_PER_METRE, check_out_units, from_metres
 
 PALETTE = ("#8dd3c7", "#ffffb3", "#bebada", "#fb8072", "#80b1d3", "#fdb462", "#b3de69", "#fccde5", "#d9d9d9", "#bc80bd")
 
@@ -22,26 +26,30 @@ def write_svg(
     pixels_per_metre: float = 50.0,
     margin_m: float = 0.5,
     stroke_m: float = 0.05,
+    units: str = DEFAULT_OUT_UNITS,
 ) -> Path:
-    """Write ``plan`` as SVG. ``background`` (H x W in [0, 1]) is drawn under the rooms when the plan has a
-    transform that places it."""
-    min_x, min_y, max_x, max_y = plan.bounds()
-    min_x, min_y, max_x, max_y = min_x - margin_m, min_y - margin_m, max_x + margin_m, max_y + margin_m
+    """Write ``plan`` as SVG in ``units`` (m, cm, mm, ft, in). ``background`` (H x W in [0, 1]) is drawn under
+    the rooms when the plan has a transform that places it. The size in pixels does not depend on the unit."""
+    scale = UNITS_PER_METRE[check_out_units(units)]
+    margin = margin_m * scale
+    min_x, min_y, max_x, max_y = (value * scale for value in plan.bounds())
+    min_x, min_y, max_x, max_y = min_x - margin, min_y - margin, max_x + margin, max_y + margin
     width, height = max_x - min_x, max_y - min_y
+    pixels_per_unit = pixels_per_metre / scale
     drawing = svgwrite.Drawing(
-        size=(f"{width * pixels_per_metre:.1f}px", f"{height * pixels_per_metre:.1f}px"),
+        size=(f"{width * pixels_per_unit:.1f}px", f"{height * pixels_per_unit:.1f}px"),
         viewBox=f"{min_x:.6f} {-max_y:.6f} {width:.6f} {height:.6f}",
         profile="tiny",
         debug=False,
     )
-    drawing.set_desc(title="frinet floorplan", desc="units: metres; 1 user unit = 1 m; SVG y = -world y")
+    drawing.set_desc(title="frinet floorplan", desc=f"units: {units}; 1 user unit = 1 {units}; SVG y = -world y")
     if background is not None and plan.transform is not None:
-        drawing.add(_background_image(drawing, background, plan))
+        drawing.add(_background_image(drawing, background, plan, scale))
     rooms = drawing.g(id="rooms")
     labels = drawing.g(id="labels", font_family="sans-serif", text_anchor="middle")
-    font = max(0.15, min(0.4, 0.03 * max(width, height)))
+    font = max(0.15 * scale, min(0.4 * scale, 0.03 * max(width, height)))
     for index, room in enumerate(plan.rooms):
-        points = [(float(x), float(-y)) for x, y in room.coords]
+        points = [(float(x), float(-y)) for x, y in from_metres(room.coords, units)]
         rooms.add(
             drawing.polygon(
                 points,
@@ -49,14 +57,14 @@ def write_svg(
                 fill=PALETTE[index % len(PALETTE)],
                 fill_opacity=0.6,
                 stroke="#222222",
-                stroke_width=stroke_m,  # in metres: vector-effect is not honoured by every renderer
+                stroke_width=stroke_m * scale,  # in user units: vector-effect is not honoured by every renderer
                 stroke_linejoin="miter",
             )
         )
-        anchor = room.polygon.representative_point()
-        text = drawing.text("", insert=(anchor.x, -anchor.y), font_size=font)
-        text.add(drawing.tspan(room.label, x=[anchor.x], dy=[0]))
-        text.add(drawing.tspan(f"{room.area_m2:.1f} m²", x=[anchor.x], dy=[font * 1.2]))
+        anchor_x, anchor_y = from_metres(room.polygon.representative_point().coords[0], units)
+        text = drawing.text("", insert=(anchor_x, -anchor_y), font_size=font)
+        text.add(drawing.tspan(room.label, x=[anchor_x], dy=[0]))
+        text.add(drawing.tspan(f"{room.area_m2:.1f} m²", x=[anchor_x], dy=[font * 1.2]))
         labels.add(text)
     drawing.add(rooms)
     drawing.add(labels)
@@ -65,8 +73,9 @@ def write_svg(
     return Path(path)
 
 
-def _background_image(drawing: svgwrite.Drawing, image: np.ndarray, plan: Floorplan):
-    """The model's input image placed exactly by the plan's pixel -> world transform."""
+def _background_image(drawing: svgwrite.Drawing, image: np.ndarray, plan: Floorplan, scale: float):
+    """The model's input image placed exactly by the plan's pixel -> world transform (times ``scale``, the
+    output units per metre)."""
     from PIL import Image
 
     grey = (np.clip(1.0 - np.asarray(image, dtype=np.float64), 0, 1) * 255).astype(np.uint8)  # dark = dense
@@ -76,9 +85,9 @@ def _background_image(drawing: svgwrite.Drawing, image: np.ndarray, plan: Floorp
     height, width = grey.shape
     # The image element spans pixel-corner space [0, W] x [0, H]; pixel centres sit at +0.5.
     t = plan.transform
-    origin = t.pixel_to_world(np.array([-0.5, -0.5]))
-    ex = t.pixel_to_world(np.array([0.5, -0.5])) - origin
-    ey = t.pixel_to_world(np.array([-0.5, 0.5])) - origin
+    origin = t.pixel_to_world(np.array([-0.5, -0.5])) * scale
+    ex = t.pixel_to_world(np.array([0.5, -0.5])) * scale - origin
+    ey = t.pixel_to_world(np.array([-0.5, 0.5])) * scale - origin
     matrix = (ex[0], -ex[1], ey[0], -ey[1], origin[0], -origin[1])  # world -> SVG flips y
     element = drawing.image(href, insert=(0, 0), size=(width, height), opacity=0.5, id="background")
     element["transform"] = "matrix({:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g})".format(*matrix)
