@@ -21,6 +21,8 @@ class Room:
     id: int = 0
     label: str = "room"
     score: float = 1.0
+    source: str = "network"  # network | scan | both: who proposed the room (the fitting stage decides)
+    support: float | None = None  # fraction of the outline on scanned walls; None when never fitted
 
     def __post_init__(self) -> None:
         self.polygon = orient(self.polygon, sign=1.0)

@@ -1,0 +1,131 @@
+"""Evidence-fitted floorplans: the network proposes the rooms, the scan decides their geometry.
+
+``fit_floorplan(plan, evidence)`` takes FRI-Net's rooms (world metres) and the scene evidence (wall
+faces, free space, footprint) and returns rooms whose edges lie on the scanned wall faces:
+
+1. wall faces become merged wall lines, extended across corners and door-sized gaps
+   (:mod:`~frinet_cli.fitting.arrangement`), plus the network edges no wall supports;
+2. the lines cut the plane into cells (shapely's ``polygonize``); each cell is measured against the
+   footprint, the free space and the network rooms (:mod:`~frinet_cli.fitting.cells`);
+3. network rooms and wall-enclosed regions propose rooms made of cells; one integer programme picks the
+   best non-overlapping set (:mod:`~frinet_cli.fitting.selection`).
+
+Where the evidence cannot carry a plan (no evidence, fewer than two wall faces, a pathological
+arrangement past the time limit), the network's rooms come back unchanged with a warning.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import shapely
+from shapely import Polygon, box
+
+from frinet_cli.core.evidence import SceneEvidence
+from frinet_cli.core.floorplan import Floorplan, Room
+from frinet_cli.fitting.arrangement import cells_of, unsupported_edges, wall_lines
+from frinet_cli.fitting.cells import describe_cells
+from frinet_cli.fitting.config import FitConfig
+from frinet_cli.fitting.selection import hypotheses, select
+
+__all__ = ["FitConfig", "FitResult", "fit_floorplan"]
+
+FIT_MODES = ("evidence", "none")
+_WALL_TOLERANCE_M = 0.01
+
+
+@dataclass
+class FitResult:
+    floorplan: Floorplan
+    warnings: list[str] = field(default_factory=list)
+    stats: dict = field(default_factory=dict)
+
+
+def fit_floorplan(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig = FitConfig()) -> FitResult:
+    """Rooms of ``plan`` fitted to ``evidence``; ``plan.transform`` maps the evidence masks' pixels."""
+    config = config.validate()
+    start = time.perf_counter()
+    if evidence is None:
+        return _fallback(plan, "no scene evidence for this input (an image without walls to fit to)")
+    if plan.transform is None:
+        return _fallback(plan, "the plan has no image transform to relate it to the evidence")
+    faces = sorted(evidence.faces, key=lambda f: -f.length)
+    warnings = []
+    if len(faces) > config.max_faces:
+        warnings.append(f"{len(faces)} wall faces: fitting to the longest {config.max_faces}")
+        faces = faces[: config.max_faces]
+    if len(faces) < 2:
+        return _fallback(plan, f"only {len(faces)} wall face(s) found")
+
+    lines = wall_lines(faces, config)
+    network = [room.polygon for room in plan.rooms]
+    segments = [s for line in lines for s in line.segments(config.extend_m)]
+    segments += unsupported_edges(network, lines, config)
+    walls = shapely.unary_union([s for line in lines for s in line.scanned()]).buffer(_WALL_TOLERANCE_M)
+    frame = _frame(evidence, plan, segments)
+    cells = cells_of(segments, frame)
+    if time.perf_counter() - start > config.time_limit_s:
+        return _fallback(plan, f"the wall arrangement took over {config.time_limit_s:g} s", warnings)
+    described = describe_cells(cells, network, evidence, plan.transform, walls, config)
+    candidates = hypotheses(described, walls, config)
+    left = config.time_limit_s - (time.perf_counter() - start)
+    chosen = select(candidates, len(cells), max(left, 0.1)) if left > 0 else None
+    if chosen is None:
+        return _fallback(plan, f"room selection did not finish within {config.time_limit_s:g} s", warnings)
+
+    rooms = _rooms(chosen, plan.rooms)
+    fitted = replace(plan, rooms=rooms, provenance={**plan.provenance, "fit": _provenance(config, evidence)})
+    stats = {
+        "wall_faces": len(faces), "wall_lines": len(lines), "cells": len(cells), "hypotheses": len(candidates),
+        "network_rooms": len(plan.rooms), "rooms": len(rooms), "seconds": time.perf_counter() - start,
+    }  # fmt: skip
+    return FitResult(fitted, warnings, stats)
+
+
+def _frame(evidence: SceneEvidence, plan: Floorplan, segments) -> Polygon:
+    """A box around everything, a metre out, so that polygonize closes every cell."""
+    h, w = evidence.footprint.shape
+    corners = plan.transform.pixel_to_world(np.array([[-0.5, -0.5], [w - 0.5, -0.5], [w - 0.5, h - 0.5], [-0.5, h - 0.5]]))
+    bounds = np.array([corners.min(axis=0), corners.max(axis=0)])
+    if segments:
+        seg_bounds = np.array(shapely.MultiLineString([list(s.coords) for s in segments]).bounds).reshape(2, 2)
+        bounds = np.array([np.minimum(bounds[0], seg_bounds[0]), np.maximum(bounds[1], seg_bounds[1])])
+    return box(*(bounds[0] - 1.0), *(bounds[1] + 1.0))
+
+
+def _rooms(chosen, network_rooms: list[Room]) -> list[Room]:
+    """Rooms in the network's order (then the scan's, largest first), with provenance; any overlap left by
+    the outline simplification goes to the room already placed."""
+    ordered = sorted(
+        chosen, key=lambda h: (h.network_room is None, h.network_room if h.network_room is not None else -h.polygon.area)
+    )
+    rooms: list[Room] = []
+    taken = None
+    for hypothesis in ordered:
+        polygon = hypothesis.polygon
+        if taken is not None and polygon.intersection(taken).area > 1e-6:
+            polygon = polygon.difference(taken)
+            if polygon.geom_type == "MultiPolygon":
+                polygon = max(polygon.geoms, key=lambda g: g.area)
+            if polygon.geom_type != "Polygon" or polygon.is_empty:
+                continue
+        taken = polygon if taken is None else taken.union(polygon)
+        seen = hypothesis.network_room is not None
+        score = network_rooms[hypothesis.network_room].score if seen else round(hypothesis.support, 4)
+        index = len(rooms)
+        rooms.append(
+            Room(polygon, id=index, label=f"room {index + 1}", score=score, source="both" if seen else "scan",
+                 support=round(hypothesis.support, 4))
+        )  # fmt: skip
+    return rooms
+
+
+def _fallback(plan: Floorplan, reason: str, warnings: list[str] | None = None) -> FitResult:
+    message = f"fitting skipped: {reason}; the network's rooms are kept"
+    return FitResult(plan, [*(warnings or []), message], {"fallback": reason})
+
+
+def _provenance(config: FitConfig, evidence: SceneEvidence) -> dict:
+    return {"method": "evidence", "evidence": evidence.source, "config": config.to_dict()}

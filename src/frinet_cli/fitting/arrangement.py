@@ -1,0 +1,133 @@
+"""The arrangement: wall lines, extended across small gaps, cut the plane into cells.
+
+Faces of one wall line (split by a floor-to-ceiling opening, or found as two RANSAC planes a few
+millimetres apart) are merged into one least-squares line first, so that collinear walls stay exactly
+collinear and no corner gets a millimetre jog. Each line keeps the extents of its faces, extended by
+``extend_m`` at both ends: far enough to meet the wall that closes a corner and to bridge a door-sized
+gap, not so far as to cut through a room. Network edges that no wall face supports (an open kitchen, a
+wall the scanner never saw) join the arrangement as lines of their own, so a room boundary there
+follows the network. Shapely nodes the segments (``unary_union``) and ``polygonize`` returns the cells.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely import LineString, Polygon
+
+from frinet_cli.core.evidence import WallFace
+from frinet_cli.fitting.config import FitConfig
+
+
+@dataclass
+class WallLine:
+    """One wall line: a unit normal into the room it faces, an offset (n . p + offset = 0), and the
+    intervals of the line (in its own coordinate ``t`` along ``direction``) where faces were scanned."""
+
+    normal: np.ndarray
+    offset: float
+    intervals: list[tuple[float, float]]
+    weight: float
+
+    @property
+    def direction(self) -> np.ndarray:
+        return np.array([-self.normal[1], self.normal[0]])
+
+    def point(self, t: float) -> np.ndarray:
+        return -self.offset * self.normal + t * self.direction
+
+    def segments(self, extend: float) -> list[LineString]:
+        merged: list[list[float]] = []
+        for start, end in sorted(self.intervals):
+            start, end = start - extend, end + extend
+            if merged and start <= merged[-1][1]:
+                merged[-1][1] = max(merged[-1][1], end)
+            else:
+                merged.append([start, end])
+        return [LineString([self.point(a), self.point(b)]) for a, b in merged]
+
+    def scanned(self) -> list[LineString]:
+        return [LineString([self.point(a), self.point(b)]) for a, b in self.intervals]
+
+
+def wall_lines(faces: list[WallFace], config: FitConfig) -> list[WallLine]:
+    """Faces grouped into lines: parallel within ``merge_angle_deg``, facing the same way, and within
+    ``merge_offset_m`` of the group's line; each group refitted by weighted least squares."""
+    cos_limit = np.cos(np.radians(config.merge_angle_deg))
+    order = sorted(range(len(faces)), key=lambda i: -faces[i].length * max(faces[i].points, 1))
+    groups: list[list[WallFace]] = []
+    lines: list[WallLine] = []
+    for index in order:
+        face = faces[index]
+        normal = np.asarray(face.normal, dtype=np.float64)
+        middle = (np.asarray(face.start) + np.asarray(face.end)) / 2
+        for k, line in enumerate(lines):
+            if normal @ line.normal >= cos_limit and abs(line.normal @ middle + line.offset) <= config.merge_offset_m:
+                groups[k].append(face)
+                lines[k] = _fitted_line(groups[k])
+                break
+        else:
+            groups.append([face])
+            lines.append(_fitted_line([face]))
+    return lines
+
+
+def _fitted_line(faces: list[WallFace]) -> WallLine:
+    """The line through the faces' end points weighted by their length and support."""
+    weights = np.array([f.length * max(f.points, 1) for f in faces], dtype=np.float64)
+    normals = np.array([f.normal for f in faces], dtype=np.float64)
+    normal = (normals * weights[:, None]).sum(axis=0)
+    normal /= np.linalg.norm(normal)
+    ends = np.array([[f.start, f.end] for f in faces], dtype=np.float64)  # (k, 2, 2)
+    offset = -float(((ends @ normal).mean(axis=1) * weights).sum() / weights.sum())
+    direction = np.array([-normal[1], normal[0]])
+    intervals = [tuple(sorted((float(e[0] @ direction), float(e[1] @ direction)))) for e in ends]
+    return WallLine(normal, offset, intervals, float(weights.sum()))
+
+
+def edge_supported(a: np.ndarray, b: np.ndarray, inward: np.ndarray, lines: list[WallLine], config: FitConfig) -> bool:
+    """Whether the room edge a-b (``inward``: its unit normal into the room) lies on a wall line that
+    faces into the same room, close and parallel enough, over enough of its length."""
+    length = float(np.linalg.norm(b - a))
+    if length == 0:
+        return True
+    cos_limit = np.cos(np.radians(config.support_angle_deg))
+    middle = (a + b) / 2
+    for line in lines:
+        if line.normal @ inward < cos_limit:
+            continue
+        distance = line.normal @ middle + line.offset  # > 0: the edge lies in front of the face
+        if not -0.05 <= distance <= config.support_distance_m:
+            continue
+        lo, hi = sorted((float(a @ line.direction), float(b @ line.direction)))
+        covered = sum(max(0.0, min(hi, end) - max(lo, start)) for start, end in line.intervals)
+        if covered >= config.support_overlap * (hi - lo):
+            return True
+    return False
+
+
+def unsupported_edges(rooms: list[Polygon], lines: list[WallLine], config: FitConfig) -> list[LineString]:
+    """The network's room edges that no wall face supports, extended like the wall lines."""
+    edges = []
+    for polygon in rooms:
+        ring = np.asarray(shapely.geometry.polygon.orient(polygon, 1.0).exterior.coords)
+        for a, b in zip(ring[:-1], ring[1:]):
+            vector = b - a
+            length = float(np.linalg.norm(vector))
+            if length < 0.2:
+                continue
+            unit = vector / length
+            inward = np.array([-unit[1], unit[0]])  # counter-clockwise ring: the room is on the left
+            if not edge_supported(a, b, inward, lines, config):
+                edges.append(LineString([a - config.extend_m * unit, b + config.extend_m * unit]))
+    return edges
+
+
+def cells_of(segments: list[LineString], frame: Polygon) -> list[Polygon]:
+    """Polygonize the noded segments and the frame's outline; cells are returned largest first."""
+    pieces = [*segments, frame.exterior]
+    noded = shapely.unary_union(shapely.MultiLineString([list(p.coords) for p in pieces]))
+    cells = [c for c in shapely.get_parts(shapely.polygonize(shapely.get_parts(noded))) if c.area > 1e-6]
+    return sorted(cells, key=lambda c: -c.area)

@@ -1,0 +1,101 @@
+"""What each cell of the arrangement is: how much of it lies in the building and in seen free space,
+which network room covers it, and which of its boundaries are scanned wall."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely import Polygon
+
+from frinet_cli.core.evidence import SceneEvidence
+from frinet_cli.core.transform import ImageTransform
+from frinet_cli.fitting.config import FitConfig
+
+
+@dataclass
+class Adjacency:
+    a: int
+    b: int
+    length: float  # metres of shared boundary
+    wall: float  # metres of it on a scanned wall face
+
+
+@dataclass
+class Cells:
+    polygons: list[Polygon]
+    area: np.ndarray  # m^2
+    footprint: np.ndarray  # fraction inside the building
+    free: np.ndarray  # fraction on seen floor
+    usable: np.ndarray  # bool: may belong to a room
+    overlap: np.ndarray  # (cells, network rooms) m^2
+    owner: np.ndarray  # network room each cell is assigned to, -1 for none
+    adjacency: list[Adjacency]
+
+
+def describe_cells(
+    polygons: list[Polygon], rooms: list[Polygon], evidence: SceneEvidence, transform: ImageTransform,
+    walls: shapely.Geometry, config: FitConfig,
+) -> Cells:  # fmt: skip
+    """``walls``: the scanned face segments, slightly buffered (a boundary on it is a wall)."""
+    area = np.array([p.area for p in polygons], dtype=np.float64)
+    footprint, free = _mask_fractions(polygons, transform, evidence)
+    thin = 2 * area / np.maximum([p.length for p in polygons], 1e-9) < config.wall_cell_width_m
+    usable = (footprint >= config.min_footprint_fraction) & ~(thin & (free < config.wall_cell_free_fraction))
+    overlap = np.zeros((len(polygons), len(rooms)), dtype=np.float64)
+    if rooms and polygons:
+        tree = shapely.STRtree(polygons)
+        for r, room in enumerate(rooms):
+            for c in tree.query(room, predicate="intersects"):
+                overlap[c, r] = polygons[c].intersection(room).area
+    owner = np.full(len(polygons), -1, dtype=np.int64)
+    if rooms:
+        best = overlap.argmax(axis=1)
+        covered = overlap[np.arange(len(polygons)), best] >= config.assign_coverage * area
+        owner[covered & usable] = best[covered & usable]
+    return Cells(polygons, area, footprint, free, usable, overlap, owner, _adjacency(polygons, walls))
+
+
+def _adjacency(polygons: list[Polygon], walls: shapely.Geometry) -> list[Adjacency]:
+    if not polygons:
+        return []
+    tree = shapely.STRtree(polygons)
+    boundaries = [p.boundary for p in polygons]
+    pairs = []
+    left, right = tree.query(polygons, predicate="touches")
+    for a, b in zip(left, right):
+        if a >= b:
+            continue
+        shared = boundaries[a].intersection(boundaries[b])
+        length = shared.length
+        if length > 1e-4:
+            pairs.append(Adjacency(int(a), int(b), length, shared.intersection(walls).length))
+    return pairs
+
+
+def _mask_fractions(polygons: list[Polygon], transform: ImageTransform, evidence: SceneEvidence):
+    """Fraction of each cell's pixel centres in the footprint and in free space (the cell itself where it
+    is smaller than a pixel: its centroid's pixel)."""
+    footprint = np.zeros(len(polygons))
+    free = np.zeros(len(polygons))
+    height, width = evidence.footprint.shape
+    for index, polygon in enumerate(polygons):
+        ring = transform.world_to_pixel(np.asarray(polygon.exterior.coords))
+        pixel_polygon = Polygon(ring)
+        x0, y0 = np.floor(ring.min(axis=0)).astype(int)
+        x1, y1 = np.ceil(ring.max(axis=0)).astype(int)
+        x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, width - 1), min(y1, height - 1)
+        if x1 < x0 or y1 < y0:
+            continue
+        xs, ys = np.meshgrid(np.arange(x0, x1 + 1), np.arange(y0, y1 + 1))
+        inside = shapely.contains_xy(pixel_polygon, xs.ravel(), ys.ravel())
+        if inside.any():
+            rows, cols = ys.ravel()[inside], xs.ravel()[inside]
+        else:
+            point = pixel_polygon.representative_point()
+            cols = np.clip(np.rint([point.x]), 0, width - 1).astype(int)
+            rows = np.clip(np.rint([point.y]), 0, height - 1).astype(int)
+        footprint[index] = evidence.footprint[rows, cols].mean()
+        free[index] = evidence.free[rows, cols].mean()
+    return footprint, free

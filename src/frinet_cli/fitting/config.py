@@ -1,0 +1,48 @@
+"""Every parameter of the fitting stage, in metres, as one typed dataclass recorded in each plan."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from frinet_cli.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class FitConfig:
+    # Wall faces -> lines of the arrangement
+    merge_angle_deg: float = 2.0  # faces this parallel...
+    merge_offset_m: float = 0.03  # ...and this close, facing the same way, are one wall line
+    extend_m: float = 0.6  # each face is extended this far at both ends: closes corners and door-sized gaps
+    max_faces: int = 600  # more faces than this: the longest are kept, with a warning
+    # Network edges
+    support_distance_m: float = 0.45  # a network edge is on a wall face in front of it up to this far...
+    support_angle_deg: float = 12.0  # ...at this angle at most...
+    support_overlap: float = 0.5  # ...over this fraction of its length; otherwise the edge is kept as a line
+    # Cells
+    min_footprint_fraction: float = 0.5  # a cell inside the building
+    wall_cell_width_m: float = 0.16  # a cell thinner than this (2 area / perimeter) with little free space...
+    wall_cell_free_fraction: float = 0.3  # ...is a wall's own thickness, not a room
+    assign_coverage: float = 0.3  # a cell belongs to the network room covering this much of it
+    # Hypotheses
+    min_room_area_m2: float = 0.8
+    min_support: float = 0.25  # a room with less of its outline on walls is not a room
+    scan_room_min_support: float = 0.6  # a room the network did not see must be this enclosed by walls
+    # Objective (m^2 and m^2 per metre / per corner)
+    network_weight: float = 1.0  # each m^2 of agreement with the network's best room
+    inner_wall_cost: float = 2.0  # each metre of scanned wall inside a room
+    open_edge_cost: float = 0.5  # each metre of outline on no wall
+    corner_cost: float = 0.05
+    # Output
+    simplify_m: float = 0.02  # vertices of jogs smaller than this go
+    time_limit_s: float = 5.0  # past this the network's rooms are kept, with a warning
+
+    def validate(self) -> FitConfig:
+        for name, value in asdict(self).items():
+            if not (isinstance(value, int | float) and value >= 0):
+                raise ConfigError(f"fitting parameter {name} must be a non-negative number, got {value!r}")
+        if not 0 < self.assign_coverage <= 1 or not 0 <= self.min_support <= 1:
+            raise ConfigError("fitting coverage and support fractions must lie in (0, 1]")
+        return self
+
+    def to_dict(self) -> dict:
+        return asdict(self)

@@ -1,0 +1,135 @@
+"""Room hypotheses made of cells, and the exact choice of a non-overlapping set of them.
+
+Two sources propose rooms, each a connected set of usable cells:
+
+* **network**: the cells assigned to one network room (each connected part of them on its own, so a
+  network room that spans a thick wall becomes two);
+* **scan**: the cells that walls enclose, joined across every boundary that is not a scanned wall.
+
+The chosen set maximises one objective, each hypothesis h adding (all in m^2)::
+
+    w(h) = area(h in the building)
+         + network_weight * max_r |h & network room r|       agreement with the network's best room
+         - inner_wall_cost * (scanned wall inside h, m)      walls belong between rooms, not in them
+         - open_edge_cost * (outline of h on no wall, m)
+         - corner_cost * corners(h)
+
+subject to no cell being in two chosen rooms. That is a set-packing integer programme, solved exactly by
+scipy's ``milp`` (HiGHS). The network term is what keeps an open kitchen apart from its living room,
+where no wall separates them; the inner-wall term splits a network room that swallowed two rooms.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from scipy.optimize import Bounds, LinearConstraint, milp
+from scipy.sparse import coo_matrix
+from shapely import Polygon
+
+from frinet_cli.fitting.cells import Cells
+from frinet_cli.fitting.config import FitConfig
+
+
+@dataclass
+class Hypothesis:
+    cells: frozenset[int]
+    polygon: Polygon
+    network_room: int | None  # the network room it agrees with best (None: the network saw nothing here)
+    support: float  # fraction of the outline on scanned walls
+    weight: float
+    from_network: bool  # proposed by a network room (as opposed to the walls alone)
+
+
+def hypotheses(cells: Cells, walls: shapely.Geometry, config: FitConfig) -> list[Hypothesis]:
+    by_cells: dict[frozenset[int], Hypothesis] = {}
+    for room in range(cells.overlap.shape[1]):
+        members = set(np.flatnonzero(cells.owner == room).tolist())
+        for part in _components(members, cells, lambda adj: True):
+            _add(by_cells, part, cells, walls, config, from_network=True)
+    usable = set(np.flatnonzero(cells.usable).tolist())
+    for part in _components(usable, cells, lambda adj: adj.wall < 0.5 * adj.length):
+        _add(by_cells, part, cells, walls, config, from_network=False)
+    return [h for h in by_cells.values() if h.weight > 0]
+
+
+def select(candidates: list[Hypothesis], n_cells: int, time_limit: float) -> list[Hypothesis] | None:
+    """The best non-overlapping subset (None when the solver did not finish in ``time_limit``)."""
+    if not candidates:
+        return []
+    rows, cols = [], []
+    for column, hypothesis in enumerate(candidates):
+        rows.extend(hypothesis.cells)
+        cols.extend([column] * len(hypothesis.cells))
+    packing = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n_cells, len(candidates)))
+    weights = np.array([h.weight for h in candidates])
+    result = milp(
+        -weights,
+        constraints=LinearConstraint(packing.tocsr(), -np.inf, 1.0),
+        integrality=np.ones(len(candidates)),
+        bounds=Bounds(0, 1),
+        options={"time_limit": time_limit},
+    )
+    if result.x is None or result.status not in (0,):
+        return None
+    return [h for h, x in zip(candidates, result.x) if x > 0.5]
+
+
+def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConfig, from_network: bool) -> None:
+    if part in store:
+        store[part].from_network |= from_network
+        return
+    polygon = outline(cells, part, config)
+    if polygon is None or polygon.area < config.min_room_area_m2:
+        return
+    length = polygon.exterior.length
+    on_wall = polygon.exterior.intersection(walls).length
+    support = on_wall / length if length else 0.0
+    agreement = cells.overlap[list(part)].sum(axis=0) if cells.overlap.shape[1] else np.zeros(1)
+    best = int(agreement.argmax()) if agreement.max(initial=0) > 0 else None
+    area = float(sum(cells.area[c] * cells.footprint[c] for c in part))
+    seen = best is not None and agreement[best] >= config.assign_coverage * polygon.area
+    if support < (config.min_support if seen else config.scan_room_min_support):
+        return
+    inner = sum(a.wall for a in cells.adjacency if a.a in part and a.b in part)
+    weight = (
+        area
+        + config.network_weight * (float(agreement[best]) if best is not None else 0.0)
+        - config.inner_wall_cost * inner
+        - config.open_edge_cost * (length - on_wall)
+        - config.corner_cost * (len(polygon.exterior.coords) - 1)
+    )
+    store[part] = Hypothesis(part, polygon, best if seen else None, support, weight, from_network)
+
+
+def outline(cells: Cells, part: frozenset[int], config: FitConfig) -> Polygon | None:
+    """The room the cells make: their union, holes filled, jogs under ``simplify_m`` removed. The
+    vertices that stay are intersections of arrangement lines, so corners are exact."""
+    union = shapely.unary_union([cells.polygons[c] for c in part])
+    if union.geom_type == "MultiPolygon":
+        union = max(union.geoms, key=lambda g: g.area)
+    if union.geom_type != "Polygon" or union.is_empty:
+        return None
+    filled = Polygon(union.exterior)
+    simple = filled.simplify(config.simplify_m, preserve_topology=True)
+    return simple if simple.geom_type == "Polygon" and simple.is_valid and not simple.is_empty else filled
+
+
+def _components(members: set[int], cells: Cells, joins) -> list[frozenset[int]]:
+    parent = {m: m for m in members}
+
+    def find(x: int) -> int:
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for adj in cells.adjacency:
+        if adj.a in parent and adj.b in parent and joins(adj):
+            parent[find(adj.a)] = find(adj.b)
+    groups: dict[int, set[int]] = {}
+    for m in members:
+        groups.setdefault(find(m), set()).add(m)
+    return [frozenset(g) for g in groups.values()]
