@@ -29,6 +29,7 @@ from frinet_cli.inference import Predictor
 from frinet_cli.inference.pipeline import PredictOptions, predict_file
 from frinet_cli.model.config import get_preset
 from frinet_cli.model.frinet import FRINet
+from frinet_cli.model.union import HardUnion
 from frinet_cli.synth.dataset import SynthConfig, make_scene
 from frinet_cli.synth.ply import write_ply
 
@@ -76,7 +77,7 @@ def dense_decoder_seconds(predictor: Predictor, image: np.ndarray, runs: int) ->
         for _ in range(runs):
             start = time.perf_counter()
             for room in range(lines.shape[1]):  # one room at a time, as memory allows on a CPU
-                decoder.occupancy(decoder.convex_distances(lines[:, room : room + 1], grid), "hard")
+                HardUnion().occupancy(decoder.convex_distances(lines[:, room : room + 1], grid))
             times.append(time.perf_counter() - start)
     return statistics.median(times)
 

@@ -27,7 +27,6 @@ from rich.table import Table
 
 from frinet_cli.model.config import get_preset
 from frinet_cli.model.frinet import FRINet
-from frinet_cli.model.losses import phase_loss
 from frinet_cli.model.matcher import match_rooms, matched_target
 from frinet_cli.training.run_log import read_records
 from frinet_cli.training.schedule import build_optimizer
@@ -63,9 +62,10 @@ def time_steps(preset_name: str, batch: int, repeats: int) -> list[dict]:
         for i in range(repeats + 1):
             start = time.perf_counter()
             out = model(images, query)
-            target = matched_target(out["occupancy"], gt, match_rooms(out["occupancy"].detach(), gt, phase.union))
-            loss = phase_loss(phase.union, out["occupancy"], target, model.room_decoder.selection,
-                              model.room_decoder.merge, cfg.gamma)["loss"]
+            union = model.union
+            target = matched_target(out["occupancy"], gt, match_rooms(out["occupancy"].detach(), gt, union))
+            loss = union.loss(out["occupancy"], target, model.room_decoder.selection,
+                              model.room_decoder.merge)["loss"]
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()

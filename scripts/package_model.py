@@ -89,7 +89,7 @@ def _half_copy(model, preset):
     from frinet_cli.model.frinet import FRINet
 
     copy = FRINet(preset.model)
-    copy.set_phase(model.lines, model.union)
+    copy.set_phase(**model.phase)
     copy.load_state_dict(model.state_dict())
     return copy.half()
 

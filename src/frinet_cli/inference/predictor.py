@@ -10,6 +10,7 @@ for the valid-room test and the room score.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -24,6 +25,10 @@ from frinet_cli.core.rooms import RoomSetConfig, resolve_rooms
 from frinet_cli.errors import ConfigError, InputError
 
 BUNDLED_MODEL = "frinet-cpu.pt"
+
+
+class PhaseSwitchWarning(UserWarning):
+    """A checkpoint of a soft-union phase is decoded with the hard union, as only phase 2 is trained for."""
 
 
 def bundled_checkpoint() -> Path | None:
@@ -74,6 +79,7 @@ class Predictor:
     def from_checkpoint(
         cls, path: str | Path | None = None, device: str = "auto", config: InferenceConfig = InferenceConfig()
     ) -> Predictor:
+        from frinet_cli.model.union import HardUnion
         from frinet_cli.training.checkpoint import load_checkpoint
         from frinet_cli.training.distributed import resolve_device
 
@@ -83,9 +89,11 @@ class Predictor:
                 raise ConfigError("this build has no bundled model; pass --checkpoint (train one with 'frinet train')")
         device = resolve_device(device)
         model, preset, _state = load_checkpoint(path, device=device)
-        if model.union != "hard":
+        if not isinstance(model.union, HardUnion):
             # Phase 0/1 checkpoints still decode (the hard union is the same lines and T), but say so.
-            model.set_phase(model.lines, "hard")
+            warnings.warn(f"{path}: a phase-0/1 checkpoint (the {model.union.name} union); "
+                          "decoding it with the hard union of phase 2", PhaseSwitchWarning, stacklevel=2)
+            model.set_phase(model.lines, HardUnion.name)
         return cls(model, preset, device, config, source=str(path))
 
     @property
@@ -101,6 +109,8 @@ class Predictor:
         """``image`` [C, H, W] float in [0, 1] with C = ``input_channels``; ``transform`` maps its
         pixels to metres (without one, 1 pixel = 1 m and the plan says so in its provenance)."""
         import torch
+
+        from frinet_cli.model.union import HardUnion
 
         image = np.asarray(image, dtype=np.float32)
         if image.ndim != 3 or image.shape[0] != self.input_channels:
@@ -126,12 +136,16 @@ class Predictor:
 
             clock = time.perf_counter()
             selection_t = decoder.selection_matrix() > self.gamma
-            # S* over the convexes that select at least one line: a column of T below gamma everywhere
-            # has no polygon, and would otherwise count as "inside" at every point.
+            # The hard union's inside test over the convexes that select at least one line: a column
+            # of T below gamma everywhere has no polygon, and would otherwise be inside everywhere.
             used = selection_t.any(dim=0)
             query = _grid(self.config.validity_grid, width, self.device)
             convex = decoder.convex_distances(lines, query)[0][..., used]  # [R, n, used convexes]
-            inside = (convex.min(-1).values.abs() < self.gamma) if used.any() else convex.new_zeros(convex.shape[:2], dtype=torch.bool)
+            if used.any():
+                union = HardUnion(self.gamma)
+                inside = union.inside(union.occupancy(convex))
+            else:
+                inside = convex.new_zeros(convex.shape[:2], dtype=torch.bool)
             selection = selection_t.cpu().numpy()
             lines_np = lines[0].double().cpu().numpy()
             inside_np = inside.cpu().numpy()

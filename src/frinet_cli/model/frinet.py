@@ -16,10 +16,11 @@ from torch import nn
 
 from frinet_cli.errors import ConfigError
 from frinet_cli.model.backbone import Backbone
-from frinet_cli.model.config import LINE_SETS, UNIONS, ModelConfig
+from frinet_cli.model.config import LINE_SETS, ModelConfig
 from frinet_cli.model.position_encoding import sine_map_encoding
 from frinet_cli.model.room_decoder import RoomDecoder
 from frinet_cli.model.transformer import DeformableTransformer
+from frinet_cli.model.union import RoomUnion, SoftUnion, get_union
 
 
 def pixels_to_query(query_px: torch.Tensor, width: int, height: int) -> torch.Tensor:
@@ -59,8 +60,8 @@ class FRINet(nn.Module):
         self.room_decoder = RoomDecoder(config.room_code_dim, config.line_mlp_hidden,
                                         config.lines_per_family, config.convexes)
         self.lines = "axis"
-        self.union = "soft"
-        self.set_phase("axis", "soft")
+        self.union: RoomUnion = SoftUnion()
+        self.set_phase("axis", SoftUnion.name)
 
     def set_phase(self, lines: str, union: str) -> None:
         """Switch the line set and union; ``lines="all"`` grows T and W once (never shrinks them).
@@ -68,8 +69,9 @@ class FRINet(nn.Module):
         Parameters a phase does not use stop requiring gradients, so DDP and the optimizer skip them:
         the diagonal MLP until diagonals are on, W under the hard union.
         """
-        if lines not in LINE_SETS or union not in UNIONS:
-            raise ConfigError(f"unknown phase lines={lines!r} union={union!r}")
+        if lines not in LINE_SETS:
+            raise ConfigError(f"unknown phase lines={lines!r}")
+        union = get_union(union, self.config.gamma)
         decoder = self.room_decoder
         if lines == "axis" and decoder.uses_diagonals:
             raise ConfigError("this model already uses diagonal lines; it cannot go back to axis lines only")
@@ -77,11 +79,12 @@ class FRINet(nn.Module):
             decoder.add_diagonal_lines()
         self.lines, self.union = lines, union
         decoder.diagonal_line_mlp.requires_grad_(lines == "all")
-        decoder.merge.requires_grad_(union == "soft")
+        decoder.merge.requires_grad_(union.uses_merge)
 
     @property
     def phase(self) -> dict:
-        return {"lines": self.lines, "union": self.union}
+        """The phase as plain data (what a checkpoint stores): ``{"lines": ..., "union": <name>}``."""
+        return {"lines": self.lines, "union": self.union.name}
 
     def room_codes(self, images: torch.Tensor) -> torch.Tensor:
         """[B, C, H, W] in [0, 1] -> room codes [B, m, k * d]."""
@@ -101,28 +104,24 @@ class FRINet(nn.Module):
 
         Returns ``line_params`` [B, m, L, 3] (query space), ``selection`` [L, C] (block T),
         ``merge`` [C, 1] (None under the hard union), ``convex_blocks``, ``occupancy`` [B, m, n]
-        (soft: 1 = inside; hard: 0 = inside), ``room_score`` [B, m] in [0, 1] (how inside the most
-        inside query point is) and ``phase``.
+        (the union's: soft 1 = inside, hard 0 = inside; ``self.union.inside`` tells), ``room_score``
+        [B, m] in [0, 1] (how inside the most inside query point is) and ``phase``.
         """
         height, width = images.shape[-2:]
         codes = self.room_codes(images)
         query = pixels_to_query(query_px.float(), width, height)
-        decoder = self.room_decoder
+        decoder, union = self.room_decoder, self.union
         with torch.autocast(device_type=images.device.type, enabled=False):
             # The implicit decoder stays in float32: h1 sums many line distances.
             lines = decoder.line_params(codes.float())
             convex = decoder.convex_distances(lines, query)
-            occupancy = decoder.occupancy(convex, self.union)
-        if self.union == "soft":
-            score = occupancy.max(-1).values
-        else:
-            score = 1 - occupancy.min(-1).values.clamp(0, 1)
+            occupancy = union.occupancy(convex, decoder.merge)
         return {
             "line_params": lines,
             "selection": decoder.selection_matrix(),
-            "merge": decoder.merge if self.union == "soft" else None,
+            "merge": decoder.merge if union.uses_merge else None,
             "convex_blocks": decoder.convex_blocks(),
             "occupancy": occupancy,
-            "room_score": score,
+            "room_score": union.room_score(occupancy),
             "phase": self.phase,
         }

@@ -1,6 +1,7 @@
 """Hungarian matching of predicted rooms to ground-truth rooms on occupancy (official behaviour).
 
-The cost is the phase's own reconstruction term, averaged over the query points. As in the released
+The cost is the phase union's own reconstruction term, averaged over the query points
+(:meth:`SoftUnion.matching_cost`, :meth:`HardUnion.matching_cost`). As in the released
 code the assignment is rectangular (m predictions x M_i GT rooms, no empty-room columns); empty rooms
 enter only through the loss target, where unmatched predictions get an all-zero occupancy. If an
 image has more GT rooms than room slots, the extra GT rooms stay unmatched.
@@ -12,24 +13,11 @@ import numpy as np
 import torch
 from scipy.optimize import linear_sum_assignment
 
-
-def occupancy_cost(pred: torch.Tensor, gt: torch.Tensor, union: str) -> torch.Tensor:
-    """pred [m, n] (the phase's occupancy), gt [M, n] in {0, 1} -> cost [m, M].
-
-    soft: mean (S+ - g)^2; hard: mean (1 - g)(1 - min(S*, 1)) + g max(S*, 0). Both are affine in g,
-    so each is one matrix product.
-    """
-    n = pred.shape[-1]
-    pred, gt = pred.float(), gt.float()
-    if union == "soft":
-        return ((pred**2).sum(-1, keepdim=True) - 2 * pred @ gt.T + (gt**2).sum(-1)[None]) / n
-    outside = 1 - pred.clamp(max=1)
-    inside = pred.clamp(min=0)
-    return (outside.sum(-1, keepdim=True) + (inside - outside) @ gt.T) / n
+from frinet_cli.model.union import RoomUnion
 
 
 @torch.no_grad()
-def match_rooms(occupancy: torch.Tensor, gt_occupancy: list[torch.Tensor], union: str
+def match_rooms(occupancy: torch.Tensor, gt_occupancy: list[torch.Tensor], union: RoomUnion
                 ) -> list[tuple[np.ndarray, np.ndarray]]:
     """occupancy [B, m, n]; gt_occupancy: per image [M_i, n]. Returns (pred_idx, gt_idx) per image."""
     matches = []
@@ -37,7 +25,7 @@ def match_rooms(occupancy: torch.Tensor, gt_occupancy: list[torch.Tensor], union
         if gt.shape[0] == 0:
             matches.append((np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)))
             continue
-        cost = occupancy_cost(pred, gt.to(pred.device), union).cpu().numpy()
+        cost = union.matching_cost(pred.float(), gt.to(pred.device).float()).cpu().numpy()
         rows, cols = linear_sum_assignment(cost)
         matches.append((rows.astype(np.int64), cols.astype(np.int64)))
     return matches

@@ -109,10 +109,3 @@ class RoomDecoder(nn.Module):
             h1 = torch.relu(homogeneous @ lines[:, :, rows].transpose(-1, -2))
             blocks.append(h1 @ self.selection[rows])
         return torch.cat(blocks, -1)
-
-    def occupancy(self, convex: torch.Tensor, union: str) -> torch.Tensor:
-        """[B, R, n, convexes] -> [B, R, n]. ``soft``: S+ (1 = inside); ``hard``: S* (0 = inside)."""
-        if union == "soft":
-            inside = (1 - convex).clamp(0, 1)
-            return (inside @ self.merge).squeeze(-1).clamp(0, 1)
-        return convex.min(-1).values

@@ -1,7 +1,7 @@
 """Validation metrics on room occupancy, pluggable: each metric sees every image's room matching.
 
-The occupancy of a predicted room is binarised at the midpoint of its phase's targets (soft S+ >= 0.5,
-hard S* < 0.5). Predicted and GT rooms are paired by the Hungarian assignment that maximises IoU on the
+The occupancy of a predicted room is binarised by its phase union's inside test
+(:mod:`frinet_cli.model.union`: S+ >= 1/2, S* < 1/2). Predicted and GT rooms are paired by the Hungarian assignment that maximises IoU on the
 query points. Further metrics (e.g. polygon-level room metrics) register in ``METRICS`` with the same
 ``update(image) / compute()`` interface.
 """
@@ -35,10 +35,6 @@ class ImageRooms:
         best = np.zeros(self.iou.shape[1])
         best[self.gt_cols] = self.iou[self.pred_rows, self.gt_cols]
         return best
-
-
-def inside_mask(occupancy: torch.Tensor, union: str) -> torch.Tensor:
-    return occupancy >= 0.5 if union == "soft" else occupancy < 0.5
 
 
 def image_rooms(pred_inside: torch.Tensor, gt: torch.Tensor) -> ImageRooms:

@@ -31,7 +31,6 @@ from frinet_cli.errors import ConfigError, InputError, UsageError
 from frinet_cli.model.backbone import load_backbone_weights
 from frinet_cli.model.config import Preset
 from frinet_cli.model.frinet import FRINet
-from frinet_cli.model.losses import phase_loss
 from frinet_cli.model.matcher import match_rooms, matched_target
 from frinet_cli.training.checkpoint import model_from_payload, read_checkpoint, save_checkpoint
 from frinet_cli.training.data_order import EpochBatches, SeededSamples, batches_per_epoch
@@ -263,7 +262,7 @@ class Trainer:
             self._set_epoch(index, state.epoch)
             loader = self._loader(self.train_set, batches, tc.seed * 7919 + index * 131 + state.epoch)
             for batch in loader:
-                losses = self._train_step(net, model, optimizer, scaler, batch, phase.union)
+                losses = self._train_step(net, model, optimizer, scaler, batch)
                 state.batch += 1
                 state.step += 1
                 state.phase_step += 1
@@ -317,18 +316,17 @@ class Trainer:
         return DataLoader(dataset, batch_sampler=batches, collate_fn=self.collate, num_workers=workers,
                           generator=g, persistent_workers=False)
 
-    def _train_step(self, net, model: FRINet, optimizer, scaler, batch: dict, union: str) -> dict[str, float]:
+    def _train_step(self, net, model: FRINet, optimizer, scaler, batch: dict) -> dict[str, float]:
         images = batch["image"].to(self.device, non_blocking=True)
         query = batch["query"].to(self.device, non_blocking=True)
         gt = [g.to(self.device) for g in batch["occupancy"]]
         dtype = self.autocast_dtype
         with torch.autocast(self.device.type, dtype=dtype, enabled=dtype is not None):
             out = net(images, query)
-        occupancy = out["occupancy"]
-        matches = match_rooms(occupancy.detach(), gt, union)
-        target = matched_target(occupancy, gt, matches)
+        occupancy, union = out["occupancy"], model.union
+        target = matched_target(occupancy, gt, match_rooms(occupancy.detach(), gt, union))
         decoder = model.room_decoder
-        losses = phase_loss(union, occupancy, target, decoder.selection, decoder.merge, model.config.gamma)
+        losses = union.loss(occupancy, target, decoder.selection, decoder.merge)
         optimizer.zero_grad(set_to_none=True)
         if scaler is not None:
             scaler.scale(losses["loss"]).backward()

@@ -6,7 +6,7 @@ import torch
 from torch.utils.data import DataLoader
 
 from frinet_cli.model.frinet import FRINet
-from frinet_cli.training.metrics import build_metrics, image_rooms, inside_mask
+from frinet_cli.training.metrics import build_metrics, image_rooms
 
 
 @torch.no_grad()
@@ -20,7 +20,7 @@ def validate(model: FRINet, loader: DataLoader, metric_names, device: torch.devi
         for batch in loader:
             with torch.autocast(device.type, dtype=autocast_dtype, enabled=autocast_dtype is not None):
                 out = model(batch["image"].to(device), batch["query"].to(device))
-            inside = inside_mask(out["occupancy"], model.union)
+            inside = model.union.inside(out["occupancy"])
             for b, gt in enumerate(batch["occupancy"]):
                 rooms = image_rooms(inside[b], gt)
                 for metric in metrics:
