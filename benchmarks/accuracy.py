@@ -19,13 +19,15 @@ import json
 import time
 from pathlib import Path
 
+from frinet_cli.atomic import write_text
 from frinet_cli.evaluation.runner import evaluate_checkpoint
 from frinet_cli.evaluation.summary import summarize
 from frinet_cli.inference import bundled_checkpoint
 from frinet_cli.synth.ground_truth import read_ground_truth
 
 RESULTS = Path(__file__).resolve().parent / "results" / "accuracy.json"
-SUBSETS = ("manhattan", "diagonal_walls", "rotated", "heavy_clutter", "single_room")
+SUBSETS = ("manhattan", "diagonal_walls", "rotated", "heavy_clutter", "single_room", "exterior_clutter")
+METHOD_NAMES = {"none": "FRI-Net alone", "evidence": "fitted", "cells": "cells alone"}
 PAPER_STRUCTURED3D = {"room": (99.5, 98.7, 99.1), "corner": (90.8, 84.9, 87.8), "angle": (89.6, 84.3, 86.9)}
 
 
@@ -36,45 +38,66 @@ def main() -> None:
     parser.add_argument("--split", default="test")
     parser.add_argument("--device", default="auto")
     parser.add_argument("--out", type=Path, default=RESULTS)
+    parser.add_argument("--fit", nargs="+", default=list(METHOD_NAMES), choices=list(METHOD_NAMES),
+                        help="which outputs to score: none (FRI-Net alone), evidence (fitted), cells (walls alone)")
     args = parser.parse_args()
     checkpoint = args.checkpoint or bundled_checkpoint()
     if checkpoint is None:
         raise SystemExit("no --checkpoint and no bundled model")
 
-    start = time.perf_counter()
-    result = evaluate_checkpoint(checkpoint, "synthetic", args.data, split=args.split, device=args.device)
-    seconds = time.perf_counter() - start
     tags = {}
-    for record in result.scenes:
-        gt_path = args.data / "gt" / args.split / f"{record.scene_id:05d}.json"
-        tags[record.scene_id] = read_ground_truth(gt_path)["tags"] if gt_path.is_file() else {}
+    results, table, errors_cm, seconds = {}, {}, {}, {}
+    for mode in args.fit:
+        start = time.perf_counter()
+        result = evaluate_checkpoint(checkpoint, "synthetic", args.data, split=args.split, device=args.device, fit=mode)
+        seconds[mode] = time.perf_counter() - start
+        results[mode] = result
+        for record in result.scenes:
+            if record.scene_id not in tags:
+                gt_path = args.data / "gt" / args.split / f"{record.scene_id:05d}.json"
+                tags[record.scene_id] = read_ground_truth(gt_path)["tags"] if gt_path.is_file() else {}
+        table[mode] = _subset_table(result, tags)
+        errors_cm[mode] = result.corner_error_cm()
 
+    print(f"accuracy of {checkpoint} on {args.data} ({args.split}), RoomFormer protocol, P / R / F1 in %")
+    print(f"{'subset':<16}{'method':<14}{'scenes':>7}  {'room':>18}  {'corner':>18}  {'angle':>18}")
+    for name in next(iter(table.values())):
+        for mode in args.fit:
+            row = table[mode][name]
+            cells = "  ".join(f"{'/'.join(f'{v:.1f}' for v in row[k]):>18}" for k in ("room", "corner", "angle"))
+            print(f"{name:<16}{METHOD_NAMES[mode]:<14}{row['scenes']:>7}  {cells}")
+    paper = "  ".join(f"{'/'.join(f'{v:.1f}' for v in PAPER_STRUCTURED3D[k]):>18}" for k in ("room", "corner", "angle"))
+    print(f"{'paper (S3D)':<16}{'FRI-Net':<14}{'':>7}  {paper}   <- Structured3D, a different dataset")
+    for mode in args.fit:
+        e = errors_cm[mode]
+        if e and e["n"]:
+            print(f"{METHOD_NAMES[mode]}: corner error of matched corners: median {e['median']:.1f} cm, p90 {e['p90']:.1f} cm")
+    fallbacks = sum(1 for r in results.get("evidence", next(iter(results.values()))).scenes if r.fit_note)
+    print(f"scenes where fitting fell back to the network's rooms: {fallbacks}")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    write_text(args.out, json.dumps({
+        "benchmark": "accuracy", "checkpoint": str(checkpoint), "data": str(args.data), "split": args.split,
+        "seconds": seconds, "methods": {m: METHOD_NAMES[m] for m in args.fit}, "subsets": table,
+        "corner_error_cm": errors_cm, "fit_fallbacks": fallbacks,
+        "missing": {m: [r.scene_id for r in res.missing] for m, res in results.items()},
+        "failed": {m: [r.scene_id for r in res.failed] for m, res in results.items()},
+        "paper_structured3d_reference": PAPER_STRUCTURED3D,
+    }, indent=1))
+
+
+def _subset_table(result, tags: dict) -> dict:
     rows = {"all": list(result.scenes)}  # excluded scenes are not in result.scenes
     for subset in SUBSETS:
         rows[subset] = [r for r in rows["all"] if tags.get(r.scene_id, {}).get(subset)]
     table = {}
     for name, records in rows.items():
+        if not records:
+            continue
         summary = summarize([r.metrics for r in records])
         table[name] = {"scenes": len(records), **{k: [round(100 * v, 1) for v in (p.precision, p.recall, p.f1)]
-                                                 for k, p in (("room", summary.room), ("corner", summary.corner), ("angle", summary.angle))}}
-    errors_cm = result.corner_error_cm()
-
-    print(f"accuracy of {checkpoint} on {args.data} ({args.split}), RoomFormer protocol, P / R / F1 in %")
-    print(f"{'subset':<16}{'scenes':>7}  {'room':>18}  {'corner':>18}  {'angle':>18}")
-    for name, row in table.items():
-        cells = "  ".join(f"{'/'.join(f'{v:.1f}' for v in row[k]):>18}" for k in ("room", "corner", "angle"))
-        print(f"{name:<16}{row['scenes']:>7}  {cells}")
-    paper = "  ".join(f"{'/'.join(f'{v:.1f}' for v in PAPER_STRUCTURED3D[k]):>18}" for k in ("room", "corner", "angle"))
-    print(f"{'paper (S3D)':<16}{'':>7}  {paper}   <- Structured3D, a different dataset")
-    if errors_cm and errors_cm["n"]:
-        print(f"corner error of matched corners: median {errors_cm['median']:.1f} cm, p90 {errors_cm['p90']:.1f} cm")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps({
-        "benchmark": "accuracy", "checkpoint": str(checkpoint), "data": str(args.data), "split": args.split,
-        "seconds": seconds, "subsets": table, "corner_error_cm": errors_cm,
-        "missing": [r.scene_id for r in result.missing], "failed": [r.scene_id for r in result.failed],
-        "paper_structured3d_reference": PAPER_STRUCTURED3D,
-    }, indent=1))
+                                                 for k, p in (("room", summary.room), ("corner", summary.corner),
+                                                              ("angle", summary.angle))}}
+    return table
 
 
 if __name__ == "__main__":

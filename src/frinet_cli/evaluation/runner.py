@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from frinet_cli.core.evidence import read_evidence
 from frinet_cli.core.transform import ImageTransform
 from frinet_cli.errors import ConfigError, FrinetError, InputError, OutputError
 from frinet_cli.evaluation.groundtruth import DATA_HELP, CocoGroundTruth, GroundTruthScene
@@ -23,6 +24,7 @@ from frinet_cli.evaluation.predictions import find_prediction_files, read_predic
 from frinet_cli.evaluation.protocol import Protocol, get_protocol
 from frinet_cli.evaluation.structured3d import MonteFloorGroundTruth
 from frinet_cli.evaluation.summary import Summary, f1_score, scene_score, summarize
+from frinet_cli.fitting import FIT_MODES, FitConfig, fit_floorplan
 
 SCORED, MISSING, FAILED = "scored", "missing", "failed"
 
@@ -39,6 +41,7 @@ class SceneRecord:
     prediction_path: Path | None = None
     corner_errors_cm: np.ndarray | None = None  # one per corner match, when the scene's transform is known
     inference_seconds: float | None = None
+    fit_note: str | None = None  # why the fitting stage kept the network's rooms, when it did
 
     @property
     def score(self) -> float:
@@ -55,6 +58,8 @@ class SceneRecord:
             out["notes"] = list(self.gt.notes)
         if self.inference_seconds is not None:
             out["inference_seconds"] = self.inference_seconds
+        if self.fit_note:
+            out["fit_note"] = self.fit_note
         m = self.metrics
         if m is not None:
             out["metrics"] = m.values()
@@ -266,14 +271,19 @@ def evaluate_predictor(
     images: str | Path | None = None,
     save_predictions: str | Path | None = None,
     on_scene: OnScene | None = None,
+    fit: str = "evidence",
+    fit_config: FitConfig = FitConfig(),
 ) -> EvaluationResult:
     """Run ``predictor`` (``input_channels`` and ``predict_image(image, transform)``) on every scene and score it.
 
     Images come from ``images`` (COCO layout) when given, else from the dataset itself. A scene whose
-    inference raises is recorded as failed with the error, not dropped.
+    inference raises is recorded as failed with the error, not dropped. ``fit`` is one of
+    :data:`~frinet_cli.fitting.FIT_MODES`: ``evidence`` fits the rooms to each scene's evidence
+    (``evidence/<split>/<id>.npz`` beside the images, as ``frinet synth`` writes it), ``none`` scores the
+    network's own rooms, ``cells`` the rooms the walls alone enclose (the scan-only baseline).
     """
     protocol, split, source = _open(dataset, data_root, split)
-    return _run_predictor(predictor, protocol, split, source, images, save_predictions, on_scene, "predictor")
+    return _run_predictor(predictor, protocol, split, source, images, save_predictions, on_scene, "predictor", fit, fit_config)
 
 
 def evaluate_checkpoint(
@@ -285,6 +295,8 @@ def evaluate_checkpoint(
     images: str | Path | None = None,
     save_predictions: str | Path | None = None,
     on_scene: OnScene | None = None,
+    fit: str = "evidence",
+    fit_config: FitConfig = FitConfig(),
 ) -> EvaluationResult:
     """Load a checkpoint with :class:`frinet_cli.inference.Predictor` and score it on the split."""
     protocol, split, source = _open(dataset, data_root, split)  # bad data fails before the model loads
@@ -293,10 +305,16 @@ def evaluate_checkpoint(
     from frinet_cli.inference import Predictor  # torch and the model load only on this path
 
     predictor = Predictor.from_checkpoint(checkpoint, device=device)
-    return _run_predictor(predictor, protocol, split, source, images, save_predictions, on_scene, str(checkpoint))
+    return _run_predictor(
+        predictor, protocol, split, source, images, save_predictions, on_scene, str(checkpoint), fit, fit_config
+    )
 
 
-def _run_predictor(predictor, protocol, split, source, images, save_predictions, on_scene, name) -> EvaluationResult:
+def _run_predictor(
+    predictor, protocol, split, source, images, save_predictions, on_scene, name, fit: str, fit_config: FitConfig
+) -> EvaluationResult:
+    if fit not in FIT_MODES:
+        raise ConfigError(f"fit must be one of {', '.join(FIT_MODES)}, got {fit!r}")
     channels = getattr(predictor, "input_channels", None)
     if channels not in (1, 2):
         raise ConfigError(f"predictor reports input_channels={channels!r}; expected 1 or 2")
@@ -316,16 +334,33 @@ def _run_predictor(predictor, protocol, split, source, images, save_predictions,
             result = predictor.predict_image(image, gt.transform)
         except (RuntimeError, ValueError) as exc:  # a model error on one scene: recorded, never swallowed
             raise InputError(f"inference failed ({exc.__class__.__name__}: {exc})", density) from exc
+        polygons = result.pixel_polygons
+        if fit != "none":
+            plan = result.floorplan if fit == "evidence" else replace(result.floorplan, rooms=[])
+            fitted = fit_floorplan(plan, _scene_evidence(density, split, plan.transform), fit_config)
+            notes[gt.scene_id] = "; ".join(fitted.warnings) or None
+            polygons = [fitted.floorplan.transform.world_to_pixel(room.coords) for room in fitted.floorplan.rooms]
         seconds = time.perf_counter() - start
-        polygons = [np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in result.pixel_polygons]
+        polygons = [np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in polygons]
         path = None
         if out_dir is not None:
             path = write_prediction(out_dir / f"{gt.scene_id:05d}.json", polygons)
         return polygons, path, seconds
 
+    notes: dict[int, str | None] = {}
     records = _score_split(source, protocol, predict, on_scene)
+    for record in records:
+        record.fit_note = notes.get(record.scene_id)
     return EvaluationResult(
         dataset=protocol.name, split=split, protocol=protocol, source=name, scenes=records,
         excluded=sorted(set(source.scene_ids) & protocol.excluded_scenes),
         absent_groundtruth=list(source.absent_ids),
     )
+
+
+def _scene_evidence(density: Path, split: str, transform):
+    """The scene's evidence beside its image (``<root>/evidence/<split>/<id>.npz``), or None."""
+    if transform is None:
+        return None
+    path = density.parent.parent / "evidence" / split / f"{density.stem}.npz"
+    return read_evidence(path, (transform.height, transform.width))

@@ -32,7 +32,7 @@ from frinet_cli.fitting.selection import hypotheses, select
 
 __all__ = ["FitConfig", "FitResult", "fit_floorplan"]
 
-FIT_MODES = ("evidence", "none")
+FIT_MODES = ("evidence", "none", "cells")  # fitted (default) | FRI-Net alone | the walls' rooms alone
 _WALL_TOLERANCE_M = 0.01
 
 

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from frinet_cli.errors import FrinetError
+from frinet_cli.fitting import FitConfig, fit_floorplan
 from frinet_cli.inference.inputs import load_input
 from frinet_cli.inference.predictor import InferenceConfig, Prediction, Predictor
 from frinet_cli.pointcloud.preprocess import PreprocessConfig
@@ -35,6 +36,7 @@ class PredictResult:
     prediction: Prediction
     written: list[Path]
     timings: dict[str, float]
+    warnings: list[str]
 
 
 def predict_file(
@@ -59,10 +61,11 @@ def predict_file(
 
     image = model_input.channels(predictor.input_channels, predictor.uses_height)
     prediction = predictor.predict_image(image, model_input.transform)
-    timings.update(prediction.timings)
     prediction.floorplan.provenance.update(
         {"input": str(source), "input_meta": model_input.meta}
     )
+    warnings = fit_prediction(prediction, model_input.evidence, options) if options.fit != "none" else []
+    timings.update(prediction.timings)
 
     clock = time.perf_counter()
     written = []
@@ -73,7 +76,19 @@ def predict_file(
         labels = [room.label for room in prediction.floorplan.rooms]
         written.append(write_preview(model_input.fused(), prediction.pixel_polygons, preview, labels))
     timings["export"] = time.perf_counter() - clock
-    return PredictResult(prediction=prediction, written=written, timings=timings)
+    return PredictResult(prediction=prediction, written=written, timings=timings, warnings=warnings)
+
+
+def fit_prediction(prediction: Prediction, evidence, options: PredictOptions) -> list[str]:
+    """Replace the prediction's rooms by the rooms fitted to ``evidence``; returns the fitting's warnings."""
+    clock = time.perf_counter()
+    result = fit_floorplan(prediction.floorplan, evidence, options.fit_config)
+    prediction.floorplan = result.floorplan
+    transform = result.floorplan.transform
+    if transform is not None:
+        prediction.pixel_polygons = [transform.world_to_pixel(room.coords) for room in result.floorplan.rooms]
+    prediction.timings["fit"] = time.perf_counter() - clock
+    return result.warnings
 
 
 def _predict_safely(job, options: PredictOptions, predictor: Predictor) -> tuple[Path, str | None]:
