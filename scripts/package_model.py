@@ -24,7 +24,7 @@ from pathlib import Path
 
 import torch
 
-from frinet_cli.training.checkpoint import load_checkpoint, save_checkpoint
+from frinet_cli.checkpoints import load_checkpoint, save_checkpoint
 
 
 def main() -> None:

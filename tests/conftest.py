@@ -61,7 +61,7 @@ def rectangle_model(rect_px=RECT_PX):
 
 @pytest.fixture(scope="session")
 def rectangle_checkpoint(tmp_path_factory):
-    from frinet_cli.training.checkpoint import save_checkpoint
+    from frinet_cli.checkpoints import save_checkpoint
 
     model, preset = rectangle_model()
     return save_checkpoint(tmp_path_factory.mktemp("ckpt") / "rect.pt", model, preset)

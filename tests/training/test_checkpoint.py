@@ -6,7 +6,7 @@ import torch
 
 from frinet_cli.errors import ConfigError
 from frinet_cli.model.frinet import FRINet
-from frinet_cli.training.checkpoint import load_checkpoint, save_checkpoint
+from frinet_cli.checkpoints import load_checkpoint, save_checkpoint
 
 
 def trained_looking_model(config):
@@ -72,3 +72,23 @@ def test_foreign_and_missing_files_are_refused(tmp_path):
         load_checkpoint(text)
     with pytest.raises(ConfigError, match="does not exist"):
         load_checkpoint(tmp_path / "none.pt")
+
+
+def test_random_bytes_and_code_are_refused_in_one_short_line(tmp_path):
+    noise = tmp_path / "noise.pt"
+    noise.write_bytes(bytes(range(256)) * 20)
+    for path in (noise, tmp_path / "evil.pt"):
+        if path.name == "evil.pt":
+            torch.save({"payload": _Hostile(str(tmp_path / "pwned"))}, path)
+        with pytest.raises(ConfigError) as info:
+            load_checkpoint(path)
+        message = str(info.value)
+        assert "\n" not in message and len(message) < 200 and "torch.load" not in message
+
+
+def test_bundled_checkpoint_still_loads():
+    from frinet_cli.inference import bundled_checkpoint
+
+    model, config, state = load_checkpoint(bundled_checkpoint())
+    assert config.name == "cpu" and state["phase"] == {"lines": "all", "union": "hard"}
+    assert model.phase == state["phase"]

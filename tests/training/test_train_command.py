@@ -12,7 +12,7 @@ import torch
 from PIL import Image
 
 from frinet_cli.data.coco import CocoImage, write_coco
-from frinet_cli.training.checkpoint import load_checkpoint
+from frinet_cli.checkpoints import load_checkpoint
 from frinet_cli.training.run_log import read_records
 
 

@@ -69,7 +69,7 @@ def train(
         frinet train --data s3d/ --preset paper --out runs/paper --device cuda
     """
     from frinet_cli.model.config import get_preset
-    from frinet_cli.training.checkpoint import run_config
+    from frinet_cli.checkpoints import run_config
     from frinet_cli.training.datasets import training_datasets
     from frinet_cli.training.distributed import init_distributed, shutdown
     from frinet_cli.training.trainer import Trainer, TrainOptions

@@ -79,9 +79,9 @@ class Predictor:
     def from_checkpoint(
         cls, path: str | Path | None = None, device: str = "auto", config: InferenceConfig = InferenceConfig()
     ) -> Predictor:
+        from frinet_cli.checkpoints import load_checkpoint
+        from frinet_cli.devices import resolve_device
         from frinet_cli.model.union import HardUnion
-        from frinet_cli.training.checkpoint import load_checkpoint
-        from frinet_cli.training.distributed import resolve_device
 
         if path is None:
             path = bundled_checkpoint()

@@ -6,7 +6,6 @@ No weights are downloaded: the network starts from torchvision's random initiali
 
 from __future__ import annotations
 
-import pickle
 from pathlib import Path
 
 import torch
@@ -59,15 +58,10 @@ def load_backbone_weights(backbone: Backbone, path: str | Path) -> None:
     had to a grey RGB image; for 2-channel input that sum is split evenly over both channels. The
     fully connected head is ignored. A file of another architecture is refused with a ConfigError.
     """
+    from frinet_cli.checkpoints import load_tensors  # here: the checkpoints module imports the model
+
     path = Path(path)
-    if not path.is_file():
-        raise ConfigError("backbone weights file does not exist", path)
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except pickle.UnpicklingError:
-        raise ConfigError("not a plain torch state dict (refused: it holds more than tensors)", path) from None
-    except Exception as exc:  # a corrupt or foreign file fails in many ways inside the unpickler
-        raise ConfigError(f"not a loadable torch state dict ({exc.__class__.__name__}: {exc})", path) from None
+    state = load_tensors(path, "backbone weights file")
     if isinstance(state, dict) and "state_dict" in state and isinstance(state["state_dict"], dict):
         state = state["state_dict"]
     if not isinstance(state, dict) or "conv1.weight" not in state:

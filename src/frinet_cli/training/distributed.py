@@ -9,9 +9,7 @@ import torch
 import torch.distributed as dist
 from torch import nn
 
-from frinet_cli.errors import UsageError
-
-DEVICES = ("auto", "cpu", "cuda")
+from frinet_cli.devices import resolve_device
 
 
 @dataclass(frozen=True)
@@ -27,20 +25,6 @@ class DistContext:
     @property
     def distributed(self) -> bool:
         return self.world_size > 1
-
-
-def resolve_device(choice: str, local_rank: int = 0) -> torch.device:
-    """``auto`` | ``cpu`` | ``cuda`` | ``cuda:N`` -> a device; ``cuda`` picks the local rank's GPU."""
-    explicit_index = choice.startswith("cuda:") and choice[5:].isdigit()
-    if choice not in DEVICES and not explicit_index:
-        raise UsageError(f"--device must be one of {', '.join(DEVICES)} or cuda:N, got {choice!r}")
-    if choice.startswith("cuda") and not torch.cuda.is_available():
-        raise UsageError(f"--device {choice} was asked for but no CUDA device is available")
-    if explicit_index:
-        return torch.device(choice)
-    if choice == "cuda" or (choice == "auto" and torch.cuda.is_available()):
-        return torch.device("cuda", local_rank % max(torch.cuda.device_count(), 1))
-    return torch.device("cpu")
 
 
 def init_distributed(device_choice: str = "auto") -> DistContext:
@@ -61,10 +45,6 @@ def wrap_model(model: nn.Module, ctx: DistContext) -> nn.Module:
         return model
     device_ids = [ctx.device.index] if ctx.device.type == "cuda" else None
     return nn.parallel.DistributedDataParallel(model, device_ids=device_ids)
-
-
-def unwrap_model(model: nn.Module) -> nn.Module:
-    return model.module if isinstance(model, nn.parallel.DistributedDataParallel) else model
 
 
 def barrier(ctx: DistContext) -> None:

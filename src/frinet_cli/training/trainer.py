@@ -32,7 +32,7 @@ from frinet_cli.model.backbone import load_backbone_weights
 from frinet_cli.model.config import Preset
 from frinet_cli.model.frinet import FRINet
 from frinet_cli.model.matcher import match_rooms, matched_target
-from frinet_cli.training.checkpoint import model_from_payload, read_checkpoint, save_checkpoint
+from frinet_cli.checkpoints import model_from_payload, read_checkpoint, save_checkpoint
 from frinet_cli.training.data_order import EpochBatches, SeededSamples, batches_per_epoch
 from frinet_cli.training.distributed import (
     DistContext,

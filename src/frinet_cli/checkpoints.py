@@ -1,6 +1,6 @@
 """Checkpoints: plain tensors + JSON strings, written atomically, read with ``weights_only=True``.
 
-A checkpoint is a dict::
+Training writes them and inference reads them, so they live above both. A checkpoint is a dict::
 
     format: "frinet-checkpoint", version: 1
     config: JSON of the full Preset (model + training), so nothing else is needed to rebuild the model
@@ -9,13 +9,14 @@ A checkpoint is a dict::
     training (optional): optimizer / scaler state dicts, RNG states, JSON train state
 
 Loading never runs pickled code: a hostile or foreign file, or weights that do not fit the stored
-architecture, are refused with a ConfigError naming the file.
+architecture, are refused with a one-line ConfigError naming the file (torch's own text is not shown).
 """
 
 from __future__ import annotations
 
 import json
 import pickle
+import re
 from pathlib import Path
 
 import torch
@@ -27,6 +28,27 @@ from frinet_cli.model.frinet import FRINet
 
 FORMAT = "frinet-checkpoint"
 VERSION = 1
+_BLOCKED_GLOBAL = re.compile(r"GLOBAL ([\w.]+)", re.IGNORECASE)
+
+
+def load_tensors(path: str | Path, what: str = "torch file") -> object:
+    """``torch.load(weights_only=True)`` on the CPU, its failures as one-line ConfigErrors.
+
+    The only place a torch file is unpickled: checkpoints and backbone weights both come through here.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{what} does not exist" if not path.exists() else f"{what} is not a file", path)
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as exc:
+        blocked = _BLOCKED_GLOBAL.search(str(exc))
+        if blocked:
+            raise ConfigError(f"refused to load: the file holds more than tensors and plain data "
+                              f"({blocked.group(1)[:60]})", path) from None
+        raise ConfigError(f"not a readable {what} (corrupt, truncated or another format)", path) from None
+    except Exception:  # a corrupt or foreign file fails in many ways inside the unpickler
+        raise ConfigError(f"not a readable {what} (corrupt, truncated or another format)", path) from None
 
 
 def save_checkpoint(path: str | Path, model: FRINet, config: Preset, training: dict | None = None,
@@ -49,17 +71,7 @@ def save_checkpoint(path: str | Path, model: FRINet, config: Preset, training: d
 
 def read_checkpoint(path: str | Path) -> dict:
     """The raw checkpoint dict, validated for format; tensors stay on the CPU."""
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError("checkpoint does not exist", path)
-    try:
-        payload = torch.load(path, map_location="cpu", weights_only=True)
-    except pickle.UnpicklingError as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else exc.__class__.__name__
-        raise ConfigError(f"refused to load: the file holds more than tensors and plain data ({first})",
-                          path) from None
-    except Exception as exc:  # a corrupt or foreign file fails in many ways inside the unpickler
-        raise ConfigError(f"not a readable torch checkpoint ({exc.__class__.__name__}: {exc})", path) from None
+    payload = load_tensors(path, "torch checkpoint")
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise ConfigError("not a frinet checkpoint (no 'format: frinet-checkpoint' entry)", path)
     if payload.get("version") != VERSION:
@@ -99,7 +111,7 @@ def model_from_payload(payload: dict, path: str | Path, device: str | torch.devi
     try:
         model.load_state_dict(state, strict=True)
     except RuntimeError as exc:
-        reason = " ".join(str(exc).split())[:300]
+        reason = " ".join(str(exc).split())[:120]
         raise ConfigError(f"weights do not fit the checkpoint's architecture: {reason}", path) from None
     return model.to(device), config
 
