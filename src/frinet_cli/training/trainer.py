@@ -24,12 +24,13 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from torch import nn
 from torch.utils.data import DataLoader, Dataset, Subset
 
 from frinet_cli.atomic import write_text
 from frinet_cli.errors import ConfigError, InputError, UsageError
 from frinet_cli.model.backbone import load_backbone_weights
-from frinet_cli.model.config import Preset
+from frinet_cli.model.config import PhaseConfig, Preset
 from frinet_cli.model.frinet import FRINet
 from frinet_cli.model.matcher import match_rooms, matched_target
 from frinet_cli.checkpoints import model_from_payload, read_checkpoint, save_checkpoint
@@ -116,6 +117,50 @@ def _restore_rng(state: dict, device: torch.device) -> None:
     np.random.set_state((name, np.asarray(keys, dtype=np.uint32), *rest))
     version, internal, gauss = json.loads(state["python"])
     random.setstate((version, tuple(internal), gauss))
+
+
+class PhaseClock:
+    """Training time of this session added to what the state had when the phase (re)started."""
+
+    def __init__(self, state: TrainState):
+        self.start = time.perf_counter()
+        self.phase_elapsed_s, self.wall_s = state.phase_elapsed_s, state.wall_s
+
+    def tick(self, state: TrainState) -> None:
+        spent = time.perf_counter() - self.start
+        state.phase_elapsed_s = self.phase_elapsed_s + spent
+        state.wall_s = self.wall_s + spent
+
+
+class Throughput:
+    """Images per second since the last reset (one log window)."""
+
+    def __init__(self):
+        self.reset()
+
+    def reset(self) -> None:
+        self.start, self.images = time.perf_counter(), 0
+
+    def add(self, images: int) -> float:
+        self.images += images
+        return self.images / max(time.perf_counter() - self.start, 1e-9)
+
+
+@dataclass
+class PhaseRun:
+    """What one phase's steps share: the model (and its DDP wrapper), optimizer, schedule and clocks."""
+
+    phase: PhaseConfig
+    index: int
+    model: FRINet
+    net: nn.Module
+    optimizer: torch.optim.Optimizer
+    scaler: torch.amp.GradScaler | None
+    lr_drop: LRDrop
+    budget_s: float
+    clock: PhaseClock
+    throughput: Throughput = field(default_factory=Throughput)
+    out_of_time: bool = False
 
 
 def seed_everything(seed: int) -> None:
@@ -223,10 +268,17 @@ class Trainer:
 
     # ------------------------------------------------------------------ one phase
     def _run_phase(self, model: FRINet, state: TrainState, training: dict | None) -> None:
-        """Train phase ``state.phase_index`` from the position ``state`` holds."""
+        """Train phase ``state.phase_index`` from the position ``state`` holds, then hand over."""
+        run = self._start_phase(model, state, training)
+        while state.epoch < run.phase.epochs and not run.out_of_time:
+            self._train_epoch(run, state)
+            self._end_epoch(run, state)
+        self._hand_over(run, state)
+
+    def _start_phase(self, model: FRINet, state: TrainState, training: dict | None) -> PhaseRun:
+        """The phase's model setup, a fresh optimizer (or the resumed one) and its LR schedule."""
         tc = self.config.train
-        index = state.phase_index
-        phase = tc.phases[index]
+        phase = tc.phases[state.phase_index]
         if training is not None:
             # Before set_phase: growing T/W for the diagonals draws from the restored RNG, as it did
             # in the uninterrupted run.
@@ -234,74 +286,78 @@ class Trainer:
         model.set_phase(phase.lines, phase.union)
         model.to(self.device)
         model.train()
-        net = wrap_model(model, self.ctx)
         optimizer = build_optimizer(model, tc.lr, tc.weight_decay)
         scaler = torch.amp.GradScaler("cuda") if self.autocast_dtype == torch.float16 else None
-        budget = self.budgets[index]
-        total_steps = phase.epochs * self.steps_per_epoch
-        lr_drop = LRDrop(phase, total_steps, budget, dropped=state.lr_dropped)
         if training is not None and training["optimizer"]:  # empty at a phase boundary
             optimizer.load_state_dict(training["optimizer"])
             if scaler is not None and training["scaler"]:
                 scaler.load_state_dict(training["scaler"])
+        budget = self.budgets[state.phase_index]
+        total_steps = phase.epochs * self.steps_per_epoch
+        lr_drop = LRDrop(phase, total_steps, budget, dropped=state.lr_dropped)
         lr_drop.apply(optimizer)
         self.reporter.phase_start(phase.name, total_steps, state.phase_step)
-        session_start = time.perf_counter()
-        start_elapsed, start_wall = state.phase_elapsed_s, state.wall_s
-        stop_reason = "epochs"
+        return PhaseRun(phase, state.phase_index, model, wrap_model(model, self.ctx), optimizer, scaler,
+                        lr_drop, budget, PhaseClock(state))
 
-        def clock() -> None:
-            spent = time.perf_counter() - session_start
-            state.phase_elapsed_s = start_elapsed + spent
-            state.wall_s = start_wall + spent
+    def _train_epoch(self, run: PhaseRun, state: TrainState) -> None:
+        """The rest of the current epoch, or until the phase's time budget is spent."""
+        tc = self.config.train
+        batches = EpochBatches(len(self.train_set), tc.batch_size, tc.seed, run.index, state.epoch,
+                               rank=self.ctx.rank, world_size=self.ctx.world_size, start_batch=state.batch)
+        self._set_epoch(run.index, state.epoch)
+        loader = self._loader(self.train_set, batches, tc.seed * 7919 + run.index * 131 + state.epoch)
+        for batch in loader:
+            losses = self._train_step(run, batch)
+            self._after_step(run, state, losses, images=len(batch["occupancy"]) * self.ctx.world_size)
+            if run.out_of_time:
+                break
 
-        window_start, window_images = time.perf_counter(), 0
-        while state.epoch < phase.epochs and stop_reason == "epochs":
-            batches = EpochBatches(len(self.train_set), tc.batch_size, tc.seed, index, state.epoch,
-                                   rank=self.ctx.rank, world_size=self.ctx.world_size, start_batch=state.batch)
-            self._set_epoch(index, state.epoch)
-            loader = self._loader(self.train_set, batches, tc.seed * 7919 + index * 131 + state.epoch)
-            for batch in loader:
-                losses = self._train_step(net, model, optimizer, scaler, batch)
-                state.batch += 1
-                state.step += 1
-                state.phase_step += 1
-                window_images += len(batch["occupancy"]) * self.ctx.world_size
-                clock()
-                lr_drop.update(optimizer, state.phase_step, state.phase_elapsed_s)
-                state.lr_dropped = lr_drop.dropped
-                rate = window_images / max(time.perf_counter() - window_start, 1e-9)
-                left = budget - state.phase_elapsed_s if budget > 0 else None
-                self.reporter.step(losses["loss"], rate, left)
-                if state.step % tc.log_every == 0:
-                    losses = mean_across_ranks(losses, self.ctx)
-                    self._record({"type": "train", "phase": index, "epoch": state.epoch, "step": state.step,
-                                  "lr": optimizer.param_groups[0]["lr"], "images_per_s": rate,
-                                  "wall_s": state.wall_s} | losses)
-                    window_start, window_images = time.perf_counter(), 0
-                if state.step % tc.checkpoint_every == 0:
-                    self._save_last(model, optimizer, scaler, state)
-                if broadcast_flag(budget > 0 and state.phase_elapsed_s >= budget, self.ctx):
-                    stop_reason = "time budget"
-                    break
-            if stop_reason == "epochs":
-                state.epoch += 1
-                state.batch = 0
-            self._validate_and_select(model, state)
-            clock()
-            self._save_last(model, optimizer, scaler, state)
-            barrier(self.ctx)
-        # The phase is over: record its weights and move the state to the next phase.
-        if self.ctx.is_main:
-            save_checkpoint(self.out / f"phase{index}.pt", model, self.config,
-                            extra={"phase": index, "step": state.step, "reason": stop_reason})
-        state.phases_done.append(index)
-        next_index = index + 1
-        state.phase_index, state.epoch, state.batch, state.phase_step = next_index, 0, 0, 0
-        state.phase_elapsed_s, state.lr_dropped = 0.0, False
-        self._save_last(model, None, None, state)
+    def _after_step(self, run: PhaseRun, state: TrainState, losses: dict[str, float], images: int) -> None:
+        """Advance the counters and the LR schedule; report, log, checkpoint; ask every rank if time is up."""
+        tc = self.config.train
+        state.batch += 1
+        state.step += 1
+        state.phase_step += 1
+        run.clock.tick(state)
+        run.lr_drop.update(run.optimizer, state.phase_step, state.phase_elapsed_s)
+        state.lr_dropped = run.lr_drop.dropped
+        rate = run.throughput.add(images)
+        left = run.budget_s - state.phase_elapsed_s if run.budget_s > 0 else None
+        self.reporter.step(losses["loss"], rate, left)
+        if state.step % tc.log_every == 0:
+            losses = mean_across_ranks(losses, self.ctx)
+            self._record({"type": "train", "phase": run.index, "epoch": state.epoch, "step": state.step,
+                          "lr": run.optimizer.param_groups[0]["lr"], "images_per_s": rate,
+                          "wall_s": state.wall_s} | losses)
+            run.throughput.reset()
+        if state.step % tc.checkpoint_every == 0:
+            self._save_last(run.model, run.optimizer, run.scaler, state)
+        # Rank 0's clock decides, so that every rank stops after the same step.
+        run.out_of_time = broadcast_flag(run.budget_s > 0 and state.phase_elapsed_s >= run.budget_s, self.ctx)
+
+    def _end_epoch(self, run: PhaseRun, state: TrainState) -> None:
+        """Move to the next epoch (unless time ran out mid-epoch), validate, and save the resumable state."""
+        if not run.out_of_time:
+            state.epoch += 1
+            state.batch = 0
+        self._validate_and_select(run.model, state)
+        run.clock.tick(state)
+        self._save_last(run.model, run.optimizer, run.scaler, state)
         barrier(self.ctx)
-        self.reporter.phase_end(phase.name, stop_reason)
+
+    def _hand_over(self, run: PhaseRun, state: TrainState) -> None:
+        """The phase is over: record its weights and move the state to the start of the next phase."""
+        reason = "time budget" if run.out_of_time else "epochs"
+        if self.ctx.is_main:
+            save_checkpoint(self.out / f"phase{run.index}.pt", run.model, self.config,
+                            extra={"phase": run.index, "step": state.step, "reason": reason})
+        state.phases_done.append(run.index)
+        state.phase_index, state.epoch, state.batch, state.phase_step = run.index + 1, 0, 0, 0
+        state.phase_elapsed_s, state.lr_dropped = 0.0, False
+        self._save_last(run.model, None, None, state)
+        barrier(self.ctx)
+        self.reporter.phase_end(run.phase.name, reason)
 
     def _set_epoch(self, phase_index: int, epoch: int) -> None:
         """Datasets that draw augmentation from (seed, epoch, index) get an epoch id unique per phase."""
@@ -316,7 +372,8 @@ class Trainer:
         return DataLoader(dataset, batch_sampler=batches, collate_fn=self.collate, num_workers=workers,
                           generator=g, persistent_workers=False)
 
-    def _train_step(self, net, model: FRINet, optimizer, scaler, batch: dict) -> dict[str, float]:
+    def _train_step(self, run: PhaseRun, batch: dict) -> dict[str, float]:
+        net, model, optimizer, scaler = run.net, run.model, run.optimizer, run.scaler
         images = batch["image"].to(self.device, non_blocking=True)
         query = batch["query"].to(self.device, non_blocking=True)
         gt = [g.to(self.device) for g in batch["occupancy"]]
