@@ -3,7 +3,8 @@ import torch
 
 from frinet_cli.errors import ConfigError
 from frinet_cli.model.config import cpu_preset, paper_preset
-from frinet_cli.model.frinet import FRINet, pixels_to_query
+from frinet_cli.core.transform import pixel_to_query
+from frinet_cli.model.frinet import FRINet
 
 
 def grid(size: int, n: int) -> torch.Tensor:
@@ -108,8 +109,8 @@ def test_query_space_is_resolution_independent(tiny_config):
     """The same scene at 128^2 and 64^2: query points at the same physical spot map to the same value."""
     px_128 = torch.tensor([[1.0, 5.0], [126.5, 0.0]])
     px_64 = (px_128 + 0.5) / 2 - 0.5  # the exact pixel-centre map between the resolutions
-    torch.testing.assert_close(pixels_to_query(px_128, 128, 128), pixels_to_query(px_64, 64, 64))
-    torch.testing.assert_close(pixels_to_query(torch.tensor([[-0.5, 127.5]]), 128, 128),
+    torch.testing.assert_close(pixel_to_query(px_128, 128), pixel_to_query(px_64, (64, 64)))
+    torch.testing.assert_close(pixel_to_query(torch.tensor([[-0.5, 127.5]]), 128),
                                torch.tensor([[-0.5, 0.5]]))
     model = FRINet(tiny_config()).eval()
     image = torch.rand(1, 1, 64, 64)

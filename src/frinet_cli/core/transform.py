@@ -133,9 +133,15 @@ class ImageTransform:
         return cls.from_dict(data)
 
 
-def pixel_to_query(px: np.ndarray, size: int) -> np.ndarray:
-    """Pixel coordinates -> the decoder's normalised query coordinates ``(p + 0.5) / size - 0.5``."""
-    return (np.asarray(px, dtype=np.float64) + 0.5) / size - 0.5
+def pixel_to_query(px, size: int | tuple[int, int]):
+    """Pixel coordinates -> the decoder's normalised query coordinates ``(p + 0.5) / size - 0.5``.
+
+    ``size`` is the image's width (square) or ``(width, height)``. A torch tensor (the model's queries)
+    is mapped in its own dtype and device, anything else as a float64 numpy array.
+    """
+    if hasattr(px, "new_tensor"):  # torch, without importing it here
+        return (px + 0.5) / px.new_tensor(size) - 0.5
+    return (np.asarray(px, dtype=np.float64) + 0.5) / np.asarray(size, dtype=np.float64) - 0.5
 
 
 def query_to_pixel(q: np.ndarray, size: int) -> np.ndarray:

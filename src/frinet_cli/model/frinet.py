@@ -14,6 +14,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from frinet_cli.core.transform import pixel_to_query
 from frinet_cli.errors import ConfigError
 from frinet_cli.model.backbone import Backbone
 from frinet_cli.model.config import LINE_SETS, ModelConfig
@@ -21,12 +22,6 @@ from frinet_cli.model.position_encoding import sine_map_encoding
 from frinet_cli.model.room_decoder import RoomDecoder
 from frinet_cli.model.transformer import DeformableTransformer
 from frinet_cli.model.union import RoomUnion, SoftUnion, get_union
-
-
-def pixels_to_query(query_px: torch.Tensor, width: int, height: int) -> torch.Tensor:
-    """Pixel (x = column, y = row; integers are pixel centres) -> query space [-0.5, 0.5]."""
-    size = torch.tensor([width, height], dtype=query_px.dtype, device=query_px.device)
-    return (query_px + 0.5) / size - 0.5
 
 
 def resize_images(images: torch.Tensor, size: int) -> torch.Tensor:
@@ -109,7 +104,7 @@ class FRINet(nn.Module):
         """
         height, width = images.shape[-2:]
         codes = self.room_codes(images)
-        query = pixels_to_query(query_px.float(), width, height)
+        query = pixel_to_query(query_px.float(), (width, height))
         decoder, union = self.room_decoder, self.union
         with torch.autocast(device_type=images.device.type, enabled=False):
             # The implicit decoder stays in float32: h1 sums many line distances.
