@@ -25,8 +25,9 @@ def test_grid_generalises_to_other_sizes():
 
 def test_random_queries_cover_the_image_area():
     q = random_queries(20000, 100, 50, np.random.default_rng(0))
-    assert q.min(axis=0).tolist() >= [-0.5, -0.5] and q[:, 0].max() < 49.5 and q[:, 1].max() < 99.5
-    assert q[:, 0].max() > 49 and q[:, 1].max() > 99
+    assert q[:, 0].min() >= -0.5 and q[:, 1].min() >= -0.5  # each bound on its own: lists compare lexicographically
+    assert q[:, 0].max() < 49.5 and q[:, 1].max() < 99.5
+    assert q[:, 0].min() < -0.4 and q[:, 1].min() < -0.4 and q[:, 0].max() > 49 and q[:, 1].max() > 99
 
 
 def test_boundary_counts_as_inside():
