@@ -31,7 +31,8 @@ def train_losses(out) -> list[tuple[int, float]]:
 def test_tiny_model_overfits_two_scenes(tmp_path, toy):
     config = toy.preset(epochs=24)
     scenes = toy.scenes(count=2, size=64, grid=16)
-    state = Trainer(config, toy.repeated(scenes, 8), scenes, toy.collate, TrainOptions(out=tmp_path, phases=[0]), CPU).run()
+    options = TrainOptions(out=tmp_path, phases=[0])
+    state = Trainer(config, toy.repeated(scenes, 8), scenes, toy.collate, options, CPU).run()
     assert state.best_value >= 0.9
     model, _, extra = load_checkpoint(tmp_path / "best.pt")
     assert extra["extra"]["metrics"]["occupancy_iou"] >= 0.9
@@ -88,5 +89,6 @@ def test_existing_run_needs_resume_and_bad_phases_are_refused(tmp_path, toy):
     with pytest.raises(UsageError, match="--phases"):
         Trainer(config, scenes, None, toy.collate, TrainOptions(out=tmp_path, phases=[2, 1]), CPU)
     # Continue the same run with the remaining phases.
-    state = Trainer(config, scenes, None, toy.collate, TrainOptions(out=tmp_path, phases=[1, 2], resume=True), CPU).run()
+    options = TrainOptions(out=tmp_path, phases=[1, 2], resume=True)
+    state = Trainer(config, scenes, None, toy.collate, options, CPU).run()
     assert state.phases_done == [0, 1, 2]

@@ -25,8 +25,9 @@ class FloorplanDataset(torch.utils.data.Dataset):
     """Samples of one split of a dataset folder.
 
     ``channels``: 1 = the fused input max(density, height) (density alone without a height folder or
-    with ``use_height`` off), 2 = [density, height]. The height images are not read when unused. ``query``: "grid" (the official fixed ``grid_size``^2 grid) or "random"
-    (``n_random`` uniform points per sample). ``augment``: random flips and quarter turns applied exactly
+    with ``use_height`` off), 2 = [density, height]. The height images are not read when unused.
+    ``query``: "grid" (the official fixed ``grid_size``^2 grid) or "random" (``n_random`` uniform points
+    per sample). ``augment``: random flips and quarter turns applied exactly
     to image, polygons and queries. ``image_size``: resample images (and coordinates) to this square size.
     Randomness comes from ``(seed, epoch, index, visit)``; call :meth:`set_epoch` once per epoch.
     """
@@ -122,11 +123,13 @@ class FloorplanDataset(torch.utils.data.Dataset):
         density = read_gray(path)
         expected = (entry.height, entry.width)
         if None not in expected and density.shape != expected:
-            raise FormatError(f"image is {density.shape[1]}x{density.shape[0]}, annotations say {entry.width}x{entry.height}", path)
+            raise FormatError(f"image is {density.shape[1]}x{density.shape[0]}, "
+                              f"annotations say {entry.width}x{entry.height}", path)
         height_path = self.folder.height(self.split, entry.file_name) if self.has_height else None
         if height_path is None:
             if self.has_height:
-                raise InputError("wall-height image is missing", self.folder.root / "height" / self.split / entry.file_name)
+                missing = self.folder.root / "height" / self.split / entry.file_name
+                raise InputError("wall-height image is missing", missing)
             return density[None]
         height = read_gray(height_path)
         if height.shape != density.shape:

@@ -1,9 +1,9 @@
 """Validation metrics on room occupancy, pluggable: each metric sees every image's room matching.
 
 The occupancy of a predicted room is binarised by its phase union's inside test
-(:mod:`frinet_cli.model.union`: S+ >= 1/2, S* < 1/2). Predicted and GT rooms are paired by the Hungarian assignment that maximises IoU on the
-query points. Further metrics (e.g. polygon-level room metrics) register in ``METRICS`` with the same
-``update(image) / compute()`` interface.
+(:mod:`frinet_cli.model.union`: S+ >= 1/2, S* < gamma). Predicted and GT rooms are paired by the
+Hungarian assignment that maximises IoU on the query points. Further metrics (e.g. polygon-level room
+metrics) register in ``METRICS`` with the same ``update(image) / compute()`` interface.
 """
 
 from __future__ import annotations
