@@ -37,20 +37,23 @@ def synth(
     only_splits: str | None = typer.Option(
         None, "--only-splits", help="Write only these splits, e.g. 'test' or 'val,test'; scene ids stay those of the full set."
     ),
+    generator: int = typer.Option(
+        1, "--generator", help="Generator version: 1 (the original scenes, reproduced exactly) or 2 (adds real-capture effects)."
+    ),
 ) -> None:
     """Generate synthetic apartment scans with exact ground truth, in the Structured3D/COCO layout.
 
-    Each scene is a flat of 1-12 rooms (rectangles, L/T/U shapes, corridors, about a quarter with walls
-    at 45 degrees or other angles) scanned from a few stations per room: both faces of interior walls,
-    floors, ceilings, openings, furniture, noise, occlusion holes and outliers. The folder gets
-    scans/<split>/<id>.ply and gt/<split>/<id>.json (metres, the scan's frame) and, unless --no-images,
-    the preprocessed <split>/<id>.png and height/<split>/<id>.png, transforms/<split>/<id>.json and
-    annotations/<split>.json in pixels, which 'frinet train' reads like Structured3D. Finished scenes
-    are skipped, so an interrupted run resumes with the same command. Examples:
+    Each scene is a flat of 1-12 rooms (rectangles, L/T/U shapes, corridors, about a quarter with walls at 45 degrees or other angles) scanned from a few stations per room: both faces of interior walls, floors, ceilings, openings, furniture, noise, occlusion holes and outliers.
+
+    --generator 2 adds what real captures have, each drawn per scene with its own probability and recorded as a tag of the scene's ground truth: exterior_clutter (a landing or building corridor outside the entrance, a neighbour's balcony, ground, facades and trees seen through windows and the open entrance; never a room), barely_visited (rooms with few points or only their walls), aimed_high (a phone LiDAR held high: dense ceiling, sparse floor, 5 m range), single_viewpoint (one laser station in one room, long shadows), large_room and narrow_room (one hall that fills the frame, one long corridor), wide_sizes (rooms of 5-28 m² on average), registration_drift (a room's points off by centimetres and a degree) and missing_walls (whole wall stretches gone from both faces). Generator 1 stays the default and gives the same scenes, byte for byte, as before.
+
+    The folder gets scans/<split>/<id>.ply and gt/<split>/<id>.json (metres, the scan's frame) and, unless --no-images, the preprocessed <split>/<id>.png and height/<split>/<id>.png, transforms/<split>/<id>.json and annotations/<split>.json in pixels, which 'frinet train' reads like Structured3D. Finished scenes are skipped, so an interrupted run resumes with the same command. Examples:
 
         frinet synth data/synth --count 50 --seed 1 --preview
 
         frinet synth data/train3k --split-counts 3000,250,250 --points 150000 --workers 2
+
+        frinet synth data/v2 --generator 2 --split-counts 3000,250,250 --points 150000 --only-splits test
     """
     from frinet_cli.synth.dataset import SynthConfig, generate_dataset, prepare_root, scene_plan
 
@@ -71,6 +74,7 @@ def synth(
         preview=preview,
         image_size=size,
         only_splits=tuple(p.strip() for p in only_splits.split(",")) if only_splits else None,
+        generator=generator,
     )
     done = prepare_root(out_dir, config)
     total = len(scene_plan(config))

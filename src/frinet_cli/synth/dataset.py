@@ -37,9 +37,10 @@ from frinet_cli.core.transform import ImageTransform
 from frinet_cli.data.coco import CocoImage, write_coco
 from frinet_cli.errors import ConfigError, FrinetError, OutputError, UsageError
 from frinet_cli.synth.ground_truth import ground_truth, read_ground_truth, write_ground_truth
-from frinet_cli.synth.layout import GENERATOR_VERSION, Layout, LayoutConfig, generate_layout
+from frinet_cli.synth.layout import Layout, LayoutConfig, generate_layout
 from frinet_cli.synth.ply import write_ply
 from frinet_cli.synth.preview import preview_image
+from frinet_cli.synth.realism import RealismConfig, draw_capture
 from frinet_cli.synth.scan import Scan, ScanConfig, synthesize_scan
 
 DATASET_NAME = "frinet-synthetic"
@@ -47,6 +48,7 @@ SPLITS = ("train", "val", "test")
 STRUCTURED3D_SPLIT = (3000, 250, 250)  # scenes 0-2999 train, 3000-3249 val, 3250-3499 test
 MANIFEST = "dataset.json"
 MM_FRACTION = 0.2  # of scenes written in millimetres when units == "mixed"
+GENERATORS = (1, 2)  # 1: the original scenes, draw for draw; 2: adds the switches of synth.realism
 
 
 @dataclass(frozen=True)
@@ -62,8 +64,10 @@ class SynthConfig:
     preview: bool = False
     image_size: int = 256
     only_splits: tuple[str, ...] | None = None  # write these splits alone (scene ids unchanged); None = all
+    generator: int = 1  # one of GENERATORS
     layout: LayoutConfig = field(default_factory=LayoutConfig)
     scan: ScanConfig = field(default_factory=ScanConfig)  # its points and units are set from the above
+    realism: RealismConfig = field(default_factory=RealismConfig)  # generator 2's switches
 
     def __post_init__(self) -> None:
         if self.count < 1:
@@ -81,16 +85,19 @@ class SynthConfig:
             raise UsageError(f"--only-splits must name some of {', '.join(SPLITS)}, got {','.join(self.only_splits)}")
         if not 32 <= self.image_size <= 4096:
             raise UsageError(f"--size must be between 32 and 4096, got {self.image_size}")
+        if self.generator not in GENERATORS:
+            raise UsageError(f"--generator must be one of {', '.join(map(str, GENERATORS))}, got {self.generator}")
 
     def counts(self) -> dict[str, int]:
         return dict(zip(SPLITS, self.split_counts or default_split_counts(self.count)))
 
     def settings(self) -> dict:
         """Everything that decides the scenes' content; a resumed run must match it."""
+        realism = {"realism": asdict(self.realism)} if self.generator >= 2 else {}
         return json.loads(
             json.dumps(
                 {
-                    "generator_version": GENERATOR_VERSION,
+                    "generator_version": str(self.generator),
                     "seed": self.seed,
                     "counts": self.counts(),
                     "points": self.points,
@@ -100,6 +107,7 @@ class SynthConfig:
                     "scan": asdict(self.scan_config("m")),
                     "preprocess": asdict(self.preprocess_config("m")),
                 }
+                | realism
             )
         )
 
@@ -147,13 +155,20 @@ def scene_seed(seed: int, scene_id: int) -> int:
 
 
 def make_scene(config: SynthConfig, scene_id: int) -> tuple[int, Layout, Scan]:
-    """Scene ``scene_id`` of the dataset: its seed, layout and scan (nothing written)."""
+    """Scene ``scene_id`` of the dataset: its seed, layout and scan (nothing written). Generator 2
+    draws its switches from a stream of their own, so layout and scan keep generator 1's streams."""
     seed = scene_seed(config.seed, scene_id)
-    layout = generate_layout(np.random.default_rng([seed, 0]), config.layout)
+    capture = draw_capture(np.random.default_rng([seed, 3]), config.realism) if config.generator >= 2 else None
+    layout_config = config.layout if capture is None else capture.layout_config(config.layout)
+    layout = generate_layout(np.random.default_rng([seed, 0]), layout_config)
     units = config.units
     if units == "mixed":
         units = "mm" if np.random.default_rng([seed, 2]).random() < MM_FRACTION else "m"
-    scan = synthesize_scan(layout, config.scan_config(units), np.random.default_rng([seed, 1]))
+    scan_config = config.scan_config(units)
+    if capture is not None:
+        capture.label_rooms(layout)
+        scan_config = capture.scan_config(scan_config)
+    scan = synthesize_scan(layout, scan_config, np.random.default_rng([seed, 1]), capture)
     return seed, layout, scan
 
 
@@ -199,7 +214,7 @@ def write_scene(root: str | Path, split: str, scene_id: int, config: SynthConfig
     timings: dict[str, float] = {}
     tick = time.perf_counter()
     seed, layout, scan = make_scene(config, scene_id)
-    gt = ground_truth(scene_id, seed, layout, scan)
+    gt = ground_truth(scene_id, seed, layout, scan, config.generator)
     timings["generate"] = time.perf_counter() - tick
     paths = ScenePaths.of(root, split, scene_id)
     tick = time.perf_counter()
@@ -302,7 +317,7 @@ def prepare_root(root: str | Path, config: SynthConfig) -> int:
 def write_manifest(root: Path, config: SynthConfig, complete: bool, extra: dict | None = None) -> Path:
     doc = {
         "name": DATASET_NAME,
-        "generator_version": GENERATOR_VERSION,
+        "generator_version": str(config.generator),
         "frinet_version": __version__,
         "seed": config.seed,
         "counts": config.counts(),

@@ -27,10 +27,13 @@ def sample_shape(rng: np.random.Generator, n_rooms: int) -> str:
     return SHAPES[rng.choice(len(SHAPES), p=np.asarray(weights) / sum(weights))]
 
 
-def sample_outline(rng: np.random.Generator, area: float, shape: str, min_arm: float) -> Polygon:
-    """An outline of about ``area`` square metres whose arms are at least ``min_arm`` wide."""
+def sample_outline(
+    rng: np.random.Generator, area: float, shape: str, min_arm: float, rect_aspect: tuple[float, float] = (1.0, 1.9)
+) -> Polygon:
+    """An outline of about ``area`` square metres whose arms are at least ``min_arm`` wide; a rectangle's
+    long side is ``rect_aspect`` times its short one."""
     if shape == "rect":
-        aspect = rng.uniform(1.0, 1.9)
+        aspect = rng.uniform(*rect_aspect)
         width = math.sqrt(area * aspect)
         outline = box(0.0, 0.0, width, area / width)
     else:

@@ -14,25 +14,28 @@ import numpy as np
 from frinet_cli.atomic import write_text
 from frinet_cli.errors import FormatError
 from frinet_cli.jsonfile import read_json
-from frinet_cli.synth.layout import GENERATOR_VERSION, Layout
+from frinet_cli.synth.layout import Layout
+from frinet_cli.synth.realism import SWITCHES
 from frinet_cli.synth.scan import Scan
 
-TAGS = ("manhattan", "diagonal_walls", "rotated", "heavy_clutter", "single_room")
+GENERATOR_1_TAGS = ("manhattan", "diagonal_walls", "rotated", "heavy_clutter", "single_room")
+TAGS = GENERATOR_1_TAGS + SWITCHES  # a generator-1 scene has the first five; a missing tag reads false
 
 
 def scene_tags(layout: Layout, scan: Scan) -> dict[str, bool]:
-    """Subsets for accuracy reports: plan shape (layout) and capture conditions (scan)."""
+    """Subsets for accuracy reports: plan shape (layout) and capture conditions (scan); generator 2
+    adds one tag per switch of :mod:`frinet_cli.synth.realism`."""
     off_axis = abs((np.degrees(scan.yaw) + 45.0) % 90.0 - 45.0)
-    return dict(layout.tags) | {"rotated": bool(off_axis > 1.0), "heavy_clutter": scan.clutter == "heavy"}
+    return dict(layout.tags) | {"rotated": bool(off_axis > 1.0), "heavy_clutter": scan.clutter == "heavy"} | scan.tags
 
 
-def ground_truth(scene_id: int, seed: int, layout: Layout, scan: Scan) -> dict:
+def ground_truth(scene_id: int, seed: int, layout: Layout, scan: Scan, generator: int = 1) -> dict:
     def world(coords) -> list[list[float]]:
         return np.round(scan.to_scan_frame(np.asarray(coords, dtype=np.float64)), 6).tolist()
 
-    return {
+    gt = {
         "scene_id": int(scene_id),
-        "generator_version": GENERATOR_VERSION,
+        "generator_version": str(generator),
         "seed": int(seed),
         "units": "m",
         "rooms": [
@@ -57,6 +60,9 @@ def ground_truth(scene_id: int, seed: int, layout: Layout, scan: Scan) -> dict:
             "stations": int(len(scan.scanners)),
         },
     }
+    if scan.capture is not None:
+        gt["scan"]["capture"] = scan.capture
+    return gt
 
 
 def write_ground_truth(path: str | Path, gt: dict) -> Path:

@@ -27,8 +27,6 @@ from frinet_cli.synth.openings import (
 )
 from frinet_cli.synth.partition import Cell, PartitionConfig, Wall, partition, room_shaped, snap
 
-GENERATOR_VERSION = "1"
-
 # Rooms per flat, 1 to 12: most flats have 4 to 9 rooms.
 _ROOM_COUNT_WEIGHTS = np.array([0.08, 0.05, 0.07, 0.10, 0.12, 0.13, 0.12, 0.10, 0.08, 0.06, 0.05, 0.04])
 _FEATURES = ("chamfer", "diagonal_cut", "slant", "bay")
@@ -45,6 +43,9 @@ class LayoutConfig:
     corridor_fraction: float = 0.55  # of flats with 5+ rooms
     balcony_fraction: float = 0.3  # of flats with 3+ rooms
     room_area: tuple[float, float] = (9.0, 17.0)  # mean room area per flat, at wall centre lines
+    single_room_area: tuple[float, float] = (8.0, 42.0)  # a flat of one room, at wall centre lines
+    single_room_aspect: tuple[float, float] = (1.0, 1.9)  # long side / short side of a rectangular one
+    single_room_shape: str | None = None  # one of footprint.SHAPES, or None: drawn as for small flats
     exterior_thickness: tuple[float, float] = (0.20, 0.32)
     ceiling: tuple[float, float] = (2.4, 3.2)
     partition: PartitionConfig = field(default_factory=PartitionConfig)
@@ -159,12 +160,13 @@ def _attempt(rng, n_rooms: int, features: set[str], config: LayoutConfig) -> Lay
 def _outline(rng, n_rooms: int, features: set[str], config: LayoutConfig) -> Polygon | None:
     min_arm = config.partition.min_width
     if n_rooms == 1:
-        shape = fp.sample_shape(rng, 1)
-        area = rng.uniform(8.0, 42.0)
+        shape = fp.sample_shape(rng, 1) if config.single_room_shape is None else config.single_room_shape
+        area = rng.uniform(*config.single_room_area)
+        outline = fp.sample_outline(rng, area, shape, min_arm, config.single_room_aspect)
     else:
         shape = fp.sample_shape(rng, n_rooms)
         area = n_rooms * rng.uniform(*config.room_area)
-    outline = fp.sample_outline(rng, area, shape, min_arm)
+        outline = fp.sample_outline(rng, area, shape, min_arm)
     if n_rooms == 1:
         outline = _clamp_single_room(outline, config.partition.max_size)
     for feature in sorted(features):

@@ -11,7 +11,8 @@ millimetres (Structured3D's own clouds are in mm).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from shapely import Point
@@ -19,12 +20,16 @@ from shapely.prepared import prep
 
 from frinet_cli.errors import ConfigError
 from frinet_cli.synth import surfaces as sf
+from frinet_cli.synth.exterior import build_exterior, exterior_colours, exterior_points
 from frinet_cli.synth.furniture import CLUTTER_LEVELS, CLUTTER_WEIGHTS, Box, furnish
 from frinet_cli.synth.layout import Layout
 from frinet_cli.synth.openings import polygon_edges
-from frinet_cli.synth.scene import Style, scene_flats, scene_rectangles
+from frinet_cli.synth.scene import MissingWalls, Style, scene_flats, scene_rectangles
 from frinet_cli.synth.stations import place_stations
 from frinet_cli.synth.visibility import pocket_edges, scanner_weights
+
+if TYPE_CHECKING:
+    from frinet_cli.synth.realism import Capture
 
 UNITS = {"m": 1.0, "mm": 1000.0}
 
@@ -64,6 +69,8 @@ class Scan:
     units: str
     clutter: str
     scanners: np.ndarray  # (S, 3) scan frame
+    tags: dict[str, bool] = field(default_factory=dict)  # generator 2: the switches that changed the scan
+    capture: dict | None = None  # generator 2: what they did (rooms, offsets, exterior pieces and points)
 
     def file_points(self) -> np.ndarray:
         """Points as the PLY stores them: float32 in the scan's units."""
@@ -79,8 +86,14 @@ class Scan:
         )
 
 
-def synthesize_scan(layout: Layout, config: ScanConfig = ScanConfig(), rng: np.random.Generator | None = None) -> Scan:
-    """A scan of ``layout``; all randomness comes from ``rng``."""
+def synthesize_scan(
+    layout: Layout,
+    config: ScanConfig = ScanConfig(),
+    rng: np.random.Generator | None = None,
+    capture: Capture | None = None,
+) -> Scan:
+    """A scan of ``layout``; all randomness comes from ``rng``. ``capture`` (generator 2) adds the
+    drawn switches' effects; without it the scan is generator 1's, draw for draw."""
     if config.units not in UNITS:
         raise ConfigError(f"scan units must be one of {sorted(UNITS)}, got {config.units!r}")
     rng = rng if rng is not None else np.random.default_rng()
@@ -92,8 +105,12 @@ def synthesize_scan(layout: Layout, config: ScanConfig = ScanConfig(), rng: np.r
         raise ConfigError(f"clutter must be 'random' or one of {sorted(CLUTTER_LEVELS)}, got {clutter!r}")
     boxes = furnish(rng, layout, clutter)
     scanners, scanner_room = place_stations(rng, layout, boxes, config.scanner_height, config.mobile_probability)
+    if capture is not None and capture.on("single_viewpoint"):
+        one = int(rng.integers(len(scanners)))  # a single room: any of its stations
+        scanners, scanner_room = scanners[[one]], scanner_room[[one]]
     style = Style(rng, layout)
-    rects = scene_rectangles(rng, layout, boxes, style, config.missing_wall_probability)
+    missing = MissingWalls(config.missing_wall_probability) if capture is None else capture.missing_walls(config.missing_wall_probability)
+    rects = scene_rectangles(rng, layout, boxes, style, missing)
     floor_density = rng.uniform(*config.floor_density)
     ceiling_density = 0.0 if rng.random() < config.ceiling_missing_probability else rng.uniform(*config.ceiling_density)
     flats = scene_flats(layout, style, floor_density, ceiling_density)
@@ -105,16 +122,26 @@ def synthesize_scan(layout: Layout, config: ScanConfig = ScanConfig(), rng: np.r
     n_surface = max(config.points - n_outliers - n_spill, 0)
     registration = rng.normal(0.0, config.registration_noise, (len(scanners), 3)) * [1, 1, 0.3]
     sampler = _Sampler(layout, rects, flats, table, scanners, scanner_room, boxes)
-    kept, station = sampler.visible(rng, n_surface, rng.uniform(*config.saturation_distance), config.holes)
+    saturation = rng.uniform(*config.saturation_distance)
+    effects = None if capture is None else _CaptureEffects(rng, capture, layout, table, sampler, boxes, saturation, n_surface)
+    if effects is not None:
+        n_surface = max(n_surface - len(effects.exterior), 0)
+    kept, station = sampler.visible(rng, n_surface, saturation, config.holes)
 
     sigma = rng.uniform(*config.noise)
     xyz = kept.xyz + rng.normal(0.0, sigma, kept.xyz.shape) + registration[station]
     colour = _shade(rng, table, kept.surface)
     kind = table.kind[kept.surface]
     extra_xyz, extra_colour = _outliers(rng, layout, n_outliers, n_spill)
+    if effects is not None:
+        xyz = effects.drift(xyz, table.room[kept.surface])
+        extra_xyz = np.vstack([effects.exterior + rng.normal(0.0, sigma, effects.exterior.shape), extra_xyz])
+        extra_colour = np.vstack([effects.exterior_colour, extra_colour])
     xyz = np.vstack([xyz, extra_xyz])
     colour = np.vstack([colour, extra_colour])
     kind = np.concatenate([kind, np.full(len(extra_xyz), sf.OUTLIER)])
+    if effects is not None:
+        kind[len(kept) : len(kept) + len(effects.exterior)] = sf.EXTERIOR
     order = rng.permutation(len(xyz))
     xyz, colour, kind = xyz[order], colour[order], kind[order]
 
@@ -128,6 +155,8 @@ def synthesize_scan(layout: Layout, config: ScanConfig = ScanConfig(), rng: np.r
         units=config.units,
         clutter=clutter,
         scanners=_rigid(scanners, yaw, translation),
+        tags={} if effects is None else effects.tags(),
+        capture=None if effects is None else effects.record(),
     )
 
 
@@ -138,6 +167,12 @@ class _Sampler:
         self.layout, self.rects, self.flats, self.table = layout, rects, flats, table
         self.scanners, self.scanner_room, self.boxes = scanners, scanner_room, boxes
         self.weighted_area = float(np.sum(rects.area * rects.density)) + sum(f.polygon.area * f.density for f in flats)
+        self.keep_factor = None  # generator 2: Samples -> a factor on each candidate's keep probability
+        self.max_range: float | None = None
+
+    def first_pass_density(self, n: int) -> float:
+        """Candidates per (density-weighted) square metre of the first pass for ``n`` points."""
+        return 2.1 * n / max(self.weighted_area, 1e-9)
 
     def visible(self, rng, n: int, saturation: float, hole_count: tuple[int, int]):
         """``n`` seen points and the station that saw each best.
@@ -153,8 +188,13 @@ class _Sampler:
         candidates = 2.1 * n
         for _ in range(4):
             samples = sf.sample_surfaces(self.rects, self.flats, candidates / max(self.weighted_area, 1e-9), rng)
-            weight, best = _visibility(samples, self.table, self.scanners, self.scanner_room, self.boxes, self.layout)
-            keep = rng.random(len(samples)) < np.minimum(1.0, weight * saturation**2)
+            weight, best = _visibility(
+                samples, self.table, self.scanners, self.scanner_room, self.boxes, self.layout, self.max_range
+            )
+            chance = np.minimum(1.0, weight * saturation**2)
+            if self.keep_factor is not None:
+                chance = chance * self.keep_factor(samples)
+            keep = rng.random(len(samples)) < chance
             if holes is None:
                 holes = _holes(rng, samples.xyz[keep], hole_count)
             keep &= ~_in_holes(samples.xyz, holes)
@@ -172,7 +212,115 @@ class _Sampler:
         return kept, station
 
 
-def _visibility(samples: sf.Samples, table: sf.SurfaceTable, scanners, scanner_room, boxes: list[Box], layout: Layout):
+class _CaptureEffects:
+    """Generator 2's changes to one scan (see :mod:`frinet_cli.synth.realism`), drawn from the scan's
+    own generator once its surfaces and stations are known: thinning of barely visited rooms and of a
+    phone's floor (a factor on the sampler's keep chance, so the scan keeps its point count), a phone's
+    range, the exterior's points, and the rigid drift of some rooms' points."""
+
+    def __init__(self, rng, capture: Capture, layout: Layout, table, sampler: _Sampler, boxes, saturation, n_surface):
+        self.capture = capture
+        config = capture.config
+        several = len(layout.rooms) >= 2
+        largest = max(layout.rooms, key=lambda r: r.polygon.area).id
+        factors = np.ones(len(table.kind))  # per surface
+        self.barely_visited: dict[int, str] = {}
+        if capture.on("barely_visited") and several:
+            spec = config.barely_visited
+            others = [r.id for r in layout.rooms if r.id != largest]
+            count = min(len(others), int(rng.integers(spec.rooms[0], spec.rooms[1] + 1)))
+            walls = np.isin(table.kind, (sf.WALL, sf.REVEAL, sf.GLASS))
+            for room in rng.choice(others, size=count, replace=False):
+                on_room = table.room == room
+                if rng.random() < spec.walls_only_fraction:
+                    factors[on_room & walls] = rng.uniform(*spec.walls_only_keep)
+                    factors[on_room & ~walls] = rng.uniform(0.0, 0.03)
+                    self.barely_visited[int(room)] = "walls_only"
+                else:
+                    factors[on_room] = rng.uniform(*spec.sparse_keep)
+                    self.barely_visited[int(room)] = "sparse"
+        self.aimed_high = capture.on("aimed_high")
+        high = config.aimed_high
+        floor_keep = float(rng.uniform(*high.floor_keep)) if self.aimed_high else 1.0
+        self._max_range = float(rng.uniform(*high.max_range)) if self.aimed_high else None
+        sampler.max_range = self._max_range
+        kinds, ceiling = table.kind, layout.ceiling
+
+        def keep_factor(samples: sf.Samples) -> np.ndarray:
+            factor = factors[samples.surface]
+            if self.aimed_high:  # the sensor looks up: the floor is grazed, low things are seen less
+                kind = kinds[samples.surface]
+                rising = high.low_keep + (1 - high.low_keep) * np.clip(samples.xyz[:, 2] / ceiling, 0, 1)
+                factor = factor * np.where(kind == sf.FLOOR, floor_keep, np.where(kind == sf.CEILING, 1.0, rising))
+            return factor
+
+        if self.barely_visited or self.aimed_high:
+            sampler.keep_factor = keep_factor
+
+        self.drifts: list[tuple[int, np.ndarray, float, np.ndarray]] = []  # room, offset, angle, centre
+        if capture.on("registration_drift") and several:
+            spec = config.registration_drift
+            count = min(len(layout.rooms) - 1, int(rng.integers(spec.rooms[0], spec.rooms[1] + 1)))
+            for room in rng.choice(len(layout.rooms), size=count, replace=False):
+                heading = rng.uniform(-math.pi, math.pi)
+                offset = rng.uniform(*spec.offset) * np.array([math.cos(heading), math.sin(heading)])
+                angle = math.radians(rng.uniform(*spec.rotation_deg)) * (1 if rng.random() < 0.5 else -1)
+                centre = np.asarray(layout.rooms[room].polygon.centroid.coords[0])
+                self.drifts.append((int(room), offset, angle, centre))
+
+        self.exterior, self.exterior_colour, self.pieces = np.zeros((0, 3)), np.zeros((0, 3)), []
+        if capture.on("exterior_clutter"):
+            spec = config.exterior_clutter
+            scene = build_exterior(rng, layout, spec, float(np.mean(sampler.scanners[:, 2])))
+            xyz = exterior_points(rng, scene, layout, sampler.scanners, sampler.scanner_room, boxes,
+                                  sampler.first_pass_density(n_surface), saturation, sampler.max_range)  # fmt: skip
+            limit = int(spec.max_fraction * n_surface)
+            if len(xyz) > limit:
+                xyz = xyz[rng.permutation(len(xyz))[:limit]]
+            self.exterior, self.exterior_colour, self.pieces = xyz, exterior_colours(rng, scene, xyz), scene.pieces
+
+    def drift(self, xyz: np.ndarray, room_of_point: np.ndarray) -> np.ndarray:
+        """Each drifted room's points turned about its centre and shifted, as a bad registration would."""
+        xyz = xyz.copy()
+        for room, offset, angle, centre in self.drifts:
+            on = room_of_point == room
+            c, s = math.cos(angle), math.sin(angle)
+            rel = xyz[on, :2] - centre
+            xyz[on, 0] = centre[0] + c * rel[:, 0] - s * rel[:, 1] + offset[0]
+            xyz[on, 1] = centre[1] + s * rel[:, 0] + c * rel[:, 1] + offset[1]
+        return xyz
+
+    def tags(self) -> dict[str, bool]:
+        """The switches that changed this scene (one drawn but without effect, e.g. drift in a
+        one-room flat, is false)."""
+        on = self.capture.on
+        return {
+            "exterior_clutter": len(self.exterior) > 0,
+            "barely_visited": bool(self.barely_visited),
+            "aimed_high": self.aimed_high,
+            "single_viewpoint": on("single_viewpoint"),
+            "large_room": on("large_room"),
+            "narrow_room": on("narrow_room"),
+            "wide_sizes": on("wide_sizes"),
+            "registration_drift": bool(self.drifts),
+            "missing_walls": on("missing_walls"),
+        }
+
+    def record(self) -> dict:
+        return {
+            "barely_visited": {str(room): mode for room, mode in self.barely_visited.items()},
+            "registration_drift": [
+                {"room": room, "offset_m": [round(float(v), 4) for v in offset], "rotation_deg": round(math.degrees(angle), 3)}
+                for room, offset, angle, _ in self.drifts
+            ],
+            "exterior": {"pieces": self.pieces, "points": int(len(self.exterior))},
+            "max_range_m": self._max_range,
+        }
+
+
+def _visibility(
+    samples: sf.Samples, table: sf.SurfaceTable, scanners, scanner_room, boxes: list[Box], layout: Layout, max_range=None
+):
     """Sampling weight of every candidate, and the index of the station that sees it best."""
     weight = np.zeros(len(samples))
     best = np.zeros(len(samples), int)
@@ -193,7 +341,7 @@ def _visibility(samples: sf.Samples, table: sf.SurfaceTable, scanners, scanner_r
         edges = None if convex else pocket_edges(polygon_edges(polygon), polygon_edges(polygon.convex_hull))
         xyz, normal = samples.xyz[idx], table.normal[samples.surface[idx]]
         room_boxes = by_room.get(room.id, [])
-        per_station = [scanner_weights(xyz, normal, scanners[[s]], room_boxes, edges) for s in stations]
+        per_station = [scanner_weights(xyz, normal, scanners[[s]], room_boxes, edges, max_range) for s in stations]
         if len(stations) == 1:
             weight[idx], best[idx] = per_station[0], stations[0]
         else:

@@ -8,6 +8,8 @@ top. Balconies have a parapet instead of a full-height facade.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from shapely import LineString, Point
 from shapely.prepared import prep
@@ -31,13 +33,26 @@ class Style:
         self.glass = np.array([90.0, 110.0, 125.0])
 
 
+@dataclass(frozen=True)
+class MissingWalls:
+    """Stretches of wall that a scan lacks (glass, mirrors, a skipped corner). Generator 1 draws the
+    defaults with the scan's ``missing_wall_probability``; generator 2's switch removes longer stretches
+    from both faces of the wall, as a glass partition or an unscanned side would."""
+
+    probability: float
+    count: tuple[int, int] = (1, 2)  # stretches, when there are any
+    span: tuple[float, float] = (0.3, 0.7)  # fraction of the face's length
+    from_floor: float = 0.6  # the stretch starts at the floor; otherwise at 0.3-1.2 m
+    both_faces: bool = False  # also cut the same stretch from the wall's other face
+
+
 def scene_rectangles(
-    rng: np.random.Generator, layout: Layout, boxes: list[Box], style: Style, missing_wall_probability: float
+    rng: np.random.Generator, layout: Layout, boxes: list[Box], style: Style, missing_walls: MissingWalls
 ) -> sf.Rectangles:
     """Wall faces (with their openings cut out), window panes, reveals and furniture sides."""
     out = sf.RectangleList()
     facade = prep(layout.outline.exterior.buffer(layout.exterior_thickness / 2 + 0.03))
-    missing = _missing_walls(rng, layout, missing_wall_probability)
+    missing = _missing_walls(rng, layout, missing_walls)
     for room in layout.rooms:
         openings = [o for o in layout.doors + layout.windows if room.id in o.rooms]
         edges = polygon_edges(room.polygon)
@@ -133,21 +148,50 @@ def _add_box(out: sf.RectangleList, box: Box) -> None:
     out.add(corner + 2 * hu, 2 * hv, h, nu, box.room, sf.FURNITURE, box.colour)
 
 
-def _missing_walls(rng, layout: Layout, probability: float) -> dict[tuple[int, int], list[tuple]]:
-    """Sometimes a stretch of one or two wall faces is not in the scan (glass, mirrors, a skipped corner)."""
+def _missing_walls(rng, layout: Layout, spec: MissingWalls) -> dict[tuple[int, int], list[tuple]]:
+    """Sometimes a stretch of some wall faces is not in the scan: (room, edge) -> [(s0, s1, z0, z1)]."""
     out: dict[tuple[int, int], list[tuple]] = {}
-    if rng.random() >= probability:
+    if rng.random() >= spec.probability:
         return out
     faces = [(r, k, length) for r in layout.rooms for k, length in enumerate(_edge_lengths(r.polygon)) if length > 1.5]
     if not faces:
         return out
-    for _ in range(int(rng.integers(1, 3))):
+    for _ in range(int(rng.integers(spec.count[0], spec.count[1] + 1))):
         room, k, length = faces[rng.integers(len(faces))]
-        span = rng.uniform(0.3, 0.7) * length
+        span = rng.uniform(*spec.span) * length
         s0 = rng.uniform(0.0, length - span)
-        z0 = 0.0 if rng.random() < 0.6 else rng.uniform(0.3, 1.2)
+        z0 = 0.0 if rng.random() < spec.from_floor else rng.uniform(0.3, 1.2)
         out.setdefault((room.id, k), []).append((s0, s0 + span, z0, room.ceiling))
+        if spec.both_faces:
+            for key, stretch in _other_faces(layout, room.id, k, s0, s0 + span, z0):
+                out.setdefault(key, []).append(stretch)
     return out
+
+
+def _other_faces(layout: Layout, room_id: int, k: int, s0: float, s1: float, z0: float):
+    """The same stretch on the faces of other rooms across the wall: antiparallel edges within 0.4 m
+    behind this one (the thickest wall is 32 cm), as (room, edge) and (s0, s1, z0, z1) on that face."""
+    ax, ay, bx, by = polygon_edges(layout.rooms[room_id].polygon)[k]
+    a, b = np.array([ax, ay]), np.array([bx, by])
+    u = (b - a) / np.linalg.norm(b - a)
+    inward = np.array([-u[1], u[0]])
+    ends = [a + u * s0, a + u * s1]
+    for other in layout.rooms:
+        if other.id == room_id:
+            continue
+        for j, (cx, cy, dx, dy) in enumerate(polygon_edges(other.polygon)):
+            c, d = np.array([cx, cy]), np.array([dx, dy])
+            length = float(np.linalg.norm(d - c))
+            if length < 1e-3:
+                continue
+            v = (d - c) / length
+            behind = float(np.dot(c - a, inward))
+            if float(np.dot(u, v)) > -0.999 or not -0.4 < behind < -0.05 or abs(float(np.dot(d - a, inward)) - behind) > 1e-3:
+                continue
+            t0, t1 = sorted(float(np.dot(p - c, v)) for p in ends)
+            t0, t1 = max(t0, 0.0), min(t1, length)
+            if t1 - t0 > 0.05:
+                yield (other.id, j), (t0, t1, z0, other.ceiling)
 
 
 def scene_flats(layout: Layout, style: Style, floor_density: float, ceiling_density: float) -> list[sf.Flat]:

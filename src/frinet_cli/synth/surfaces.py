@@ -13,8 +13,8 @@ import numpy as np
 import shapely
 from shapely import Polygon
 
-WALL, FLOOR, CEILING, FURNITURE, REVEAL, GLASS, OUTLIER = range(7)
-KIND_NAMES = ("wall", "floor", "ceiling", "furniture", "reveal", "glass", "outlier")
+WALL, FLOOR, CEILING, FURNITURE, REVEAL, GLASS, OUTLIER, EXTERIOR = range(8)
+KIND_NAMES = ("wall", "floor", "ceiling", "furniture", "reveal", "glass", "outlier", "exterior")
 
 
 @dataclass

@@ -22,26 +22,41 @@ def scanner_weights(
     scanners: np.ndarray,
     boxes: list[Box],
     room_edges: np.ndarray | None,
+    max_range: float | None = None,
 ) -> np.ndarray:
     """Best ``cos / d**2`` over the scanners that see each point (0 where none does).
 
     ``xyz``/``normal`` (n, 3) are the points of one room, ``scanners`` (S, 3) its scanner positions,
     ``boxes`` its furniture and ``room_edges`` (m, 4) the walls that can hide part of the room from
-    itself (see :func:`pocket_edges`), or None for a convex room.
+    itself (see :func:`pocket_edges`), or None for a convex room. ``max_range`` is the farthest a
+    sensor returns a point (a phone's LiDAR: about 5 m), None for no limit.
     """
-    best = np.zeros(len(xyz))
-    for scanner in scanners:
+    return per_scanner_weights(xyz, normal, scanners, boxes, room_edges, max_range).max(axis=0, initial=0.0)
+
+
+def per_scanner_weights(
+    xyz: np.ndarray,
+    normal: np.ndarray,
+    scanners: np.ndarray,
+    boxes: list[Box],
+    room_edges: np.ndarray | None,
+    max_range: float | None = None,
+) -> np.ndarray:
+    """``cos / d**2`` of each point from each scanner, (S, n); 0 where that scanner does not see it."""
+    weights = np.zeros((len(scanners), len(xyz)))
+    for i, scanner in enumerate(scanners):
         d = scanner[None, :] - xyz
         dist = np.maximum(np.linalg.norm(d, axis=1), 0.05)
         cos = np.sum(normal * d, axis=1) / dist
         seen = cos > 0.02
+        if max_range is not None:
+            seen &= dist <= max_range
         if boxes:
             seen &= ~_blocked_by_boxes(scanner, xyz, boxes, seen)
         if room_edges is not None and len(room_edges):
             seen &= ~blocked_by_walls(scanner, xyz, room_edges, seen)
-        weight = np.where(seen, cos / dist**2, 0.0)
-        np.maximum(best, weight, out=best)
-    return best
+        weights[i] = np.where(seen, cos / dist**2, 0.0)
+    return weights
 
 
 def _blocked_by_boxes(scanner: np.ndarray, xyz: np.ndarray, boxes: list[Box], active: np.ndarray) -> np.ndarray:
