@@ -35,13 +35,15 @@ class ExteriorConfig:
     probability: float = 0.35  # of scenes
     entrance_probability: float = 0.8  # a landing or building corridor outside the entrance door
     corridor_fraction: float = 0.45  # of those: a long building corridor rather than a landing
-    walked_out_probability: float = 0.4  # the operator stepped out onto it: one more station there
-    walked_out_share: tuple[float, float] = (0.15, 0.5)  # of a full station's rays: a short look around
+    walked_out_probability: float = 0.2  # the operator stepped out onto it: one more station there
+    walked_out_share: tuple[float, float] = (0.1, 0.3)  # of a full station's rays: a short look around
     balcony_probability: float = 0.3  # a neighbour's balcony (or a terrace) outside one window
     outdoors_probability: float = 0.85  # ground, facades across the street, trees, through the windows
     storeys: tuple[int, int] = (0, 6)  # the flat's floor above the ground (0: the ground floor)
     facade_gap: tuple[float, float] = (5.0, 25.0)  # from the flat's far side to the building opposite
     trees: tuple[int, int] = (0, 4)
+    window_transmission: tuple[float, float] = (0.3, 0.9)  # of the rays a window's glass lets through
+    sensor_range: tuple[float, float] = (8.0, 25.0)  # indoor scanners (depth cameras, handheld SLAM)
     max_fraction: float = 0.25  # of a scan's points, at most
 
 
@@ -55,6 +57,8 @@ class ExteriorScene:
     sphere_colour: np.ndarray  # (K, 3)
     stations: np.ndarray  # (W, 3)
     station_share: float  # of a full station's rays that each of them casts
+    window_transmission: float
+    sensor_range: float  # metres
     pieces: list[str]  # what was built: "landing", "corridor", "balcony", "ground", "facade", "trees"
 
 
@@ -67,7 +71,9 @@ def build_exterior(rng: np.random.Generator, layout: Layout, config: ExteriorCon
     footprint = layout.footprint
     storey_height = float(rng.uniform(2.8, 3.3))
     storey = int(rng.integers(config.storeys[0], config.storeys[1] + 1))
-    ground_z = -storey * storey_height - float(rng.uniform(0.05, 0.5))
+    # A ground floor still sits a step or more above the ground: level with the floor, the ground would
+    # pass for more floor and stretch the plan's frame over the whole street.
+    ground_z = -storey * storey_height - float(rng.uniform(0.25, 1.0))
     _add_facade_ring(out, layout, ground_z if storey == 0 else -0.3)
 
     entrance = next((d for d in layout.doors if -1 in d.rooms), None)
@@ -104,6 +110,8 @@ def build_exterior(rng: np.random.Generator, layout: Layout, config: ExteriorCon
         sphere_colour.reshape(-1, 3),
         np.array(stations, float).reshape(-1, 3),
         float(rng.uniform(*config.walked_out_share)),
+        float(rng.uniform(*config.window_transmission)),
+        float(rng.uniform(*config.sensor_range)),
         pieces,
     )
 
@@ -140,7 +148,10 @@ def exterior_points(
         room_boxes = [b for b in boxes if b.room == room]
         weights = per_scanner_weights(q, inward, scanners[stations], room_boxes, None, max_range)
         best = weights.argmax(axis=0)
-        keep = rng.random(count) < np.minimum(1.0, weights.max(axis=0, initial=0.0) * saturation**2)
+        chance = np.minimum(1.0, weights.max(axis=0, initial=0.0) * saturation**2)
+        if opening.kind == "window":
+            chance *= scene.window_transmission
+        keep = rng.random(count) < chance
         source = scanners[stations[best[keep]]]
         origins.append(q[keep])
         directions.append(q[keep] - source)
@@ -154,9 +165,8 @@ def exterior_points(
     origin, direction = np.vstack(origins), np.vstack(directions)
     direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-12)
     t = cast(rng, scene, origin, direction)
-    hit = np.isfinite(t)
-    if max_range is not None:
-        hit &= t <= max_range  # from the opening, so a little generous: the sensor is behind it
+    # Measured from the opening, so a little generous: the sensor stands behind it.
+    hit = t <= (scene.sensor_range if max_range is None else min(max_range, scene.sensor_range))
     end = origin[hit] + direction[hit] * t[hit, None]
     # The flat's inside is not part of this scene: a ray that passes back into it (through another
     # opening, or from the landing through the door) would be stopped by what is there, so it is dropped.

@@ -166,6 +166,12 @@ class Capture:
                            ceiling_missing_probability=0.0, scanner_height=high.scanner_height)  # fmt: skip
         return base
 
+    def exterior_config(self) -> ExteriorConfig:
+        """What the exterior may hold; one laser station never walks out onto the landing."""
+        if self.on("single_viewpoint"):
+            return replace(self.config.exterior_clutter, walked_out_probability=0.0)
+        return self.config.exterior_clutter
+
     def missing_walls(self, base_probability: float) -> MissingWalls:
         if not self.on("missing_walls"):
             return MissingWalls(base_probability)

@@ -270,7 +270,7 @@ class _CaptureEffects:
 
         self.exterior, self.exterior_colour, self.pieces = np.zeros((0, 3)), np.zeros((0, 3)), []
         if capture.on("exterior_clutter"):
-            spec = config.exterior_clutter
+            spec = capture.exterior_config()
             scene = build_exterior(rng, layout, spec, float(np.mean(sampler.scanners[:, 2])))
             xyz = exterior_points(rng, scene, layout, sampler.scanners, sampler.scanner_room, boxes,
                                   sampler.first_pass_density(n_surface), saturation, sampler.max_range)  # fmt: skip
