@@ -106,7 +106,8 @@ def test_saved_file_is_plain_npz(result, tmp_path):
     path = result.save(tmp_path / "scan.frinet.npz")
     with np.load(path, allow_pickle=False) as data:
         assert sorted(data.files) == [
-            "density", "evidence_faces", "evidence_footprint", "evidence_free", "evidence_source", "height", "meta",
+            "density", "evidence_faces", "evidence_footprint", "evidence_free", "evidence_openings", "evidence_source",
+            "height", "meta",
             "transform",
         ]  # fmt: skip
         assert data["density"].dtype == np.float32 and data["height"].dtype == np.float32

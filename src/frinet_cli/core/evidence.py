@@ -7,20 +7,27 @@ preprocess (or an image-only reader) and the fitting stage.
 * **Free space**: image pixels where the floor was seen.
 * **Footprint**: image pixels inside the building: floor and ceiling both seen (gaps closed, holes filled).
   Points seen through windows or on a landing outside have no ceiling above them and fall outside it.
+* **Openings**: the doors and windows measured in the wall faces (:mod:`frinet_cli.core.openings`).
 
 Everything is plain arrays so that a ``.frinet.npz`` stays loadable with ``allow_pickle=False``.
 """
 
 from __future__ import annotations
 
+import io
+import zipfile
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
+from frinet_cli.atomic import atomic_path
+from frinet_cli.core.openings import Opening, openings_from_array, openings_to_array
 from frinet_cli.errors import FormatError
 
 FACE_COLUMNS = ("x0", "y0", "x1", "y1", "nx", "ny", "z_min", "z_max", "points")
 NPZ_KEYS = {"faces": "evidence_faces", "free": "evidence_free", "footprint": "evidence_footprint"}
+OPENINGS_KEY = "evidence_openings"  # optional: files written before openings were detected lack it
 
 
 @dataclass(frozen=True)
@@ -65,6 +72,7 @@ class SceneEvidence:
     footprint: np.ndarray  # (H, W) bool
     source: str = "scan"  # "scan": metric wall planes; "image": walls found in the density/height images
     notes: list[str] = field(default_factory=list)
+    openings: list[Opening] = field(default_factory=list)
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         faces = np.array([f.row() for f in self.faces], dtype=np.float64).reshape(-1, len(FACE_COLUMNS))
@@ -73,6 +81,7 @@ class SceneEvidence:
             NPZ_KEYS["free"]: self.free.astype(np.uint8),
             NPZ_KEYS["footprint"]: self.footprint.astype(np.uint8),
             "evidence_source": np.array(self.source),
+            OPENINGS_KEY: openings_to_array(self.openings),
         }
 
     @classmethod
@@ -88,4 +97,30 @@ class SceneEvidence:
         if free.shape != shape or footprint.shape != shape:
             raise FormatError(f"evidence masks {free.shape}/{footprint.shape} do not match the image {shape}")
         source = str(arrays["evidence_source"]) if "evidence_source" in arrays else "scan"
-        return cls([WallFace.from_row(r) for r in faces], free, footprint, source)
+        try:
+            openings = openings_from_array(arrays[OPENINGS_KEY]) if OPENINGS_KEY in arrays else []
+        except ValueError as exc:
+            raise FormatError(str(exc)) from None
+        return cls([WallFace.from_row(r) for r in faces], free, footprint, source, openings=openings)
+
+
+def write_evidence(path: str | Path, evidence: SceneEvidence) -> Path:
+    """Evidence alone as a plain ``.npz`` (the evidence arrays of a ``.frinet.npz``), written atomically."""
+    path = Path(path)
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **evidence.to_arrays())
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(buffer.getvalue())
+    return path
+
+
+def read_evidence(path: str | Path, shape: tuple[int, int]) -> SceneEvidence | None:
+    """What :func:`write_evidence` wrote, for an image of ``shape`` (H, W); None when there is no file."""
+    path = Path(path)
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return SceneEvidence.from_arrays({key: data[key] for key in data.files}, shape)
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        raise FormatError(f"not a readable evidence file ({exc.__class__.__name__})", path) from None

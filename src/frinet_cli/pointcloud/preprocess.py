@@ -12,7 +12,8 @@ Stages (the names are the keys of ``timings``):
 * **rasterise**: alignment yaw, wall points snapped onto their planes, the :class:`ImageTransform` fit
   (framing walls and floor), the density and height images;
 * **evidence** (:mod:`~frinet_cli.pointcloud.evidence`): wall faces with extents and facing, free space
-  and the building footprint, for the fitting stage.
+  and the building footprint, for the fitting stage; doors and windows in those faces
+  (:mod:`~frinet_cli.pointcloud.openings`).
 
 Everything after the voxel grids costs the same whatever the raw point count. The result's world frame
 is metres, z up, x/y the scan's own axes scaled to metres (see :mod:`~frinet_cli.pointcloud.units` for
@@ -44,6 +45,7 @@ from frinet_cli.pointcloud.config import PreprocessConfig
 from frinet_cli.pointcloud.evidence import scene_evidence
 from frinet_cli.pointcloud.io import file_sha256, read_points
 from frinet_cli.pointcloud.normals import nearest_neighbours, normals_and_curvature
+from frinet_cli.pointcloud.openings import detect_openings
 from frinet_cli.pointcloud.raster import density_image, height_image
 from frinet_cli.pointcloud.regions import grow_regions
 from frinet_cli.pointcloud.result import OUTPUT_SUFFIX, PreprocessResult, default_output_path
@@ -154,6 +156,7 @@ def _preprocess(points: np.ndarray, config: PreprocessConfig, provenance: dict, 
         evidence = scene_evidence(
             candidates, walls.plane_of, walls.planes, fine[floor_level, :2], fine[ceiling_level, :2], transform
         )
+        evidence.openings = detect_openings(fine, evidence.faces, levels.floor_z, levels.ceiling_z)
     counts = {
         "points": raw_count,
         "outside_points": voxels.dropped,

@@ -1,0 +1,415 @@
+"""Doors and windows measured from the scan: gaps in a wall's face that the scan saw through.
+
+The preprocess's wall faces (RANSAC planes, their inliers' extent and facing) are joined per plane into
+wall lines. Per line, the fine points within ``tolerance`` of the plane are counted on a 5 cm grid of
+the line's coordinates (``u`` along it, ``z`` above the floor). A cell is **empty** when no point lies
+in the smallest box around it that the wall's local density would fill with a few points (scan
+density varies tenfold along a wall), and **hidden** when points stand right in front of it
+(``_FRONT``: a bookcase, a wardrobe, a desk): a hidden cell is not a gap, and furniture in front of a
+wall makes no opening. A connected, roughly rectangular patch of empty cells is an **opening** when:
+
+1. **it is framed on the same plane**: wall points above it (the lintel) and beside it on both sides (the
+   jambs) and, unless it reaches the floor, below it (the sill); beside and below it the wall may be
+   hidden by furniture instead (a window over a desk). A gap that reaches the ceiling is missing
+   coverage (glass, a mirror, an unscanned stretch), and one from the floor that ends under
+   ``_DOOR_MIN_HEAD`` is the wall behind low furniture.
+2. **the faces agree**: behind it, within a wall's thickness, there is no solid surface. Where the
+   wall's other face was scanned from the other room, a shadow on this face shows that face through
+   the gap, and the two faces disagree; a window pane or blind is far sparser than a wall.
+3. **it was seen through, not shadowed**: a door shows the floor beyond the wall plane (the threshold,
+   the next room); a gap from the floor without it is a window whose lower wall the scan missed. A
+   window needs its reveals (the wall's thickness in its rim: jambs, lintel underside, sill top, just
+   behind the plane) or else nothing in front of it (``_FAR_FRONT``) that could have cast it as a
+   shadow: a shadow is explained by an occluder between the wall and the scanner.
+
+The edges are measured on the points just in front of the plane (behind it the reveals sit exactly on
+the edges): the change point of the point counts in 1 cm bins across each rough edge, which is unbiased
+under scanner noise and is not moved by furniture hiding the wall further away. Detections on the two
+faces of one wall (antiparallel planes a wall's thickness apart, overlapping) are one opening: their
+edges are averaged and it lies midway, on the wall's centre line, a door if either face saw the floor
+through it. Seen from one face only, it lies half the reveal depth (the scene's median reveal depth
+when it has none) behind the face. Sill and head are metres above the floor (a door's sill is 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from frinet_cli.core.evidence import WallFace
+from frinet_cli.core.openings import Opening
+
+_CELL = 0.05  # metres: the grid on a face (along, up)
+_FLOOR_CLEARANCE = 0.06  # metres above the floor level where wall points start (floor points are noise-blurred)
+_CEILING_CLEARANCE = 0.05  # metres under the ceiling level, likewise
+_EXPECTED_IN_BOX = 4.0  # points the wall's density puts in a box before its emptiness means a gap
+_LOCAL = (1.6, 0.7)  # metres (along, up) over which the wall's local density is taken
+_MIN_WIDTH = 0.4  # metres: narrower gaps are not doors or windows (a missing strip, a pipe)
+_MIN_HEIGHT = 0.35  # metres
+_MIN_FILL = 0.5  # of the gap's bounding box that must be empty cells (a gap is a rectangle)
+_FRAME = 0.25  # metres: the strips of wall around a gap that must be seen (lintel, jambs, sill)
+_FRAME_SEEN = 0.35  # of the points expected in a frame strip at the face's density
+_DEPTH = 0.45  # metres behind a face searched for reveals and solid surfaces (walls are thinner)
+_RIM = 0.06  # metres: how far from a gap's edge a reveal point may lie
+_MIN_REVEAL = 0.15  # reveal points per point expected on an edge strip of the rim width
+_SOLID = 0.6  # of the wall's density: more points than this in the gap's interior behind it is a surface
+_FRONT = (0.08, 0.6)  # metres in front of a face where furniture hides the wall (a bookcase, a wardrobe)
+_HIDDEN_POINTS = 2  # points in front within a 3-cell box that make a cell hidden rather than empty
+_FAR_FRONT = (0.6, 1.5)  # metres in front of a face searched for an object that casts a shadow on it
+_CASTER = 0.1  # of the wall's density: more points than this in front of a gap can cast it
+_MIN_REVEAL_POINTS = 5
+_DOOR_MIN_HEAD = 1.8  # metres: a gap from the floor that ends lower is under furniture, not a door
+_EDGE_WINDOW = 0.15  # metres each side of a rough edge over which points are counted
+_EDGE_BIN = 0.01  # metres
+_SAME_PLANE_COS = 0.995  # faces whose normals agree this well (6 degrees)...
+_SAME_PLANE_OFFSET = 0.04  # ...and whose ends lie this close to one plane are one wall line
+_LINE_EXTENSION = 0.6  # metres searched past a wall line's known ends
+_PAIR_DISTANCE = (0.04, 0.45)  # metres between the two faces of one wall
+_THICKNESS = (0.06, 0.4)  # metres: the range a wall thickness measured from reveals is clipped to
+
+
+@dataclass(frozen=True)
+class _FaceFrame:
+    """A face's coordinates: ``u`` along it from its start, ``w`` along its normal (into the room)."""
+
+    face: WallFace
+    origin: np.ndarray
+    direction: np.ndarray
+    normal: np.ndarray
+
+    @classmethod
+    def of(cls, face: WallFace) -> _FaceFrame:
+        return cls(face, np.asarray(face.start, dtype=np.float64), face.direction, np.asarray(face.normal))
+
+    def uw(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        d = xy - self.origin
+        return d @ self.direction, d @ self.normal
+
+    def world(self, u: float, w: float = 0.0) -> np.ndarray:
+        return self.origin + u * self.direction + w * self.normal
+
+
+@dataclass(frozen=True)
+class _Gap:
+    """An opening measured on one face, in that face's coordinates (``z`` above the floor)."""
+
+    face: int
+    kind: str
+    u0: float
+    u1: float
+    sill: float
+    head: float
+    depth: float | None  # reveal depth (the wall's thickness), when the reveals were deep enough to tell
+
+
+def detect_openings(
+    points: np.ndarray, faces: list[WallFace], floor_z: float, ceiling_z: float, tolerance: float = 0.04
+) -> list[Opening]:
+    """Doors and windows in world metres from ``points`` (N, 3; the scan's fine points, z up) and the
+    scan's wall ``faces``; sill and head are metres above ``floor_z``."""
+    if not len(faces) or len(points) == 0:
+        return []
+    points = np.asarray(points, dtype=np.float64)
+    above = points[:, 2] - floor_z
+    height = ceiling_z - floor_z
+    frames = [_FaceFrame.of(face) for face in _wall_lines(faces)]
+    gaps: list[_Gap] = []
+    for index, frame in enumerate(frames):
+        gaps.extend(_FaceScan(index, frame, points[:, :2], above, height, tolerance).gaps())
+    return _merged(gaps, frames)
+
+
+def _wall_lines(faces: list[WallFace]) -> list[WallFace]:
+    """The faces joined per plane and facing, spanning all of them and ``_LINE_EXTENSION`` beyond.
+
+    The preprocess cuts a face where its analysis points stop, and the wall beside a window or a door
+    is often too small a region to be a plane of its own: the opening then falls between two faces of
+    one plane, or just past a face's end. Its points are still there in the fine cloud."""
+    lines: list[tuple[WallFace, float, float]] = []  # (first face, u from, u to) in the first face's frame
+    for face in sorted(faces, key=lambda f: -f.length):
+        frame = _FaceFrame.of(face)
+        for k, (first, lo, hi) in enumerate(lines):
+            reference = _FaceFrame.of(first)
+            if reference.normal @ frame.normal < _SAME_PLANE_COS:
+                continue
+            u, w = reference.uw(np.array([face.start, face.end]))
+            if np.abs(w).max() <= _SAME_PLANE_OFFSET:
+                lines[k] = (first, min(lo, u.min()), max(hi, u.max()))
+                break
+        else:
+            lines.append((face, 0.0, face.length))
+    out = []
+    for first, lo, hi in lines:
+        frame = _FaceFrame.of(first)
+        start, end = frame.world(lo - _LINE_EXTENSION), frame.world(hi + _LINE_EXTENSION)
+        out.append(WallFace(_pair(start), _pair(end), first.normal, first.z_min, first.z_max, first.points))
+    return out
+
+
+@dataclass(frozen=True)
+class _Points:
+    u: np.ndarray
+    z: np.ndarray
+    depth: np.ndarray | None = None  # metres behind the face
+
+    def inside(self, u0: float, u1: float, z0: float, z1: float) -> np.ndarray:
+        return (self.u >= u0) & (self.u < u1) & (self.z >= z0) & (self.z < z1)
+
+    def count(self, u0: float, u1: float, z0: float, z1: float) -> int:
+        return int(self.inside(u0, u1, z0, z1).sum())
+
+
+class _FaceScan:
+    """One wall line's points, split by where they lie from its plane, and the tests of the module note."""
+
+    def __init__(self, index: int, frame: _FaceFrame, xy: np.ndarray, z: np.ndarray, height: float, tolerance: float):
+        self.index, self.frame, self.length = index, frame, frame.face.length
+        self.z_top = height - _CEILING_CLEARANCE
+        u, w = frame.uw(xy)
+        near = (u >= 0) & (u <= self.length) & (w >= -_DEPTH) & (w <= _FAR_FRONT[1])
+        u, w, z = u[near], w[near], z[near]
+        in_height = (z >= _FLOOR_CLEARANCE) & (z <= self.z_top)
+        self.face = _Points(u[(np.abs(w) <= tolerance) & in_height], z[(np.abs(w) <= tolerance) & in_height])
+        # Edges are measured on the points in front of the plane only: behind it, the reveals (jambs,
+        # lintel, sill) add points exactly at the edges, which would pull each edge into the gap.
+        front_half = (w >= 0) & (w <= tolerance) & in_height
+        self.edges = _Points(u[front_half], z[front_half])
+        back = (w < -tolerance) & (w >= -_DEPTH)
+        self.behind = _Points(u[back], z[back], -w[back])
+        close = (w >= _FRONT[0]) & (w <= _FRONT[1]) & in_height
+        self.close = _Points(u[close], z[close])
+        far = (w > _FAR_FRONT[0]) & (w <= _FAR_FRONT[1]) & in_height
+        self.far = _Points(u[far], z[far])
+        self.cols, self.rows = max(1, int(self.length / _CELL)), max(1, int((self.z_top - _FLOOR_CLEARANCE) / _CELL))
+        self.counts = self._grid(self.face)
+        self.hidden = ndimage.uniform_filter(self._grid(self.close), size=3, mode="constant") * 9 >= _HIDDEN_POINTS
+        self.local = _local_density(self.counts)
+        seen = self.local[self.local > 0]
+        self.density = float(np.median(seen)) / _CELL**2 if len(seen) else 0.0  # points per square metre
+
+    def _grid(self, points: _Points) -> np.ndarray:
+        counts, _, _ = np.histogram2d(
+            points.u, points.z, bins=(self.cols, self.rows), range=((0, self.length), (_FLOOR_CLEARANCE, self.z_top))
+        )
+        return counts
+
+    def gaps(self) -> list[_Gap]:
+        if self.length < _MIN_WIDTH + 2 * _FRAME or self.density <= 0:
+            return []
+        empty = _empty_cells(self.counts, self.local) & ~self.hidden
+        # an opening breaks the thin bridges of missing points that join a gap to the unseen areas around it
+        empty = ndimage.binary_fill_holes(ndimage.binary_opening(empty, structure=np.ones((3, 3))))
+        labels, _ = ndimage.label(empty)
+        gaps = []
+        for component, (su, sz) in enumerate(ndimage.find_objects(labels), start=1):
+            if (labels[su, sz] == component).mean() < _MIN_FILL or sz.stop >= self.rows:
+                continue  # not a rectangle; or open to the ceiling: missing coverage (glass, a mirror)
+            # the empty test shrank the gap by a cell or more on each side: the edges are measured anyway
+            u0, u1 = (su.start - 1) * _CELL, (su.stop + 1) * _CELL
+            b, t = _FLOOR_CLEARANCE + (sz.start - 1) * _CELL, _FLOOR_CLEARANCE + (sz.stop + 1) * _CELL
+            gap = self._opening(u0, u1, b, t, reaches_floor=sz.start == 0)
+            if gap is not None:
+                gaps.append(gap)
+        return gaps
+
+    def _opening(self, u0, u1, b, t, reaches_floor: bool) -> _Gap | None:
+        measured = self._measured(u0, u1, b, t, reaches_floor)
+        if measured is None:
+            return None
+        u0, u1, b, t = measured
+        if u1 - u0 < _MIN_WIDTH or t - b < _MIN_HEIGHT or not self._framed(u0, u1, b, t, reaches_floor):
+            return None
+        if self._solid_behind(u0, u1, b, t):
+            return None
+        kind = "window"
+        if reaches_floor:
+            if t < _DOOR_MIN_HEAD:
+                return None  # a low gap at the floor: the wall behind low furniture, not a door
+            if self._floor_beyond(u0, u1):
+                kind = "door"
+            else:
+                b = _FLOOR_CLEARANCE  # no floor through it: a window whose lower wall the scan missed
+        depth = self._reveal_depth(u0, u1, b, t, reaches_floor)
+        if depth is None and kind == "window" and self._caster(u0, u1, b, t):
+            return None  # no reveal, and something in front that could have cast it: a shadow
+        return _Gap(self.index, kind, u0, u1, b, t, depth)
+
+    def _measured(self, u0, u1, b, t, reaches_floor: bool):
+        """The gap's edges measured on the points across each rough edge (see :func:`_edge`)."""
+        inner_b, inner_t = max(b, _FLOOR_CLEARANCE) + _CELL, t - _CELL
+        if inner_t - inner_b < _CELL or u1 - u0 < 2 * _CELL:
+            return None
+        along = self.edges.u[self.edges.inside(-1, self.length + 1, inner_b, inner_t)]
+        left, right = _edge(along, u0, -1.0, 0.0, self.length), _edge(along, u1, 1.0, 0.0, self.length)
+        if right - left < 3 * _CELL:
+            return None
+        up = self.edges.z[self.edges.inside(left + _CELL, right - _CELL, -1, self.z_top + 1)]
+        head = _edge(up, t, 1.0, _FLOOR_CLEARANCE, self.z_top)
+        if reaches_floor:
+            return left, right, 0.0, head
+        sill = _edge(up, b, -1.0, _FLOOR_CLEARANCE, self.z_top)
+        if self._hidden_fraction(left, right, max(_FLOOR_CLEARANCE, b - _FRAME), b) >= 0.5:
+            sill = b  # furniture hides the wall under the gap: the sill lies at or below its top
+        return left, right, sill, head
+
+    def _framed(self, u0, u1, b, t, reaches_floor: bool) -> bool:
+        """Wall seen above, on both sides and (for a window) below the gap, on the same plane; beside and
+        below it, furniture in front may hide the wall instead (a window over a desk)."""
+        z0 = max(b, _FLOOR_CLEARANCE)
+        strips = [(u0, u1, t, min(self.z_top, t + _FRAME), False)]  # the lintel must be seen
+        strips += [(max(0.0, u0 - _FRAME), u0, z0, t, True), (u1, min(self.length, u1 + _FRAME), z0, t, True)]
+        if not reaches_floor:
+            strips.append((u0, u1, max(_FLOOR_CLEARANCE, b - _FRAME), b, True))
+        for s_u0, s_u1, s_z0, s_z1, may_hide in strips:
+            area = (s_u1 - s_u0) * (s_z1 - s_z0)
+            if area < 0.25 * _CELL**2:
+                return False
+            if self.face.count(s_u0, s_u1, s_z0, s_z1) >= _FRAME_SEEN * self.density * area:
+                continue
+            if not (may_hide and self._hidden_fraction(s_u0, s_u1, s_z0, s_z1) >= 0.5):
+                return False
+        return True
+
+    def _hidden_fraction(self, u0, u1, z0, z1) -> float:
+        i0, i1 = int(np.clip(u0 / _CELL, 0, self.cols - 1)), int(np.clip(np.ceil(u1 / _CELL), 1, self.cols))
+        j0 = int(np.clip((z0 - _FLOOR_CLEARANCE) / _CELL, 0, self.rows - 1))
+        j1 = int(np.clip(np.ceil((z1 - _FLOOR_CLEARANCE) / _CELL), j0 + 1, self.rows))
+        return float(self.hidden[i0:i1, j0:j1].mean()) if i1 > i0 else 0.0
+
+    def _interior(self, u0, u1, b, t) -> tuple[float, float, float, float]:
+        return u0 + _RIM, u1 - _RIM, max(b, _FLOOR_CLEARANCE) + _RIM, t - _RIM
+
+    def _solid_behind(self, u0, u1, b, t) -> bool:
+        """A surface within a wall thickness behind the gap: the wall's other face, seen from the other
+        side where this face was shadowed (a window pane or blind is much sparser)."""
+        i_u0, i_u1, i_z0, i_z1 = self._interior(u0, u1, b, t)
+        area = max(i_u1 - i_u0, 0.0) * max(i_z1 - i_z0, 0.0)
+        return self.behind.count(i_u0, i_u1, i_z0, i_z1) > _SOLID * self.density * area
+
+    def _reveal_depth(self, u0, u1, b, t, reaches_floor: bool) -> float | None:
+        """The wall's thickness seen in the gap's rim (jambs, lintel underside, sill top): the depth of
+        the reveal points, or None when there are too few of them."""
+        z0 = max(b, _FLOOR_CLEARANCE)
+        rim = self.behind.inside(u0 - _RIM, u1 + _RIM, z0 - (0 if reaches_floor else _RIM), t + _RIM)
+        rim &= ~self.behind.inside(*self._interior(u0, u1, b, t))
+        rim_length = 2 * (t - z0) + (u1 - u0) * (1 if reaches_floor else 2)
+        if rim.sum() < max(_MIN_REVEAL_POINTS, _MIN_REVEAL * self.density * _RIM * rim_length):
+            return None
+        return float(np.quantile(self.behind.depth[rim], 0.9))
+
+    def _floor_beyond(self, u0, u1) -> bool:
+        """The floor seen through a door: points at floor level behind the face plane, inside the gap."""
+        floor = self.behind.inside(u0 + _RIM, u1 - _RIM, -1.0, _FLOOR_CLEARANCE)
+        return int(floor.sum()) >= _MIN_REVEAL_POINTS
+
+    def _caster(self, u0, u1, b, t) -> bool:
+        """Something in the room in front of the gap, at its heights, that could cast it as a shadow."""
+        z0 = max(b, _FLOOR_CLEARANCE)
+        area = (u1 - u0) * (t - z0)
+        return self.far.count(u0, u1, z0, t) > _CASTER * self.density * area
+
+
+def _local_density(counts: np.ndarray) -> np.ndarray:
+    """Per cell, the points per cell of the densest 7-cell box within ``_LOCAL`` metres: the wall's own
+    density beside or above a gap, which varies along a face by a factor of ten (distance, incidence)."""
+    sums = ndimage.uniform_filter(counts, size=7, mode="constant") * 49
+    return ndimage.maximum_filter(sums, size=(int(_LOCAL[0] / _CELL) | 1, int(_LOCAL[1] / _CELL) | 1)) / 49
+
+
+def _empty_cells(counts: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """Cells where the wall is missing: no point in the smallest box around the cell (3, 5 or 7 cells
+    wide) that the local density would fill with ``_EXPECTED_IN_BOX`` points. Where even the 7-cell box
+    would stay nearly empty, the cell tells nothing and is not empty (the later hole filling takes it
+    when empty cells enclose it, as in the middle of a wide window)."""
+    empty = np.zeros(counts.shape, dtype=bool)
+    decided = np.zeros(counts.shape, dtype=bool)
+    for k in (3, 5, 7):
+        here = ~decided & (local * k * k >= _EXPECTED_IN_BOX)
+        empty |= here & (ndimage.uniform_filter(counts, size=k, mode="nearest") * k * k < 0.5)
+        decided |= here
+    return empty
+
+
+def _edge(values: np.ndarray, rough: float, solid_side: float, lo: float, hi: float) -> float:
+    """Where the solid on ``solid_side`` (-1: below ``rough``, +1: above) stops: the change point of the point
+    counts in fine bins across the rough edge (the split that best explains them as a denser side and an
+    emptier one). Only ``_EDGE_WINDOW`` metres either side count, so that furniture hiding some of the
+    wall further away does not move the edge, as it would move an estimate from the wall's density."""
+    a, c = max(lo, rough - _EDGE_WINDOW), min(hi, rough + _EDGE_WINDOW)
+    bins = max(2, int(round((c - a) / _EDGE_BIN)))
+    counts, _ = np.histogram(values, bins=bins, range=(a, c))
+    if solid_side > 0:
+        counts = counts[::-1]
+    total = np.cumsum(counts, dtype=np.float64)
+    squares = np.cumsum(counts.astype(np.float64) ** 2)
+    k = np.arange(1, bins)  # solid bins before the split
+    left_mean, right_mean = total[k - 1] / k, (total[-1] - total[k - 1]) / (bins - k)
+    cost = (squares[k - 1] - k * left_mean**2) + (squares[-1] - squares[k - 1] - (bins - k) * right_mean**2)
+    cost[left_mean <= right_mean] = np.inf
+    if not np.isfinite(cost).any():
+        return float(np.clip(rough, a, c))
+    split = int(k[np.argmin(cost)]) * (c - a) / bins
+    return float(a + split if solid_side < 0 else c - split)
+
+
+def _merged(gaps: list[_Gap], frames: list[_FaceFrame]) -> list[Opening]:
+    """One opening per gap, or per group of gaps that are one opening: seen on the two faces of a wall,
+    or twice on one face (the preprocess can split a wall's points between two coincident planes)."""
+    groups: list[list[int]] = []
+    for i, gap in enumerate(gaps):
+        group = next((g for g in groups if _same_opening(gaps[g[0]], frames[gaps[g[0]].face], gap, frames[gap.face])), None)
+        if group is None:
+            groups.append([i])
+        else:
+            group.append(i)
+    depths = [g.depth for g in gaps if g.depth is not None]
+    typical = float(np.clip(np.median(depths), *_THICKNESS)) if depths else 0.0
+    return [_opening([gaps[i] for i in group], frames, typical) for group in groups]
+
+
+def _opening(group: list[_Gap], frames: list[_FaceFrame], typical_thickness: float) -> Opening:
+    """The opening a group of gaps measures: edges averaged per face side, on the wall's centre line."""
+    first = frames[group[0].face]
+    sides: dict[bool, list[tuple[np.ndarray, np.ndarray]]] = {True: [], False: []}
+    for gap in group:
+        frame = frames[gap.face]
+        ends = (frame.world(gap.u0), frame.world(gap.u1))
+        same = bool(frame.normal @ first.normal > 0)
+        sides[same].append(ends if same else ends[::-1])  # a face looking the other way runs the other way
+    start = {side: np.mean([e[0] for e in ends], axis=0) for side, ends in sides.items() if ends}
+    end = {side: np.mean([e[1] for e in ends], axis=0) for side, ends in sides.items() if ends}
+    if len(start) == 2:  # both faces: the centre line lies midway, the thickness is their distance
+        thickness = float(abs((start[False] - start[True]) @ first.normal))
+        a, b = (start[True] + start[False]) / 2, (end[True] + end[False]) / 2
+    else:
+        side = next(iter(start))
+        depths = [g.depth for g in group if g.depth is not None]
+        thickness = float(np.clip(np.mean(depths), *_THICKNESS)) if depths else typical_thickness
+        normal = first.normal if side else -first.normal
+        a, b = start[side] - normal * thickness / 2, end[side] - normal * thickness / 2
+    doors = [g for g in group if g.kind == "door"]
+    kind = "door" if doors else "window"
+    sill = 0.0 if doors else float(np.mean([g.sill for g in group]))
+    head = float(np.mean([g.head for g in (doors or group)]))
+    return Opening(kind, _pair(a), _pair(b), _pair(first.normal), thickness, sill, head, len(start))
+
+
+def _same_opening(a: _Gap, frame_a: _FaceFrame, b: _Gap, frame_b: _FaceFrame) -> bool:
+    """Gaps whose intervals overlap by half, on faces that are the same plane or the two faces of one wall
+    (antiparallel, a wall thickness apart). Their kinds may differ: one side may not see the floor beyond."""
+    alignment = float(frame_a.normal @ frame_b.normal)
+    ends_b = np.array([frame_b.world(b.u0), frame_b.world(b.u1)])
+    u, w = frame_a.uw(ends_b)
+    if alignment > 0.95:
+        if abs(w.mean()) > _PAIR_DISTANCE[0]:
+            return False
+    elif alignment > -0.95 or not (-_PAIR_DISTANCE[1] <= w.mean() <= -_PAIR_DISTANCE[0]):
+        return False
+    overlap = min(a.u1, u.max()) - max(a.u0, u.min())
+    return overlap >= 0.5 * min(a.u1 - a.u0, b.u1 - b.u0)
+
+
+def _pair(xy) -> tuple[float, float]:
+    return (float(xy[0]), float(xy[1]))
