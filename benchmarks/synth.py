@@ -4,7 +4,8 @@
 * **scans**: ``synthesize_scan`` of fixed layouts at each ``--points`` setting, ``--scans`` per setting;
 * **scene**: ``write_scene`` with images (layout + scan + PLY + GT + preprocess + PNGs + transform), the
   cost of one dataset scene on one worker, at ``--scene-points`` (150 000 is the fast setting for
-  large training sets), after one untimed warm-up scene.
+  large training sets), after one untimed warm-up scene; once for each generator version (2 adds
+  exterior clutter and the other real-capture switches of ``synth.realism``, drawn as in a dataset).
 
 Every figure is the median over ``--repeats`` runs (scans and scenes: over the scenes). Wall-clock and
 process CPU seconds are both reported: on a shared machine the CPU time is the steadier one; the load
@@ -27,7 +28,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from frinet_cli.synth.dataset import SynthConfig, write_scene
+from frinet_cli.synth.dataset import GENERATORS, SynthConfig, prepare_root, write_scene
 from frinet_cli.synth.layout import generate_layout
 from frinet_cli.synth.scan import ScanConfig, synthesize_scan
 
@@ -81,13 +82,12 @@ def scan_rates(points: list[int], scans: int) -> list[dict]:
     return rows
 
 
-def scene_cost(points: int, scenes: int) -> dict:
-    config = SynthConfig(count=scenes + 1, points=points)
+def scene_cost(points: int, scenes: int, generator: int) -> dict:
+    config = SynthConfig(count=scenes + 1, points=points, generator=generator)
     walls, cpus, stages = [], [], {}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        for folder in ("scans", "gt", "", "height", "transforms"):
-            (root / folder / "train").mkdir(parents=True, exist_ok=True)
+        prepare_root(root, config)  # the dataset's folders, whichever it has
         write_scene(root, "train", scenes, config)  # warm-up: first-call costs of numpy, scipy, Open3D
         for scene_id in range(scenes):
             report, wall, cpu = timed(lambda scene_id=scene_id: write_scene(root, "train", scene_id, config))
@@ -96,6 +96,7 @@ def scene_cost(points: int, scenes: int) -> dict:
             for stage, seconds in report.timings.items():
                 stages.setdefault(stage, []).append(seconds)
     return {
+        "generator": generator,
         "points": points,
         "scenes": scenes,
         "seconds_wall": statistics.median(walls),
@@ -118,12 +119,12 @@ def main() -> None:
     load = os.getloadavg()[0]
     layouts = layout_rates(args.layouts, args.repeats)
     scans = scan_rates([int(p) for p in args.points.split(",")], args.scans)
-    scene = scene_cost(args.scene_points, args.scenes)
+    scenes = [scene_cost(args.scene_points, args.scenes, generator) for generator in GENERATORS]
     result = {
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "load_average_1min": load},
         "layouts": layouts,
         "scans": scans,
-        "scene": scene,
+        "scenes": scenes,
     }
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(result, indent=1))
@@ -141,12 +142,15 @@ def main() -> None:
             "scan", f"{row['points']:,} points", f"{row['scans_per_s_wall']:.1f}",
             f"{row['seconds_wall']:.3f}", f"{row['seconds_cpu']:.3f}", f"{row['points_per_scan_mean']:,.0f}",
         )  # fmt: skip
-    table.add_row(
-        "scene with images", f"{scene['points']:,} points", f"{1 / scene['seconds_wall']:.2f}",
-        f"{scene['seconds_wall']:.2f}", f"{scene['seconds_cpu']:.2f}", "",
-    )  # fmt: skip
+    for scene in scenes:
+        table.add_row(
+            f"scene + images, v{scene['generator']}", f"{scene['points']:,} points",
+            f"{1 / scene['seconds_wall']:.2f}", f"{scene['seconds_wall']:.2f}", f"{scene['seconds_cpu']:.2f}", "",
+        )  # fmt: skip
     console.print(table)
-    console.print("scene stages (wall s): " + ", ".join(f"{k} {v:.2f}" for k, v in scene["stages_s_wall"].items()))
+    for scene in scenes:
+        stages = ", ".join(f"{k} {v:.2f}" for k, v in scene["stages_s_wall"].items())
+        console.print(f"generator {scene['generator']} scene stages (wall s): {stages}")
     console.print(f"wrote {RESULTS}")
 
 
