@@ -165,6 +165,11 @@ def _print_result(result) -> None:
     seconds = result.inference_seconds()
     if seconds is not None:
         stdout.print(f"inference: median {seconds['median']:.3f} s per scene over {seconds['n']} scenes")
+    if result.openings is not None:
+        from frinet_cli.evaluation.openings import openings_lines
+
+        for line in openings_lines(result.openings):
+            stdout.print(line, highlight=False)
 
 
 def register(app: typer.Typer) -> None:

@@ -26,6 +26,10 @@ def export(
     ),
     out_units: str = out_units_option(),
     hatch: bool = typer.Option(False, help="DXF only: add a solid fill per room on layer ROOM_FILL."),
+    openings: bool = typer.Option(True, "--openings/--no-openings", help="Keep the plan's doors and windows."),
+    dimensions: bool = typer.Option(
+        True, "--dimensions/--no-dimensions", help="SVG and DXF: wall lengths, extent, scale bar, north arrow."
+    ),
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
 ) -> None:
@@ -55,7 +59,11 @@ def export(
     floorplan = read_geojson(plan, warnings)
     for message in warnings:
         warn(f"{plan}: {message}")
+    if not openings:
+        floorplan.openings = []
     options = {"hatch": hatch} if format is ExportFormat.dxf else {}
+    if format in (ExportFormat.dxf, ExportFormat.svg):
+        options["dimensions"] = dimensions
     WRITERS[FORMATS[format.value]](floorplan, target, units=out_units, **options)
     info(f"wrote {target} ({len(floorplan.rooms)} rooms, {floorplan.total_area_m2:.1f} m², {UNIT_NAMES[out_units]})")
 

@@ -52,6 +52,13 @@ def predict(
         True, "--align/--no-align", help="Axis-align the main walls before the model sees the scan."
     ),
     workers: int = typer.Option(1, "--workers", min=1, help="Batch mode: parallel processes."),
+    openings: bool = typer.Option(
+        True, "--openings/--no-openings", help="Doors and windows measured in the scan, in every output plan."
+    ),
+    dimensions: bool = typer.Option(
+        True, "--dimensions/--no-dimensions",
+        help="Wall lengths and the overall extent (SVG, DXF), a scale bar (SVG, preview) and a north arrow (SVG).",
+    ),
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
 ) -> None:
@@ -85,6 +92,8 @@ def predict(
         units=units,
         up=up,
         align=align,
+        openings=openings,
+        dimensions=dimensions,
         out_units=out_units,
     )
     batch = _batch_inputs(input)

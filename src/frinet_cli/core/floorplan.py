@@ -8,6 +8,7 @@ import numpy as np
 from shapely import Polygon
 from shapely.geometry.polygon import orient
 
+from frinet_cli.core.openings import Opening
 from frinet_cli.core.transform import ImageTransform
 
 UNITS = "m"
@@ -50,13 +51,15 @@ class Floorplan:
     """A set of rooms in world metres plus where they came from.
 
     ``transform`` (when known) maps these metres to the pixels of the image the plan was predicted on;
-    ``provenance`` is free-form JSON-able metadata (input file, checkpoint, software version).
+    ``provenance`` is free-form JSON-able metadata (input file, checkpoint, software version);
+    ``openings`` are the doors and windows, attached to these rooms (:mod:`frinet_cli.core.openings`).
     """
 
     rooms: list[Room] = field(default_factory=list)
     units: str = UNITS
     transform: ImageTransform | None = None
     provenance: dict = field(default_factory=dict)
+    openings: list[Opening] = field(default_factory=list)
 
     def bounds(self) -> tuple[float, float, float, float]:
         """``(min_x, min_y, max_x, max_y)`` of all rooms; a unit box at the origin for an empty plan."""

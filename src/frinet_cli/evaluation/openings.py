@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -154,3 +155,87 @@ def _f1(p: float, r: float) -> float:
 
 def _median(values: list[float]) -> float | None:
     return float(np.median(values)) if values else None
+
+
+def score_split_openings(root: str | Path, split: str, scenes) -> dict | None:
+    """Doors and windows of a synthetic split: the openings the preprocess measured
+    (``evidence/<split>/<id>.npz``) against the GT's (``gt/<split>/<id>.json``), over ``scenes``
+    (:class:`~frinet_cli.evaluation.groundtruth.GroundTruthScene`, with their transforms). The openings come
+    from the scan, not from the network, so they score the same whichever rooms were predicted. None when
+    the split has no evidence or no opening ground truth."""
+    from frinet_cli.core.evidence import read_evidence
+    from frinet_cli.synth.ground_truth import read_ground_truth
+
+    root = Path(root)
+    totals = {kind: KindCounts() for kind in KINDS}
+    scored = 0
+    for gt in scenes:
+        stem = Path(gt.file_name).stem if gt.file_name else f"{gt.scene_id:05d}"
+        gt_path, evidence_path = root / "gt" / split / f"{stem}.json", root / "evidence" / split / f"{stem}.npz"
+        if gt.transform is None or not gt_path.is_file() or not evidence_path.is_file():
+            continue
+        evidence = read_evidence(evidence_path, (gt.transform.height, gt.transform.width))
+        truth = read_ground_truth(gt_path)
+        if evidence is None or "doors" not in truth:
+            continue
+        predicted = {kind: [o.segment for o in evidence.openings if o.kind == kind] for kind in KINDS}
+        truth_openings = {"door": truth["doors"], "window": truth["windows"]}
+        counts = score_openings(predicted, truth_openings, gt.transform.world_to_pixel)
+        for kind in KINDS:
+            totals[kind].add(counts[kind])
+        scored += 1
+    if not scored:
+        return None
+    return {
+        "scenes": scored,
+        "rules": {
+            "metric": f"same kind and wall, centres within {CENTRE_TOLERANCE_M} m, widths within "
+                      f"{WIDTH_TOLERANCE:.0%}; one-to-one; counts pooled over scenes",
+            "roomformer": f"RoomFormer's window_door: both endpoints < {ROOMFORMER_ENDPOINT_PX:g} px; not one-to-one; "
+                          "per-scene P and R averaged over the scenes with predictions (P) or GT lines (R), "
+                          "where the official code divides by zero",
+        },
+        **{kind: totals[kind].summary() for kind in KINDS},
+    }
+
+
+def openings_lines(summary: dict) -> list[str]:
+    """The text report's lines for :func:`score_split_openings`'s summary."""
+    lines = [f"doors and windows over {summary['scenes']} scenes (from the scan's evidence)"]
+    for kind in KINDS:
+        s = summary[kind]
+        metric, roomformer = s["metric"], s["roomformer"]
+        width, centre = metric["median_width_error_m"], metric["median_centre_error_m"]
+        errors = "" if width is None else f"; median width error {100 * width:.1f} cm, centre {100 * centre:.1f} cm"
+        lines.append(
+            f"  {kind + 's':8s} metric rule P {100 * metric['precision']:.1f} R {100 * metric['recall']:.1f} "
+            f"F1 {100 * metric['f1']:.1f} ({metric['tp']} of {s['pred']} predicted, {s['gt']} GT){errors}"
+        )
+        lines.append(
+            f"  {'':8s} RoomFormer rule P {100 * roomformer['precision']:.1f} R {100 * roomformer['recall']:.1f} "
+            f"F1 {100 * roomformer['f1']:.1f}"
+        )
+    lines += [f"  {name} rule: {text}" for name, text in summary["rules"].items()]
+    return lines
+
+
+def openings_html(summary: dict) -> str:
+    """An HTML table of the same."""
+    import html
+
+    rows = []
+    for kind in KINDS:
+        s = summary[kind]
+        for rule in ("metric", "roomformer"):
+            r = s[rule]
+            width, centre = r.get("median_width_error_m"), r.get("median_centre_error_m")
+            cells = [kind, rule, f"{100 * r['precision']:.1f}", f"{100 * r['recall']:.1f}", f"{100 * r['f1']:.1f}",
+                     f"{s['pred']} / {s['gt']}", "" if width is None else f"{100 * width:.1f}",
+                     "" if centre is None else f"{100 * centre:.1f}"]  # fmt: skip
+            rows.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in cells) + "</tr>")
+    rules = "".join(f"<li>{html.escape(name)}: {html.escape(text)}</li>" for name, text in summary["rules"].items())
+    return (
+        f"<h2>Doors and windows ({summary['scenes']} scenes)</h2><table><tr><th>kind</th><th>rule</th><th>P</th>"
+        "<th>R</th><th>F1</th><th>pred / GT</th><th>median width error (cm)</th><th>median centre error (cm)</th>"
+        f"</tr>{''.join(rows)}</table><ul>{rules}</ul>"
+    )

@@ -12,6 +12,7 @@ from PIL import Image, ImageDraw
 from frinet_cli.atomic import atomic_path, write_text
 from frinet_cli.errors import OutputError
 from frinet_cli.data.folders import read_gray
+from frinet_cli.evaluation.openings import openings_html
 from frinet_cli.evaluation.runner import EvaluationResult, SceneRecord
 from frinet_cli.evaluation.summary import Summary, f1_score
 
@@ -162,6 +163,8 @@ def write_report(result: EvaluationResult, out_dir: str | Path) -> Path:
     if cm is not None and cm["n"]:
         lists.append(f"<p><b>corner error</b> over {cm['n']} matched corners: median {cm['median']:.1f} cm, "
                      f"mean {cm['mean']:.1f} cm, 90th percentile {cm['p90']:.1f} cm</p>")
+    if result.openings is not None:
+        lists.append(openings_html(result.openings))
     title = f"{html.escape(result.dataset)} / {html.escape(result.split)}"
     counts = (f"scenes: {len(result.scenes)} (scored {len(result.scored)}, missing {len(result.missing)}, "
               f"failed {len(result.failed)}); GT rooms under the area filter: {result.gt_rooms_dropped}")

@@ -20,6 +20,7 @@ from frinet_cli.errors import ConfigError, FrinetError, InputError, OutputError
 from frinet_cli.evaluation.groundtruth import DATA_HELP, CocoGroundTruth, GroundTruthScene
 from frinet_cli.evaluation.inputs import model_input, scene_image_paths
 from frinet_cli.evaluation.metrics import SceneMetrics, evaluate_scene
+from frinet_cli.evaluation.openings import score_split_openings
 from frinet_cli.evaluation.predictions import find_prediction_files, read_prediction, write_prediction
 from frinet_cli.evaluation.protocol import Protocol, get_protocol
 from frinet_cli.evaluation.structured3d import MonteFloorGroundTruth
@@ -95,6 +96,7 @@ class EvaluationResult:
     excluded: list[int] = field(default_factory=list)  # protocol exclusions present in the split
     absent_groundtruth: list[int] = field(default_factory=list)  # ids the split should have but the GT lacks
     unused_predictions: list[int] = field(default_factory=list)  # prediction files of scenes not scored
+    openings: dict | None = None  # door and window scores (evaluation.openings), where the split has them
 
     @property
     def scored(self) -> list[SceneRecord]:
@@ -158,6 +160,7 @@ class EvaluationResult:
             "corner_error_px": self.corner_error_px(),
             "corner_error_cm": self.corner_error_cm(),
             "inference_seconds": self.inference_seconds(),
+            "openings": self.openings,
             "scenes": [s.to_dict() for s in self.scenes],
         }
 
@@ -258,6 +261,7 @@ def evaluate_predictions(
     return EvaluationResult(
         dataset=dataset, split=split, protocol=protocol, source=str(predictions), scenes=records,
         excluded=sorted(set(source.scene_ids) & protocol.excluded_scenes),
+        openings=_openings(source, split, records),
         absent_groundtruth=list(source.absent_ids),
         unused_predictions=sorted(set(files) - scored_ids),
     )
@@ -354,8 +358,16 @@ def _run_predictor(
     return EvaluationResult(
         dataset=protocol.name, split=split, protocol=protocol, source=name, scenes=records,
         excluded=sorted(set(source.scene_ids) & protocol.excluded_scenes),
+        openings=_openings(source, split, records),
         absent_groundtruth=list(source.absent_ids),
     )
+
+
+def _openings(source, split: str, records: list[SceneRecord]) -> dict | None:
+    """Door and window scores for a synthetic split (COCO layout with ``gt/`` and ``evidence/``)."""
+    if not isinstance(source, CocoGroundTruth):
+        return None
+    return score_split_openings(source.root, split, [r.gt for r in records if r.status == SCORED])
 
 
 def _scene_evidence(density: Path, split: str, transform):

@@ -8,6 +8,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+from frinet_cli.core.openings import attach_openings
 from frinet_cli.errors import FrinetError
 from frinet_cli.fitting import FitConfig, fit_floorplan
 from frinet_cli.inference.inputs import load_input
@@ -25,6 +26,8 @@ class PredictOptions:
     up: str = "z"
     align: bool = True
     out_units: str = "m"  # of the written plans; the prediction itself stays in metres
+    openings: bool = True  # doors and windows from the scan's evidence, attached to the final rooms
+    dimensions: bool = True  # wall lengths, extent, scale bar and north arrow in the SVG and DXF
     inference: InferenceConfig = InferenceConfig()
 
     def preprocess_config(self) -> PreprocessConfig:
@@ -65,16 +68,27 @@ def predict_file(
         {"input": str(source), "input_meta": model_input.meta}
     )
     warnings = fit_prediction(prediction, model_input.evidence, options) if options.fit != "none" else []
+    if options.openings and model_input.evidence is not None:
+        prediction.floorplan.openings = attach_openings(model_input.evidence.openings, prediction.floorplan.rooms)
     timings.update(prediction.timings)
 
     clock = time.perf_counter()
     written = []
     for path in outputs:
         options_for = {"background": model_input.fused()} if path.suffix.lower() == ".svg" else {}
+        if path.suffix.lower() in (".svg", ".dxf"):
+            options_for["dimensions"] = options.dimensions
         written.append(write_plan(prediction.floorplan, path, units=options.out_units, **options_for))
     if preview is not None:
         labels = [room.label for room in prediction.floorplan.rooms]
-        written.append(write_preview(model_input.fused(), prediction.pixel_polygons, preview, labels))
+        transform = prediction.floorplan.transform
+        drawn = [(o.kind, transform.world_to_pixel(o.segment)) for o in prediction.floorplan.openings if transform]
+        scale = transform.metres_per_pixel if transform is not None and options.dimensions else None
+        written.append(
+            write_preview(
+                model_input.fused(), prediction.pixel_polygons, preview, labels, openings=drawn, metres_per_pixel=scale
+            )
+        )
     timings["export"] = time.perf_counter() - clock
     return PredictResult(prediction=prediction, written=written, timings=timings, warnings=warnings)
 

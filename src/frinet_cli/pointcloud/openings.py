@@ -359,7 +359,8 @@ def _merged(gaps: list[_Gap], frames: list[_FaceFrame]) -> list[Opening]:
     or twice on one face (the preprocess can split a wall's points between two coincident planes)."""
     groups: list[list[int]] = []
     for i, gap in enumerate(gaps):
-        group = next((g for g in groups if _same_opening(gaps[g[0]], frames[gaps[g[0]].face], gap, frames[gap.face])), None)
+        frame = frames[gap.face]
+        group = next((g for g in groups if _same_opening(gaps[g[0]], frames[gaps[g[0]].face], gap, frame)), None)
         if group is None:
             groups.append([i])
         else:

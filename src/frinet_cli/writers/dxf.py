@@ -1,4 +1,5 @@
-"""DXF plans (ezdxf, R2013): one closed LWPOLYLINE per room, labels, optional fill.
+"""DXF plans (ezdxf, R2013): one closed LWPOLYLINE per room, labels, optional fill; doors, windows and
+dimensions on their own layers (:mod:`frinet_cli.writers.dxf_annotations`).
 
 Coordinates are in the chosen output unit and ``$INSUNITS`` names it, so a CAD program places the plan
 over a scan in the same unit without scaling. Labels give areas in m² whatever the unit.
@@ -15,6 +16,7 @@ from ezdxf.enums import TextEntityAlignment
 from frinet_cli.atomic import atomic_path
 from frinet_cli.core import Floorplan
 from frinet_cli.errors import OutputError
+from frinet_cli.writers.dxf_annotations import add_dimensions, add_openings
 from frinet_cli.writers.units import DEFAULT_OUT_UNITS, DXF_INSUNITS, check_out_units, from_metres
 
 ROOMS, LABELS, FILL = "ROOMS", "ROOM_LABELS", "ROOM_FILL"
@@ -22,10 +24,16 @@ APPID = "FRINET"
 
 
 def write_dxf(
-    plan: Floorplan, path: str | Path, hatch: bool = False, units: str = DEFAULT_OUT_UNITS, text_height_m: float = 0.2
+    plan: Floorplan,
+    path: str | Path,
+    hatch: bool = False,
+    units: str = DEFAULT_OUT_UNITS,
+    text_height_m: float = 0.2,
+    dimensions: bool = False,
 ) -> Path:
     """Write ``plan`` as DXF in ``units`` (m, cm, mm, ft, in). ``hatch`` adds a solid fill per room on its own
-    layer."""
+    layer; the plan's openings go on DOORS and WINDOWS; ``dimensions`` adds wall lengths and the overall
+    extent on DIMENSIONS."""
     doc = ezdxf.new(dxfversion="R2013", setup=True, units=DXF_INSUNITS[check_out_units(units)])  # also sets $MEASUREMENT
     doc.layers.add(ROOMS, color=3)
     doc.layers.add(LABELS, color=7)
@@ -46,6 +54,10 @@ def write_dxf(
             height=float(from_metres(text_height_m, units)),
             dxfattribs={"layer": LABELS},
         ).set_placement(tuple(anchor), align=TextEntityAlignment.MIDDLE_CENTER)
+    if plan.openings:
+        add_openings(doc, msp, plan, units)
+    if dimensions and plan.rooms:
+        add_dimensions(doc, msp, plan, units, 0.6 * text_height_m)
     # ezdxf copies the layout's stored extents into the header on save, so set them there; the
     # zoom makes CAD programs open on the plan instead of the origin.
     zoom.extents(msp)

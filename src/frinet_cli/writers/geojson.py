@@ -4,7 +4,8 @@ Coordinates are **local Cartesian** in the scan's frame, in metres unless the pl
 other output units, not WGS84 longitude/latitude: RFC 7946 §4 allows other coordinate systems by prior
 arrangement, and the top-level ``frinet`` member states it (units, the pixel transform, provenance) so
 that no reader can mistake them. The transform and the ``area_m2`` / ``perimeter_m`` properties stay in
-metres whatever the units of the coordinates.
+metres whatever the units of the coordinates. Doors and windows are LineString features
+(:mod:`frinet_cli.writers.geojson_openings`).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from frinet_cli.atomic import write_text
 from frinet_cli.core import Floorplan, ImageTransform, Room
 from frinet_cli.errors import FormatError
 from frinet_cli.jsonfile import read_json
+from frinet_cli.writers.geojson_openings import is_opening_feature, opening_feature, read_opening_feature
 from frinet_cli.writers.units import DEFAULT_OUT_UNITS, UNIT_NAMES, check_out_units, from_metres, read_units, to_metres
 
 
@@ -48,6 +50,7 @@ def plan_to_geojson(plan: Floorplan, units: str = DEFAULT_OUT_UNITS) -> dict:
                 },
             }
         )
+    features.extend(opening_feature(opening, units) for opening in plan.openings)
     return {
         "type": "FeatureCollection",
         "features": features,
@@ -93,11 +96,17 @@ def read_geojson(path: str | Path, warnings: list[str] | None = None) -> Floorpl
     transform = ImageTransform.from_dict(meta["transform"]) if meta.get("transform") else None
 
     rooms: list[Room] = []
+    openings = []
     for index, feature in enumerate(features):
+        if is_opening_feature(feature):
+            openings.append(read_opening_feature(feature, index, units, path))
+            continue
         rooms.extend(_feature_rooms(feature, index, len(rooms), units, path, warnings))
     if not rooms:
         raise FormatError("no Polygon or MultiPolygon room in the file", path)
-    return Floorplan(rooms=rooms, transform=transform, provenance=dict(meta.get("provenance") or {}))
+    return Floorplan(
+        rooms=rooms, transform=transform, provenance=dict(meta.get("provenance") or {}), openings=openings
+    )
 
 
 def _feature_rooms(feature, index: int, next_id: int, units: str, path: Path, warnings: list[str]) -> list[Room]:

@@ -1,6 +1,8 @@
 """SVG plans (svgwrite): one user unit = one output unit (metres by default), y flipped so north is up.
 
-The description names the unit (``units: mm; 1 user unit = 1 mm; ...``); there is one group per layer.
+The description names the unit (``units: mm; 1 user unit = 1 mm; ...``); there is one group per layer:
+rooms, labels, and (:mod:`frinet_cli.writers.svg_annotations`) openings, dimensions and the scale bar
+with the north arrow.
 """
 
 from __future__ import annotations
@@ -14,8 +16,10 @@ import svgwrite
 
 from frinet_cli.atomic import atomic_path
 from frinet_cli.core import Floorplan
+from frinet_cli.writers.svg_annotations import dimensions_group, openings_group, scale_bar_and_north
 from frinet_cli.writers.units import DEFAULT_OUT_UNITS, UNITS_PER_METRE, check_out_units, from_metres
 
+ANNOTATION_MARGIN_M = 1.9  # room for the extent dimensions and the scale bar below and left of the plan
 PALETTE = ("#8dd3c7", "#ffffb3", "#bebada", "#fb8072", "#80b1d3", "#fdb462", "#b3de69", "#fccde5", "#d9d9d9", "#bc80bd")
 
 
@@ -27,10 +31,14 @@ def write_svg(
     margin_m: float = 0.5,
     stroke_m: float = 0.05,
     units: str = DEFAULT_OUT_UNITS,
+    dimensions: bool = False,
 ) -> Path:
     """Write ``plan`` as SVG in ``units`` (m, cm, mm, ft, in). ``background`` (H x W in [0, 1]) is drawn under
-    the rooms when the plan has a transform that places it. The size in pixels does not depend on the unit."""
+    the rooms when the plan has a transform that places it. The size in pixels does not depend on the unit.
+    The plan's openings are drawn; ``dimensions`` adds wall lengths, the extent, a scale bar and north."""
     scale = UNITS_PER_METRE[check_out_units(units)]
+    if dimensions and plan.rooms:
+        margin_m = max(margin_m, ANNOTATION_MARGIN_M)
     margin = margin_m * scale
     min_x, min_y, max_x, max_y = (value * scale for value in plan.bounds())
     min_x, min_y, max_x, max_y = min_x - margin, min_y - margin, max_x + margin, max_y + margin
@@ -67,6 +75,12 @@ def write_svg(
         text.add(drawing.tspan(f"{room.area_m2:.1f} m²", x=[anchor_x], dy=[font * 1.2]))
         labels.add(text)
     drawing.add(rooms)
+    if plan.openings:
+        drawing.add(openings_group(drawing, plan, units, stroke_m))
+    if dimensions and plan.rooms:
+        small = max(0.2 * scale, 0.6 * font)
+        drawing.add(dimensions_group(drawing, plan, units, small, stroke_m))
+        drawing.add(scale_bar_and_north(drawing, plan, units, small, stroke_m))
     drawing.add(labels)
     with atomic_path(path) as tmp:
         tmp.write_text(drawing.tostring(), encoding="utf-8")
