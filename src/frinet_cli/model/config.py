@@ -151,7 +151,7 @@ class TrainConfig:
     log_every: int = 10              # optimizer steps between training records in metrics.jsonl
     metrics: tuple[str, ...] = ("occupancy_iou", "room_recall", "room_precision")
     best_metric: str = "occupancy_iou"
-    amp: bool = True                 # mixed precision, GPU only
+    amp: bool = True                 # bf16 autocast where the device has it natively (GPU, AMX CPU)
     grad_clip: float = 0.0           # 0 = off (official: defined but never applied)
     time_budget_min: float = 0.0     # 0 = no wall-clock limit; otherwise split by phase.time_fraction
 

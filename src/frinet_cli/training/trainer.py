@@ -32,7 +32,6 @@ from frinet_cli.errors import ConfigError, InputError, UsageError
 from frinet_cli.model.backbone import load_backbone_weights
 from frinet_cli.model.config import PhaseConfig, Preset
 from frinet_cli.model.frinet import FRINet
-from frinet_cli.model.matcher import match_rooms, matched_target
 from frinet_cli.checkpoints import model_from_payload, read_checkpoint, save_checkpoint
 from frinet_cli.training.data_order import EpochBatches, SeededSamples, batches_per_epoch
 from frinet_cli.training.distributed import (
@@ -44,6 +43,7 @@ from frinet_cli.training.distributed import (
 )
 from frinet_cli.training.run_log import RunLog
 from frinet_cli.training.schedule import LRDrop, build_optimizer, phase_budgets_s
+from frinet_cli.training.step import StepOptions, train_step
 from frinet_cli.training.validation import validate
 
 
@@ -91,12 +91,6 @@ class Reporter:
 
     def phase_end(self, name: str, reason: str) -> None:
         """A phase finished; ``reason`` is 'epochs' or 'time budget'."""
-
-
-def _autocast_dtype(config: Preset, device: torch.device) -> torch.dtype | None:
-    if device.type != "cuda" or not config.train.amp:
-        return None
-    return torch.bfloat16 if torch.cuda.is_bf16_supported() else torch.float16
 
 
 def _rng_state(device: torch.device) -> dict:
@@ -184,7 +178,7 @@ class Trainer:
         self.collate = collate
         self.out = Path(options.out)
         self.device = ctx.device
-        self.autocast_dtype = _autocast_dtype(config, self.device)
+        self.step_options = StepOptions.for_device(config.train, self.device)
         n_phases = len(config.train.phases)
         self.phase_indices = options.phases if options.phases is not None else list(range(n_phases))
         if not self.phase_indices or any(not 0 <= i < n_phases for i in self.phase_indices):
@@ -287,7 +281,7 @@ class Trainer:
         model.to(self.device)
         model.train()
         optimizer = build_optimizer(model, tc.lr, tc.weight_decay)
-        scaler = torch.amp.GradScaler("cuda") if self.autocast_dtype == torch.float16 else None
+        scaler = torch.amp.GradScaler("cuda") if self.step_options.autocast_dtype == torch.float16 else None
         if training is not None and training["optimizer"]:  # empty at a phase boundary
             optimizer.load_state_dict(training["optimizer"])
             if scaler is not None and training["scaler"]:
@@ -373,32 +367,7 @@ class Trainer:
                           generator=g, persistent_workers=False)
 
     def _train_step(self, run: PhaseRun, batch: dict) -> dict[str, float]:
-        net, model, optimizer, scaler = run.net, run.model, run.optimizer, run.scaler
-        images = batch["image"].to(self.device, non_blocking=True)
-        query = batch["query"].to(self.device, non_blocking=True)
-        gt = [g.to(self.device) for g in batch["occupancy"]]
-        dtype = self.autocast_dtype
-        with torch.autocast(self.device.type, dtype=dtype, enabled=dtype is not None):
-            out = net(images, query)
-        occupancy, union = out["occupancy"], model.union
-        target = matched_target(occupancy, gt, match_rooms(occupancy.detach(), gt, union))
-        decoder = model.room_decoder
-        losses = union.loss(occupancy, target, decoder.selection, decoder.merge)
-        optimizer.zero_grad(set_to_none=True)
-        if scaler is not None:
-            scaler.scale(losses["loss"]).backward()
-            scaler.unscale_(optimizer)
-        else:
-            losses["loss"].backward()
-        if self.config.train.grad_clip > 0:
-            torch.nn.utils.clip_grad_norm_([p for p in model.parameters() if p.requires_grad],
-                                           self.config.train.grad_clip)
-        if scaler is not None:
-            scaler.step(optimizer)
-            scaler.update()
-        else:
-            optimizer.step()
-        return {k: float(v.detach()) for k, v in losses.items()}
+        return train_step(run.net, run.model, run.optimizer, run.scaler, batch, self.step_options)
 
     def _validate_and_select(self, model: FRINet, state: TrainState) -> None:
         if self.val_set is None or len(self.val_set) == 0 or not self.ctx.is_main:
@@ -408,7 +377,7 @@ class Trainer:
         g.manual_seed(tc.seed)
         loader = DataLoader(self.val_set, batch_size=tc.batch_size, shuffle=False, collate_fn=self.collate,
                             num_workers=0, generator=g)
-        metrics = validate(model, loader, tc.metrics, self.device, self.autocast_dtype)
+        metrics = validate(model, loader, tc.metrics, self.device)  # float32: comparable across machines
         value = metrics[tc.best_metric]
         improved = (state.best_phase < state.phase_index or state.best_value is None
                     or value > state.best_value)

@@ -10,16 +10,15 @@ from frinet_cli.training.metrics import build_metrics, image_rooms
 
 
 @torch.no_grad()
-def validate(model: FRINet, loader: DataLoader, metric_names, device: torch.device,
-             autocast_dtype: torch.dtype | None = None) -> dict[str, float]:
+def validate(model: FRINet, loader: DataLoader, metric_names, device: torch.device) -> dict[str, float]:
+    """Float32 (no autocast), so that a run's numbers do not depend on the machine's precision."""
     metrics = build_metrics(metric_names)
     was_training = model.training
     model.eval()
     images = 0
     try:
         for batch in loader:
-            with torch.autocast(device.type, dtype=autocast_dtype, enabled=autocast_dtype is not None):
-                out = model(batch["image"].to(device), batch["query"].to(device))
+            out = model(batch["image"].to(device), batch["query"].to(device))
             inside = model.union.inside(out["occupancy"])
             for b, gt in enumerate(batch["occupancy"]):
                 rooms = image_rooms(inside[b], gt)
