@@ -37,7 +37,10 @@ def build_optimizer(model: nn.Module, lr: LearningRates, weight_decay: float) ->
         {"params": params, "lr": getattr(lr, name), "base_lr": getattr(lr, name), "name": name}
         for name, params in groups.items() if params
     ]
-    return torch.optim.AdamW(param_groups, weight_decay=weight_decay)
+    # The fused kernel updates every parameter in one pass instead of a dozen element-wise ops each
+    # (a third of the optimizer's time on a CPU); it exists for CPU and CUDA tensors.
+    fused = all(p.device.type in ("cpu", "cuda") for g in param_groups for p in g["params"])
+    return torch.optim.AdamW(param_groups, weight_decay=weight_decay, fused=fused)
 
 
 def phase_budgets_s(train: TrainConfig, phase_indices: list[int], explicit_minutes: list[float] | None
