@@ -46,3 +46,23 @@ def test_module_shapes_and_initial_offsets():
     # Deformable-DETR init: point k of every head starts k steps out along that head's direction.
     offsets = attn.sampling_offsets.bias.view(4, 2, 3, 2)
     assert torch.allclose(offsets[:, :, 2].abs().amax(-1), torch.full((4, 2), 3.0))
+
+
+def test_dense_sampling_matrix_gives_grid_samples_result_and_gradients():
+    from frinet_cli.model.deform_attn import ms_deform_attn_dense
+
+    torch.manual_seed(1)
+    shapes = [(8, 8), (4, 4), (2, 2), (1, 1)]
+    n, heads, dh, lq, points = 2, 4, 8, 7, 4
+    value = torch.randn(n, sum(h * w for h, w in shapes), heads, dh, dtype=torch.float64, requires_grad=True)
+    locations = (torch.rand(n, lq, heads, len(shapes), points, 2, dtype=torch.float64) * 1.4 - 0.2)
+    locations.requires_grad_()
+    weights = torch.rand(n, lq, heads, len(shapes), points, dtype=torch.float64, requires_grad=True)
+    grads = []
+    for sample in (ms_deform_attn, ms_deform_attn_dense):
+        out = sample(value, shapes, locations, weights)
+        (out * torch.linspace(-1, 1, out.numel(), dtype=torch.float64).view_as(out)).sum().backward()
+        grads.append((out.detach(), value.grad.clone(), locations.grad.clone(), weights.grad.clone()))
+        value.grad = locations.grad = weights.grad = None
+    for reference, dense in zip(*grads):
+        torch.testing.assert_close(dense, reference, atol=1e-10, rtol=1e-8)

@@ -1,8 +1,13 @@
 """Multi-scale deformable attention (Deformable-DETR) in pure PyTorch, the same code on CPU and GPU.
 
-The sampling is bilinear ``grid_sample`` with ``align_corners=False`` and zero padding, which is the
-reference the official CUDA kernel is tested against; at FRI-Net's token counts it is cheap enough
-that no compiled extension is needed.
+The sampling is bilinear with ``align_corners=False`` and zero padding, the reference the official CUDA
+kernel is tested against, computed one of two ways with the same result:
+
+* ``grid_sample`` per level (:func:`ms_deform_attn`), for large feature maps;
+* one matrix product per image and head (:func:`ms_deform_attn_dense`): every sampling point's four
+  bilinear weights, times its attention weight, scattered into a [queries, tokens] matrix. At the
+  ``cpu`` preset's 340 tokens this is several times cheaper than ``grid_sample``, whose backward
+  scatters one point at a time on a CPU, and its product runs in bfloat16 under autocast.
 """
 
 from __future__ import annotations
@@ -31,6 +36,38 @@ def ms_deform_attn(value: torch.Tensor, shapes: list[tuple[int, int]], locations
     w = weights.transpose(1, 2).reshape(n * heads, 1, lq, levels * points)
     out = (stacked * w).sum(-1).view(n, heads * dh, lq)
     return out.transpose(1, 2).contiguous()
+
+
+DENSE_MAX_TOKENS = 1024  # up to this many tokens (all levels) the dense sampling matrix is used
+
+
+def ms_deform_attn_dense(value: torch.Tensor, shapes: list[tuple[int, int]], locations: torch.Tensor,
+                         weights: torch.Tensor) -> torch.Tensor:
+    """:func:`ms_deform_attn` as ``A @ value`` with A [N, heads, Lq, S] holding the bilinear weights."""
+    n, s, heads, dh = value.shape
+    _, lq, _, levels, points, _ = locations.shape
+    widths = torch.tensor([w for _, w in shapes], device=value.device)[:, None]   # [levels, 1]
+    heights = torch.tensor([h for h, _ in shapes], device=value.device)[:, None]
+    starts = torch.tensor([0] + [h * w for h, w in shapes][:-1], device=value.device).cumsum(0)[:, None]
+    pixel_x = locations[..., 0] * widths - 0.5  # [N, Lq, heads, levels, points], pixel centres at integers
+    pixel_y = locations[..., 1] * heights - 0.5
+    x0, y0 = pixel_x.floor(), pixel_y.floor()
+    fx, fy = pixel_x - x0, pixel_y - y0  # the only differentiable part: the bilinear fractions
+    x0, y0 = x0.long(), y0.long()
+    indices, corner_weights = [], []
+    for dx, wx in ((0, 1 - fx), (1, fx)):
+        for dy, wy in ((0, 1 - fy), (1, fy)):
+            x, y = x0 + dx, y0 + dy
+            inside = (x >= 0) & (x < widths) & (y >= 0) & (y < heights)  # zero padding
+            indices.append(starts + y.clamp(0) * widths + x.clamp(0))
+            corner_weights.append(wx * wy * weights * inside)
+    # [N, Lq, heads, levels, points, 4] -> [N, heads, Lq, levels * points * 4]
+    index = torch.stack(indices, -1).permute(0, 2, 1, 3, 4, 5).reshape(n, heads, lq, -1)
+    index = index.clamp(max=s - 1)  # out-of-map corners have weight 0; keep their index in range
+    weight = torch.stack(corner_weights, -1).permute(0, 2, 1, 3, 4, 5).reshape(n, heads, lq, -1)
+    sampling = weight.new_zeros(n, heads, lq, s).scatter_add(-1, index, weight)
+    out = sampling.to(value.dtype) @ value.permute(0, 2, 1, 3)  # [N, heads, Lq, dh]
+    return out.transpose(1, 2).reshape(n, lq, heads * dh)
 
 
 class MSDeformAttn(nn.Module):
@@ -70,5 +107,5 @@ class MSDeformAttn(nn.Module):
         weights = weights.softmax(-1).view(n, lq, self.n_heads, self.n_levels, self.n_points)
         normaliser = torch.tensor([[w, h] for h, w in shapes], dtype=query.dtype, device=query.device)
         locations = reference_points[:, :, None, :, None, :] + offsets / normaliser[None, None, None, :, None, :]
-        out = ms_deform_attn(value, shapes, locations, weights)
-        return self.output_proj(out)
+        sample = ms_deform_attn_dense if memory.shape[1] <= DENSE_MAX_TOKENS else ms_deform_attn
+        return self.output_proj(sample(value, shapes, locations, weights))
