@@ -81,7 +81,10 @@ class _FaceFrame:
 
     @classmethod
     def of(cls, face: WallFace) -> _FaceFrame:
-        return cls(face, np.asarray(face.start, dtype=np.float64), face.direction, np.asarray(face.normal))
+        """``u`` runs from the face's start to its end: a face's facing may be either side of that line."""
+        start, end = np.asarray(face.start, dtype=np.float64), np.asarray(face.end, dtype=np.float64)
+        direction = (end - start) / max(float(np.linalg.norm(end - start)), 1e-12)
+        return cls(face, start, direction, np.asarray(face.normal, dtype=np.float64))
 
     def uw(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         d = xy - self.origin
@@ -376,9 +379,8 @@ def _opening(group: list[_Gap], frames: list[_FaceFrame], typical_thickness: flo
     sides: dict[bool, list[tuple[np.ndarray, np.ndarray]]] = {True: [], False: []}
     for gap in group:
         frame = frames[gap.face]
-        ends = (frame.world(gap.u0), frame.world(gap.u1))
-        same = bool(frame.normal @ first.normal > 0)
-        sides[same].append(ends if same else ends[::-1])  # a face looking the other way runs the other way
+        ends = sorted((frame.world(gap.u0), frame.world(gap.u1)), key=lambda p: float(p @ first.direction))
+        sides[bool(frame.normal @ first.normal > 0)].append(tuple(ends))
     start = {side: np.mean([e[0] for e in ends], axis=0) for side, ends in sides.items() if ends}
     end = {side: np.mean([e[1] for e in ends], axis=0) for side, ends in sides.items() if ends}
     if len(start) == 2:  # both faces: the centre line lies midway, the thickness is their distance
