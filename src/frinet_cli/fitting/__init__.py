@@ -63,6 +63,9 @@ def fit_floorplan(plan: Floorplan, evidence: SceneEvidence | None, config: FitCo
     network = [room.polygon for room in plan.rooms]
     segments = [s for line in lines for s in line.segments(config.extend_m)]
     segments += unsupported_edges(network, lines, config)
+    crossings = len(shapely.STRtree(segments).query(segments, predicate="crosses")[0]) // 2
+    if crossings > config.max_crossings:
+        return _fallback(plan, f"{crossings} wall-line crossings (more than {config.max_crossings})", warnings)
     walls = shapely.unary_union([s for line in lines for s in line.scanned()]).buffer(_WALL_TOLERANCE_M)
     frame = _frame(evidence, plan, segments)
     cells = cells_of(segments, frame)

@@ -14,6 +14,7 @@ class FitConfig:
     merge_offset_m: float = 0.03  # ...and this close, facing the same way, are one wall line
     extend_m: float = 0.6  # each face is extended this far at both ends: closes corners and door-sized gaps
     max_faces: int = 600  # more faces than this: the longest are kept, with a warning
+    max_crossings: int = 20_000  # an arrangement with more segment crossings is not built (it would take long)
     # Network edges
     support_distance_m: float = 0.45  # a network edge is on a wall face in front of it up to this far...
     support_angle_deg: float = 12.0  # ...at this angle at most...

@@ -1,0 +1,184 @@
+"""Known answers of the fitting stage on hand-made scenes: exact wall faces, masks drawn from the rooms."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+import shapely
+from shapely import Polygon, box
+
+from frinet_cli.core.evidence import SceneEvidence, WallFace
+from frinet_cli.core.floorplan import Floorplan, Room
+from frinet_cli.core.transform import ImageTransform
+from frinet_cli.fitting import FitConfig, fit_floorplan
+
+WALL = 0.12  # metres between the two faces of an interior wall
+
+
+def faces_of(rect: tuple[float, float, float, float], skip: tuple[str, ...] = ()) -> list[WallFace]:
+    """The four inner faces of a rectangular room, normals pointing into it."""
+    x0, y0, x1, y1 = rect
+    sides = {
+        "bottom": ((x0, y0), (x1, y0), (0.0, 1.0)),
+        "top": ((x1, y1), (x0, y1), (0.0, -1.0)),
+        "left": ((x0, y1), (x0, y0), (1.0, 0.0)),
+        "right": ((x1, y0), (x1, y1), (-1.0, 0.0)),
+    }
+    return [WallFace(a, b, n, 0.0, 2.5, 200) for name, (a, b, n) in sides.items() if name not in skip]
+
+
+def evidence_for(rooms: list[Polygon], faces: list[WallFace], transform: ImageTransform, extra_free=()) -> SceneEvidence:
+    """Footprint: the rooms and their walls; free space: the rooms (plus ``extra_free`` areas seen beyond)."""
+    ys, xs = np.mgrid[0 : transform.height, 0 : transform.width]
+    world = transform.pixel_to_world(np.stack([xs.ravel(), ys.ravel()], axis=1))
+    inside = shapely.unary_union(rooms)
+    building = inside.buffer(WALL, join_style="mitre")
+    footprint = shapely.contains_xy(building, world[:, 0], world[:, 1]).reshape(xs.shape)
+    free_area = shapely.unary_union([inside, *extra_free])
+    free = shapely.contains_xy(free_area, world[:, 0], world[:, 1]).reshape(xs.shape)
+    return SceneEvidence(faces, free, footprint)
+
+
+def plan_of(polygons: list[Polygon], transform: ImageTransform) -> Floorplan:
+    return Floorplan([Room(p, id=i, score=0.9) for i, p in enumerate(polygons)], transform=transform)
+
+
+def shrunk(rect, by: float = 0.2) -> Polygon:
+    return box(*rect).buffer(-by, join_style="mitre")
+
+
+def same(a: Polygon, b: Polygon, tol: float = 1e-6) -> bool:
+    return a.symmetric_difference(b).area < tol and a.hausdorff_distance(b) < 1e-6
+
+
+ROOM_A = (0.0, 0.0, 4.0, 3.0)
+ROOM_B = (4.0 + WALL, 0.0, 8.0, 3.0)
+TRANSFORM = ImageTransform.fit((-0.5, -0.5), (8.5, 3.5), size=128)
+
+
+def test_rooms_sharing_a_wall_end_on_its_two_faces():
+    faces = faces_of(ROOM_A) + faces_of(ROOM_B)
+    evidence = evidence_for([box(*ROOM_A), box(*ROOM_B)], faces, TRANSFORM)
+    result = fit_floorplan(plan_of([shrunk(ROOM_A), shrunk(ROOM_B)], TRANSFORM), evidence)
+    rooms = result.floorplan.rooms
+    assert not result.warnings
+    assert len(rooms) == 2
+    assert same(rooms[0].polygon, box(*ROOM_A)) and same(rooms[1].polygon, box(*ROOM_B))
+    assert all(r.source == "both" and r.support == pytest.approx(1.0) for r in rooms)
+    assert rooms[0].polygon.intersection(rooms[1].polygon).area == 0
+
+
+def test_a_missing_wall_keeps_the_network_line():
+    faces = faces_of(ROOM_A, skip=("top",))
+    network = shrunk(ROOM_A)  # its top edge at y = 2.8, where no wall was scanned
+    evidence = evidence_for([box(*ROOM_A)], faces, TRANSFORM)
+    room = fit_floorplan(plan_of([network], TRANSFORM), evidence).floorplan.rooms
+    assert len(room) == 1
+    assert same(room[0].polygon, box(0.0, 0.0, 4.0, 2.8))
+    assert room[0].support == pytest.approx(9.6 / 13.6, abs=0.005)  # 2 x 2.8 + 4 of 13.6 m on walls
+
+
+def test_an_l_shaped_room_gets_its_notch_from_the_walls():
+    outline = Polygon([(0, 0), (5, 0), (5, 2), (3, 2), (3, 4), (0, 4)])
+    ring = np.asarray(outline.exterior.coords)
+    faces = []
+    for a, b in zip(ring[:-1], ring[1:]):
+        d = (b - a) / np.linalg.norm(b - a)
+        faces.append(WallFace(tuple(a), tuple(b), (-d[1], d[0]), 0.0, 2.5, 200))
+    transform = ImageTransform.fit((-0.5, -0.5), (5.5, 4.5), size=128)
+    evidence = evidence_for([outline], faces, transform)
+    network = box(0.2, 0.2, 4.8, 3.8)  # the network drew a rectangle over the notch
+    rooms = fit_floorplan(plan_of([network], transform), evidence).floorplan.rooms
+    assert len(rooms) == 1
+    assert same(rooms[0].polygon, outline)
+    assert len(rooms[0].coords) == 6
+
+
+def test_a_room_seen_through_a_door_is_not_a_room_and_the_door_is_closed():
+    door = (1.5, 2.4)  # a floor-to-ceiling gap in the right wall of room A
+    faces = [f for f in faces_of(ROOM_A) if f.normal != (-1.0, 0.0)]
+    faces += [WallFace((4.0, 0.0), (4.0, door[0]), (-1.0, 0.0), 0.0, 2.5, 80),
+              WallFace((4.0, door[1]), (4.0, 3.0), (-1.0, 0.0), 0.0, 2.5, 40)]  # fmt: skip
+    beyond = box(4.0 + WALL, 1.0, 6.5, 3.0)  # floor seen through the door, no walls around it
+    evidence = evidence_for([box(*ROOM_A), beyond], faces, TRANSFORM)
+    rooms = fit_floorplan(plan_of([shrunk(ROOM_A)], TRANSFORM), evidence).floorplan.rooms
+    assert len(rooms) == 1
+    assert same(rooms[0].polygon, box(*ROOM_A))
+
+
+def test_a_room_the_network_missed_comes_from_the_walls_and_a_room_outside_goes():
+    faces = faces_of(ROOM_A) + faces_of(ROOM_B)
+    evidence = evidence_for([box(*ROOM_A), box(*ROOM_B)], faces, TRANSFORM)
+    outside = box(1.0, 3.6, 3.0, 4.4)  # on clutter beyond the building
+    rooms = fit_floorplan(plan_of([shrunk(ROOM_A), outside], TRANSFORM), evidence).floorplan.rooms
+    assert [r.source for r in rooms] == ["both", "scan"]
+    assert same(rooms[1].polygon, box(*ROOM_B))
+    assert all(not r.polygon.intersects(outside) for r in rooms)
+
+
+def test_a_network_room_across_a_wall_is_split_on_it():
+    faces = faces_of(ROOM_A) + faces_of(ROOM_B)
+    evidence = evidence_for([box(*ROOM_A), box(*ROOM_B)], faces, TRANSFORM)
+    merged = box(0.2, 0.2, 7.8, 2.8)
+    rooms = fit_floorplan(plan_of([merged], TRANSFORM), evidence).floorplan.rooms
+    assert sorted(round(r.area_m2, 6) for r in rooms) == sorted([box(*ROOM_A).area, box(*ROOM_B).area])
+
+
+def test_an_open_plan_split_with_no_wall_follows_the_network():
+    open_plan = (0.0, 0.0, 8.0, 3.0)
+    faces = faces_of(open_plan)
+    evidence = evidence_for([box(*open_plan)], faces, TRANSFORM)
+    kitchen, living = box(0.2, 0.2, 3.0, 2.8), box(3.0, 0.2, 7.8, 2.8)
+    rooms = fit_floorplan(plan_of([kitchen, living], TRANSFORM), evidence).floorplan.rooms
+    assert len(rooms) == 2
+    assert same(rooms[0].polygon, box(0.0, 0.0, 3.0, 3.0)) and same(rooms[1].polygon, box(3.0, 0.0, 8.0, 3.0))
+
+
+def test_diagonal_walls_stay_diagonal_and_corners_are_line_intersections():
+    outline = Polygon([(0, 0), (4, 0), (4, 2), (2.5, 3.5), (0, 3.5)])
+    ring = np.asarray(outline.exterior.coords)
+    faces = []
+    for a, b in zip(ring[:-1], ring[1:]):
+        d = (b - a) / np.linalg.norm(b - a)
+        # scanned faces stop short of the corners, as RANSAC extents do
+        faces.append(WallFace(tuple(a + 0.05 * d), tuple(b - 0.05 * d), (-d[1], d[0]), 0.0, 2.5, 200))
+    transform = ImageTransform.fit((-0.5, -0.5), (4.5, 4.0), size=128)
+    evidence = evidence_for([outline], faces, transform)
+    network = outline.buffer(-0.2, join_style="mitre")
+    rooms = fit_floorplan(plan_of([network], transform), evidence).floorplan.rooms
+    assert len(rooms) == 1
+    assert same(rooms[0].polygon, outline, tol=1e-6)
+
+
+def test_without_evidence_or_walls_the_network_rooms_come_back_with_a_warning():
+    plan = plan_of([shrunk(ROOM_A)], TRANSFORM)
+    result = fit_floorplan(plan, None)
+    assert result.floorplan is plan and "no scene evidence" in result.warnings[0]
+    one_wall = evidence_for([box(*ROOM_A)], faces_of(ROOM_A)[:1], TRANSFORM)
+    result = fit_floorplan(plan, one_wall)
+    assert result.floorplan is plan and "only 1 wall face" in result.warnings[0]
+    no_transform = Floorplan(plan.rooms)
+    assert fit_floorplan(no_transform, one_wall).floorplan is no_transform
+
+
+def test_a_pathological_arrangement_is_bounded_in_time():
+    rng = np.random.default_rng(0)
+    faces = []
+    for _ in range(1000):
+        a = rng.uniform(0, 8, 2) * [1, 3 / 8]
+        angle = rng.uniform(0, np.pi)
+        d = np.array([np.cos(angle), np.sin(angle)])
+        faces.append(WallFace(tuple(a), tuple(a + rng.uniform(0.3, 3) * d), (-d[1], d[0]), 0.0, 2.5, 50))
+    evidence = evidence_for([box(0, 0, 8, 3)], faces, TRANSFORM)
+    start = time.perf_counter()
+    result = fit_floorplan(plan_of([shrunk(ROOM_A)], TRANSFORM), evidence, FitConfig(time_limit_s=2.0))
+    assert time.perf_counter() - start < 10.0
+    assert any("1000 wall faces" in w for w in result.warnings)
+    assert any("crossings" in w for w in result.warnings) and result.floorplan.rooms[0].source == "network"
+
+
+def test_config_refuses_negative_values():
+    with pytest.raises(Exception, match="extend_m"):
+        FitConfig(extend_m=-1).validate()
