@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import tempfile
 from collections.abc import Iterator
@@ -30,17 +31,35 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 
     The temporary name keeps the final suffix, so libraries that pick a format by extension (numpy's
     ``.npz``, PIL's ``.png``) behave as they would on the real name.
+    An OSError while writing (a full disk, a read-only file system) becomes an OutputError naming
+    ``path``; the temporary file is removed whatever the failure.
     """
     path = check_writable(path)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent)
+    try:
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent)
+    except OSError as exc:
+        raise OutputError(f"cannot be written ({_write_reason(exc)})", path) from None
     os.close(fd)
     tmp = Path(tmp_name)
     try:
         yield tmp
         os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise OutputError(f"cannot be written ({_write_reason(exc)})", path) from exc
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def _write_reason(exc: OSError) -> str:
+    if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+        return "no space left on the device"
+    if exc.errno == errno.EROFS:
+        return "read-only file system"
+    if exc.errno in (errno.EACCES, errno.EPERM):
+        return "permission denied"
+    return os.strerror(exc.errno).lower() if exc.errno else exc.__class__.__name__
 
 
 def write_text(path: str | Path, text: str) -> Path:

@@ -8,6 +8,7 @@ the commands so that ``frinet --help`` stays fast.
 from __future__ import annotations
 
 import importlib
+import inspect
 import sys
 
 import typer
@@ -19,7 +20,6 @@ COMMANDS = ("synth", "preprocess", "train", "predict", "evaluate", "export")
 
 app = typer.Typer(
     name="frinet",
-    help="Turn a 3D scan of a building interior into a clean vector floorplan (FRI-Net).",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -56,6 +56,29 @@ def _register_commands() -> None:
                 continue  # this subcommand is not part of this build
             raise
         module.register(app)
+    for command in app.registered_commands:
+        command.help = command.help or reflowed_help(inspect.getdoc(command.callback) or "")
+
+
+def reflowed_help(doc: str) -> str:
+    """A docstring as help text that the terminal wraps: each paragraph of prose becomes one line (Typer
+    keeps a docstring's own line breaks, which break sentences at odd places in a narrow terminal);
+    indented paragraphs, the examples, keep theirs.
+
+    A closing "Examples:" gets a paragraph of its own: Typer dedents the text after the first paragraph
+    as a whole, and this unindented line keeps the examples' indentation from being taken away."""
+    paragraphs = []
+    for paragraph in doc.split("\n\n"):
+        lines = paragraph.splitlines()
+        if all(line.startswith(" ") for line in lines):
+            paragraphs.append(paragraph)
+            continue
+        prose = " ".join(line.strip() for line in lines)
+        if prose.endswith(" Examples:"):
+            paragraphs += [prose[: -len(" Examples:")], "Examples:"]
+        else:
+            paragraphs.append(prose)
+    return "\n\n".join(paragraphs)
 
 
 _register_commands()

@@ -37,7 +37,7 @@ def test_synthetic_predictions_table_json_and_report(tmp_path, monkeypatch, caps
 
 def test_structured3d_without_data_explains_where_to_get_it(tmp_path, monkeypatch, capsys):
     code, out, err = _run(monkeypatch, capsys, "evaluate", "-d", "structured3d", "--predictions", tmp_path)
-    assert code == 1
+    assert code == 2  # a missing option is a usage error
     assert "annotation_3d.json" in err and "montefloor_data" in err and "Traceback" not in err
 
 

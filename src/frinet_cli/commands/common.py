@@ -106,18 +106,18 @@ def run_guarded(app: typer.Typer) -> int:
             return _report_click_exception(exc)
         if settings.verbose:  # a bug: still one line unless --verbose asks for the traceback
             traceback.print_exc()
-        reason = _one_line(f"internal error: {exc.__class__.__name__}: {exc}")
+        reason = one_line(f"internal error: {exc.__class__.__name__}: {exc}")
         console.print(f"[red]error:[/red] {escape(reason)} (run with -v for details)", soft_wrap=True)
         return 1
 
 
 def error_line(exc: FrinetError) -> str:
     """``<path>: <reason>`` on one line, the reason cut to MAX_REASON characters, safe for Rich markup."""
-    reason = _one_line(exc.reason)
+    reason = one_line(exc.reason)
     return escape(f"{printable_path(exc.path)}: {reason}" if exc.path else reason)
 
 
-def _one_line(text: str) -> str:
+def one_line(text: str) -> str:
     text = " ".join(str(text).split())  # whatever a library put into it, one line
     return text if len(text) <= MAX_REASON else text[: MAX_REASON - 1] + "…"
 
@@ -140,7 +140,7 @@ def _report_click_exception(exc: Exception) -> int:
     if name == "NoArgsIsHelpError":
         exc.show()  # typer prints the help text for a bare group
         return 2
-    console.print(f"[red]error:[/red] {escape(_one_line(exc.format_message()))}", soft_wrap=True)
+    console.print(f"[red]error:[/red] {escape(one_line(exc.format_message()))}", soft_wrap=True)
     ctx = getattr(exc, "ctx", None)
     if ctx is not None:
         console.print(f"see '{ctx.command_path} --help'")

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import typer
 
-from frinet_cli.commands.common import info, progress, stdout, warn
-from frinet_cli.errors import InputError, UsageError
+from frinet_cli.commands.common import info, progress, quiet_option, stdout, verbose_option, warn
+from frinet_cli.errors import InputError, OutputError, UsageError
 
 
 class Dataset(str, Enum):
@@ -43,44 +43,60 @@ def evaluate(
     report: Path | None = typer.Option(
         None, "--report", help="Write per-scene PNG overlays and an index.html sorted worst first to this folder."
     ),
+    verbose: bool = verbose_option(),
+    quiet: bool = quiet_option(),
 ) -> None:
     """Score floorplans with the exact Structured3D / SceneCAD metrics.
 
-    Protocol (MonteFloor / RoomFormer): room IoU > 0.5 with greedy largest-first
-    matching (walls ignored on Structured3D; overlapping predictions penalised),
-    corners within 10 px (20 px on SceneCAD) on matched rooms, angles within 5
-    degrees; precision and recall averaged over scenes, F1 from those averages;
-    the 9 broken Structured3D test scenes are excluded.
+    Protocol (MonteFloor / RoomFormer): room IoU > 0.5 with greedy largest-first matching (walls ignored
+    on Structured3D; overlapping predictions penalised), corners within 10 px (20 px on SceneCAD) on
+    matched rooms, angles within 5 degrees; precision and recall averaged over scenes, F1 from those
+    averages; the 9 broken Structured3D test scenes are excluded.
 
-    The "official" line is what the published scripts print: scenes without a
-    prediction, or that fail, are left out. The "all scenes" line counts them as
-    zero, and they are listed. Corner errors are also given in centimetres when
-    the dataset records the pixel size (synthetic data).
+    The "official" line is what the published scripts print: scenes without a prediction, or that fail,
+    are left out. The "all scenes" line counts them as zero, and they are listed. Corner errors are also
+    given in centimetres when the dataset records the pixel size (synthetic data).
 
-    Examples:
+    Ground truth (--data-root): for structured3d, MonteFloor's montefloor_data
+    (<split>/scene_NNNNN/annotation_3d.json), linked from RoomFormer's README, with RoomFormer's stru3d
+    images as --images; for scenecad, RoomFormer's SceneCAD folder (annotations/val.json); for synthetic, a
+    folder written by 'frinet synth'. It is checked before any model runs. Examples:
 
-      frinet evaluate -d structured3d --data-root montefloor_data --predictions preds/
+        frinet evaluate -d structured3d --data-root montefloor --predictions p/
 
-      frinet evaluate -d synthetic --data-root synth/ --checkpoint model.pt --report out/
+        frinet evaluate -d synthetic --data-root synth/ --checkpoint model.pt
     """
     from frinet_cli.atomic import check_writable, write_text
+    from frinet_cli.checks import readable_folder, torch_archive
+    from frinet_cli.evaluation.inputs import check_data_root
     from frinet_cli.evaluation.runner import evaluate_checkpoint, evaluate_predictions
 
     if predictions is not None and checkpoint is not None:
         raise UsageError("give exactly one of --predictions DIR or --checkpoint CKPT")
-    if predictions is None and checkpoint is None:
+    bundled = predictions is None and checkpoint is None
+    if bundled:
         from frinet_cli.inference import bundled_checkpoint
 
         checkpoint = bundled_checkpoint()
         if checkpoint is None:
             raise UsageError("give exactly one of --predictions DIR or --checkpoint CKPT (this build has no bundled model)")
-        info(f"no --predictions or --checkpoint: running the bundled model ({checkpoint.name})")
     if predictions is not None and (images is not None or save_predictions is not None):
         raise UsageError("--images and --save-predictions only apply to --checkpoint")
+    # Everything given is checked before a model loads or a scene is scored.
+    check_data_root(dataset.value, data_root, split)
+    if predictions is not None:
+        readable_folder(predictions, "predictions folder")
+    else:
+        torch_archive(checkpoint)
+    if images is not None:
+        readable_folder(images, "images folder")
     if json_path is not None:
-        check_writable(json_path)  # fail before a long run, not after it
-    if report is not None and report.exists() and not report.is_dir():
-        raise UsageError(f"--report {report} exists and is not a folder")
+        check_writable(json_path)
+    for folder in (report, save_predictions):
+        if folder is not None and folder.exists() and not folder.is_dir():
+            raise OutputError("exists and is not a folder", folder)
+    if bundled:
+        info(f"no --predictions or --checkpoint: running the bundled model ({checkpoint.name})")
     if checkpoint is not None and dataset is Dataset.structured3d and images is None:
         warn("no --images: using MonteFloor's density.png as the model input (no wall-height channel)")
 

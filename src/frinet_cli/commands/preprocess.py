@@ -8,9 +8,19 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import typer
+from rich.markup import escape
 
-from frinet_cli.commands.common import console, detail, progress, settings, warn
-from frinet_cli.errors import OutputError, UsageError
+from frinet_cli.commands.common import (
+    console,
+    detail,
+    one_line,
+    progress,
+    quiet_option,
+    settings,
+    verbose_option,
+    warn,
+)
+from frinet_cli.errors import InputError, OutputError, UsageError, printable_path
 
 if TYPE_CHECKING:
     from frinet_cli.pointcloud.config import PreprocessConfig
@@ -60,14 +70,15 @@ def preprocess(
         False, "--recursive", "-r", help="Folder mode: also scans in sub-folders (mirrored)."
     ),
     redo: bool = typer.Option(False, "--redo", help="Folder mode: redo scans whose output is already up to date."),
+    verbose: bool = verbose_option(),
+    quiet: bool = quiet_option(),
 ) -> None:
     """Turn a scan into the model's input: a density and a wall-height image, saved in one .frinet.npz.
 
-    The file also holds the exact pixel <-> metre transform and where the image came from.
-
-    Walls are found as in FRI-Net: normals, region growing, RANSAC planes per region.
-
-    Each pixel of the height image is its highest wall point (0 = floor, 1 = ceiling). Examples:
+    The file also holds the exact pixel <-> metre transform and where the image came from. Walls are
+    found as in FRI-Net: normals, region growing, RANSAC planes per region. Each pixel of the height
+    image is its highest wall point (0 = floor, 1 = ceiling). With -v, the time of every stage is
+    printed. Examples:
 
         frinet preprocess scan.ply --preview scan.png
 
@@ -88,10 +99,12 @@ def preprocess(
 
 
 def _run_one(scan: Path, out: Path | None, preview: Path | None, config: PreprocessConfig) -> None:
+    from frinet_cli.pointcloud.io import check_scan
     from frinet_cli.pointcloud.preprocess import preprocess_file
     from frinet_cli.pointcloud.preview import checked_preview_path, save_preview
     from frinet_cli.pointcloud.result import checked_output_path, default_output_path
 
+    check_scan(scan)
     target = checked_output_path(out or default_output_path(scan))  # checked before the work, not after
     if preview is not None:
         checked_preview_path(preview)
@@ -124,17 +137,21 @@ def _run_folder(
     recursive: bool,
     redo: bool,
 ) -> None:
+    from frinet_cli.checks import readable_folder
     from frinet_cli.pointcloud.batch import find_scans, plan_batch, run_batch
+    from frinet_cli.pointcloud.io import SUPPORTED_EXTENSIONS
 
+    scans = find_scans(readable_folder(folder, "input folder"), recursive)
+    if not scans:
+        if folder.suffix.lower() in SUPPORTED_EXTENSIONS:
+            raise InputError("is a folder, not a scan file", folder)
+        where = "in this folder or below" if recursive else "in this folder (-r looks in sub-folders)"
+        raise InputError(f"no scan files ({' '.join(SUPPORTED_EXTENSIONS)}) {where}", folder)
     if out is None:
         raise UsageError("a folder of scans needs --out OUTPUT_FOLDER")
     for target in (out, preview):
         if target is not None and target.exists() and not target.is_dir():
             raise OutputError("must be a folder when the input is a folder", target)
-    scans = find_scans(folder, recursive)
-    if not scans:
-        warn(f"{folder}: no scan files found")
-        return
     out.mkdir(parents=True, exist_ok=True)
     items = plan_batch(scans, folder, out, preview)
     counts = {"done": 0, "skipped": 0, "failed": 0}
@@ -144,7 +161,8 @@ def _run_folder(
         for outcome in run_batch(items, config, workers=workers, redo=redo):
             counts[outcome.status] += 1
             if outcome.status == "failed":
-                console.print(f"[red]error:[/red] {outcome.item.source}: {outcome.message}", soft_wrap=True)
+                failed = escape(f"{printable_path(outcome.item.source)}: {one_line(outcome.message)}")
+                console.print(f"[red]error:[/red] {failed}", soft_wrap=True)
             else:
                 detail(f"{outcome.item.source}: {outcome.status} ({outcome.message}, {outcome.seconds:.2f} s)")
             bar.update(task, advance=1, status=outcome.item.source.name)

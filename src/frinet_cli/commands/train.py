@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
-import sys
 import time
 from pathlib import Path
 
 import typer
 
-from frinet_cli.commands.common import console, info, progress, settings, warn
-from frinet_cli.errors import UsageError
+from frinet_cli.commands.common import console, info, progress, quiet_option, settings, verbose_option, warn
+from frinet_cli.errors import OutputError, UsageError
 
 
 def _int_list(text: str | None, option: str) -> list[int] | None:
@@ -34,31 +33,74 @@ def _float_list(text: str | None, option: str) -> list[float] | None:
     return values
 
 
-def _given(*flags: str) -> bool:
-    return any(arg == f or arg.startswith(f + "=") for arg in sys.argv[1:] for f in flags)
-
-
 def train(
-    data: Path = typer.Option(..., "--data", "-d", help="Dataset folder in the COCO layout (train/, val/, annotations/), e.g. from 'frinet synth'."),
-    preset: str = typer.Option("cpu", "--preset", "-p", help="'paper' (the paper's ResNet-50 model and schedule) or 'cpu' (a small model for 2 CPU cores)."),
-    out: Path = typer.Option(..., "--out", "-o", help="Run folder: checkpoints (last.pt, best.pt, phase<k>.pt), config.json, metrics.jsonl."),
-    phases: str | None = typer.Option(None, "--phases", help="Phases to train, e.g. '0,1,2' (default: all). 0 = axis lines/soft union, 1 = all lines/soft, 2 = all lines/hard."),
-    epochs: int | None = typer.Option(None, "--epochs", min=0, help="Epochs per phase, replacing the preset's (paper: 600; cpu: 100, normally cut by the time budget)."),
-    time_budget_min: float | None = typer.Option(None, "--time-budget-min", min=0, help="Wall-clock minutes for the whole run, split over the phases by the preset (cpu: 75 min as 50/25/25 %). 0 = no limit."),
-    phase_minutes: str | None = typer.Option(None, "--phase-minutes", help="Explicit minutes per trained phase, e.g. '40,20,20' (overrides --time-budget-min)."),
-    batch_size: int | None = typer.Option(None, "--batch-size", min=1, help="Images per step and process (default: the preset's)."),
-    workers: int | None = typer.Option(None, "--workers", min=0, help="Data-loading processes (default: the preset's)."),
-    checkpoint_every: int | None = typer.Option(None, "--checkpoint-every", min=1, help="Optimizer steps between checkpoints to last.pt (default: the preset's; every epoch end saves too)."),
-    log_every: int | None = typer.Option(None, "--log-every", min=1, help="Optimizer steps between training records in metrics.jsonl (default: the preset's)."),
-    resume: bool = typer.Option(False, "--resume", help="Continue the run in --out from its last checkpoint, exactly where it stopped."),
+    ctx: typer.Context,
+    data: Path = typer.Option(
+        ..., "--data", "-d", help="Dataset folder in the COCO layout (train/, val/, annotations/), e.g. from 'frinet synth'."
+    ),
+    preset: str = typer.Option(
+        "cpu", "--preset", "-p",
+        help="'paper' (the paper's ResNet-50 model and schedule) or 'cpu' (a small model for 2 CPU cores).",
+    ),
+    out: Path = typer.Option(
+        ..., "--out", "-o", help="Run folder: checkpoints (last.pt, best.pt, phase<k>.pt), config.json, metrics.jsonl."
+    ),
+    phases: str | None = typer.Option(
+        None, "--phases",
+        help="Phases to train, e.g. '0,1,2' (default: all). 0 = axis lines/soft union, 1 = all lines/soft, "
+        "2 = all lines/hard.",
+    ),
+    epochs: int | None = typer.Option(
+        None, "--epochs", min=0,
+        help="Epochs per phase, replacing the preset's (paper: 600; cpu: 100, normally cut by the time budget).",
+    ),
+    time_budget_min: float | None = typer.Option(
+        None, "--time-budget-min", min=0,
+        help="Wall-clock minutes for the whole run, split over the phases by the preset (cpu: 75 min as "
+        "50/25/25 %). 0 = no limit.",
+    ),
+    phase_minutes: str | None = typer.Option(
+        None, "--phase-minutes",
+        help="Explicit minutes per trained phase, e.g. '40,20,20' (overrides --time-budget-min).",
+    ),
+    batch_size: int | None = typer.Option(
+        None, "--batch-size", min=1, help="Images per step and process (default: the preset's)."
+    ),
+    workers: int | None = typer.Option(
+        None, "--workers", min=0, help="Data-loading processes (default: the preset's)."
+    ),
+    checkpoint_every: int | None = typer.Option(
+        None, "--checkpoint-every", min=1,
+        help="Optimizer steps between checkpoints to last.pt (default: the preset's; every epoch end saves too).",
+    ),
+    log_every: int | None = typer.Option(
+        None, "--log-every", min=1,
+        help="Optimizer steps between training records in metrics.jsonl (default: the preset's).",
+    ),
+    resume: bool = typer.Option(
+        False, "--resume", help="Continue the run in --out from its last checkpoint, exactly where it stopped."
+    ),
     device: str = typer.Option("auto", "--device", help="auto, cpu or cuda (under torchrun: one GPU per process)."),
-    backbone_weights: Path | None = typer.Option(None, "--backbone-weights", help="A torchvision ResNet state dict to start the backbone from (nothing is downloaded)."),
+    backbone_weights: Path | None = typer.Option(
+        None, "--backbone-weights",
+        help="A torchvision ResNet state dict to start the backbone from (nothing is downloaded).",
+    ),
     seed: int | None = typer.Option(None, "--seed", help="Random seed (default: the preset's)."),
-    query: str | None = typer.Option(None, "--query", help="Training query points: 'grid' (the official fixed grid, the presets' default) or 'random' (as many uniform points, new at every visit)."),
+    query: str | None = typer.Option(
+        None, "--query",
+        help="Training query points: 'grid' (the official fixed grid, the presets' default) or 'random' (as many "
+        "uniform points, new at every visit).",
+    ),
+    verbose: bool = verbose_option(),
+    quiet: bool = quiet_option(),
 ) -> None:
     """Train FRI-Net in its three phases and write checkpoints that 'frinet predict' loads.
 
-    Phase 0 learns rooms from axis-aligned lines with the soft union, phase 1 adds diagonal lines, phase 2 switches to the exact min-union. Each phase validates every epoch (occupancy IoU, room recall and precision on the validation grid) and best.pt keeps the best model of the latest phase. Stop at any time and continue with --resume; with a time budget each phase ends when its share is spent. Distributed: torchrun --nproc_per_node N -m frinet_cli.cli train ...
+    Phase 0 learns rooms from axis-aligned lines with the soft union, phase 1 adds diagonal lines, phase 2
+    switches to the exact min-union. Each phase validates every epoch (occupancy IoU, room recall and
+    precision on the validation grid) and best.pt keeps the best model of the latest phase. Stop at any
+    time and continue with --resume; with a time budget each phase ends when its share is spent.
+    Distributed: torchrun --nproc_per_node N -m frinet_cli.cli train ...
 
     Examples:
 
@@ -68,18 +110,27 @@ def train(
 
         frinet train --data s3d/ --preset paper --out runs/paper --device cuda
     """
+    from frinet_cli.checks import readable_file, readable_folder, torch_archive
     from frinet_cli.model.config import get_preset
     from frinet_cli.checkpoints import run_config
     from frinet_cli.training.datasets import training_datasets
     from frinet_cli.training.distributed import init_distributed, shutdown
     from frinet_cli.training.trainer import Trainer, TrainOptions
 
+    # Everything given is checked before a dataset is read or a model built.
+    readable_file(readable_folder(data, "dataset folder") / "annotations" / "train.json", "training annotations")
+    if out.exists() and not out.is_dir():
+        raise OutputError("run folder exists and is not a folder", out)
+    if backbone_weights is not None:
+        readable_file(backbone_weights, "backbone weights")  # torchvision's older files are not zip archives
+    phase_list, minutes = _int_list(phases, "--phases"), _float_list(phase_minutes, "--phase-minutes")
     config = get_preset(preset)
     last = out / "last.pt"
-    if resume and last.is_file():
+    if resume and last.exists():
         # Continue with the run's own config; options given now override it explicitly.
-        config = run_config(last)
-        if config.name != preset and _given("--preset", "-p"):
+        config = run_config(torch_archive(last))
+        preset_given = ctx.get_parameter_source("preset").name == "COMMANDLINE"  # not the default
+        if config.name != preset and preset_given:
             raise UsageError(f"{out} holds a '{config.name}' run; it cannot resume as '{preset}'")
     overrides = {"time_budget_min": time_budget_min, "batch_size": batch_size, "num_workers": workers,
                  "seed": seed, "checkpoint_every": checkpoint_every, "log_every": log_every, "query": query}
@@ -87,29 +138,26 @@ def train(
     if epochs is not None:
         changes["phases"] = tuple(dataclasses.replace(p, epochs=epochs) for p in config.train.phases)
     config = dataclasses.replace(config, train=dataclasses.replace(config.train, **changes)).validate()
-    if not data.is_dir():
-        raise UsageError(f"--data {data} is not a folder")
-    ctx = init_distributed(device)
+    run = init_distributed(device)
     try:
-        options = TrainOptions(out=out, phases=_int_list(phases, "--phases"), resume=resume,
-                               phase_minutes=_float_list(phase_minutes, "--phase-minutes"),
+        options = TrainOptions(out=out, phases=phase_list, resume=resume, phase_minutes=minutes,
                                backbone_weights=backbone_weights)
         train_set, val_set, collate = training_datasets(data, config)
-        if ctx.is_main:
+        if run.is_main:
             info(f"training preset '{config.name}' on {len(train_set)} images "
-                 f"({len(val_set) if val_set is not None else 0} for validation), device {ctx.device}"
-                 f"{f' x {ctx.world_size} processes' if ctx.distributed else ''}")
+                 f"({len(val_set) if val_set is not None else 0} for validation), device {run.device}"
+                 f"{f' x {run.world_size} processes' if run.distributed else ''}")
             if val_set is None:
                 warn("no validation split: best.pt follows nothing, keep the last phase's weights")
         started = time.perf_counter()
-        with _ProgressReporter(enabled=ctx.is_main and not settings.quiet) as reporter:
-            state = Trainer(config, train_set, val_set, collate, options, ctx, reporter).run()
-        if ctx.is_main:
+        with _ProgressReporter(enabled=run.is_main and not settings.quiet) as reporter:
+            state = Trainer(config, train_set, val_set, collate, options, run, reporter).run()
+        if run.is_main:
             minutes = (time.perf_counter() - started) / 60
             best = f", best {config.train.best_metric} {state.best_value:.3f}" if state.best_value is not None else ""
             info(f"done in {minutes:.1f} min: {state.step} steps{best}; checkpoints in {out}")
     finally:
-        shutdown(ctx)
+        shutdown(run)
 
 
 class _ProgressReporter:
@@ -119,7 +167,6 @@ class _ProgressReporter:
         self.enabled = enabled
         self.bar = progress() if enabled else None
         self.task = None
-        self._last_refresh = 0.0
 
     def __enter__(self):
         if self.bar is not None:

@@ -39,7 +39,3 @@ SCENECAD_CATEGORIES: list[dict] = [{"supercategory": "room", "id": 0, "name": "r
 def room_category_id(label: str) -> int:
     """The Structured3D id of a room label; labels outside the 16 types map to ``undefined``."""
     return CATEGORY_IDS.get(label, UNDEFINED_ID) if label not in ("door", "window") else UNDEFINED_ID
-
-
-def is_room_category(category_id: int) -> bool:
-    return 0 <= category_id < DOOR_ID

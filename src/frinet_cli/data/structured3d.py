@@ -23,12 +23,6 @@ from frinet_cli.errors import FormatError
 from frinet_cli.jsonfile import read_json
 
 MM_PER_M = 1000.0
-# Scenes RoomFormer, HEAT and MonteFloor leave out for broken annotations (36 train, 3 val, 9 test).
-INVALID_SCENE_IDS = frozenset(
-    [76, 183, 335, 491, 663, 681, 703, 728, 865, 936, 985, 986, 1009, 1104, 1155, 1221, 1282, 1365, 1378, 1635,
-     1745, 1772, 1774, 1816, 1866, 2037, 2076, 2274, 2334, 2357, 2580, 2665, 2706, 2713, 2771, 2868, 3156, 3192,
-     3198, 3261, 3271, 3276, 3296, 3342, 3387, 3398, 3466, 3496]
-)  # fmt: skip
 
 
 def structured3d_split(scene_id: int) -> str:

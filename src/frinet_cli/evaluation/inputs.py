@@ -1,4 +1,5 @@
-"""Model inputs for the checkpoint path: the density (and wall-height) images of a dataset scene."""
+"""What ``evaluate`` is given, checked: the data root before anything runs, and the model inputs (density
+and wall-height images) of a dataset scene for the checkpoint path."""
 
 from __future__ import annotations
 
@@ -6,8 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
+from frinet_cli.checks import readable_folder
 from frinet_cli.data.folders import read_gray
-from frinet_cli.errors import FormatError, InputError
+from frinet_cli.errors import FormatError, InputError, UsageError
 from frinet_cli.pointcloud.result import model_channels
 
 
@@ -39,3 +41,36 @@ def scene_image_paths(
     if default_image is None:
         raise InputError(f"scene {scene_id} has no input image in the dataset; pass --images")
     return default_image, default_height
+
+
+DATA_LAYOUTS = {
+    "structured3d": "MonteFloor's montefloor_data: <split>/scene_NNNNN/annotation_3d.json",
+    "scenecad": "RoomFormer's SceneCAD folder: annotations/<split>.json, <split>/<id>.png",
+    "synthetic": "a folder from 'frinet synth': annotations/<split>.json, <split>/<id>.png",
+}
+
+
+def check_data_root(dataset: str, data_root: str | Path | None, split: str | None = None) -> None:
+    """Fail in one short line, before any model is loaded, unless ``data_root`` holds ``dataset``'s ground
+    truth for ``split`` and its first scored scene reads (so a folder of garbage is not run scene by scene)."""
+    from frinet_cli.evaluation.groundtruth import CocoGroundTruth
+    from frinet_cli.evaluation.protocol import get_protocol
+    from frinet_cli.evaluation.structured3d import MonteFloorGroundTruth
+
+    protocol = get_protocol(dataset)
+    split = split or protocol.default_split
+    layout = DATA_LAYOUTS[dataset]
+    if data_root is None:
+        raise UsageError(f"--dataset {dataset} needs --data-root DIR ({layout})")
+    root = readable_folder(data_root, "data root")
+    kind = MonteFloorGroundTruth if dataset == "structured3d" else CocoGroundTruth
+    try:
+        source = kind(root, split, protocol)
+    except FormatError:
+        raise
+    except InputError:  # the layout is not there at all; the reader's own message explains too much
+        raise InputError(f"no ground truth for split {split!r} here; expected {layout}", root) from None
+    scored = [i for i in source.scene_ids if i not in protocol.excluded_scenes]
+    if not scored:
+        raise InputError(f"split {split!r} has no scene to score", root)
+    source.load(scored[0])

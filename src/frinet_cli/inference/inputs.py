@@ -38,7 +38,10 @@ def load_input(
     """Any accepted input as a PreprocessResult (a PNG without a height image gets an empty one)."""
     path = check_input(path, metres_per_pixel, height_image)
     if is_preprocessed(path):
-        return PreprocessResult.load(path)
+        result = PreprocessResult.load(path)
+        if not (np.isfinite(result.density).all() and np.isfinite(result.height).all()):
+            raise FormatError("the images hold NaN or infinite pixels", path)
+        return result
     if path.suffix.lower() in IMAGE_SUFFIXES:
         return _image_input(path, metres_per_pixel, height_image)
     return preprocess_file(path, preprocess_config or PreprocessConfig(), timings=timings)

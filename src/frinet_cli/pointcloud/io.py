@@ -9,6 +9,7 @@ Formats: PLY (frinet's own numpy reader, :mod:`frinet_cli.pointcloud.ply`), PCD 
 from __future__ import annotations
 
 import hashlib
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ from frinet_cli.pointcloud.ply import read_ply, read_ply_header
 
 OPEN3D_EXTENSIONS = (".pcd", ".xyz", ".xyzn", ".xyzrgb")
 LAS_EXTENSIONS = (".las", ".laz")
+_LAS_MIN_HEADER = 227  # bytes of a LAS 1.0-1.2 header; 1.3 and 1.4 add to it
 SUPPORTED_EXTENSIONS = (".ply", *OPEN3D_EXTENSIONS, ".pts", *LAS_EXTENSIONS, ".e57")
 
 
@@ -81,10 +83,15 @@ def _read_las(path: Path, with_colors: bool) -> tuple[np.ndarray, np.ndarray | N
     import laspy
     from laspy.errors import LaspyException
 
+    _check_las_header(path)
     try:
-        las = laspy.read(path)
-    except (LaspyException, OSError, ValueError, RuntimeError) as exc:  # lazrs raises a RuntimeError subclass
-        raise FormatError(f"not a readable LAS/LAZ file ({_first_line(exc)})", path) from None
+        with laspy.open(path) as reader:
+            _check_las_count(reader.header, path)
+            las = reader.read()
+    except FormatError:
+        raise
+    except (LaspyException, OSError, ValueError, RuntimeError, EOFError, MemoryError):  # lazrs: RuntimeError
+        raise FormatError("not a readable LAS/LAZ file (corrupt or truncated)", path) from None
     points = np.ascontiguousarray(las.xyz, dtype=np.float64)
     colors = None
     if with_colors and {"red", "green", "blue"} <= set(las.point_format.dimension_names):
@@ -94,18 +101,46 @@ def _read_las(path: Path, with_colors: bool) -> tuple[np.ndarray, np.ndarray | N
     return points, colors
 
 
+def _check_las_header(path: Path) -> None:
+    """The fixed LAS header fields laspy trusts to size its first read: a corrupt offset to the points
+    would make it allocate gigabytes before failing."""
+    with open(path, "rb") as handle:
+        head = handle.read(_LAS_MIN_HEADER)
+    if not head.startswith(b"LASF"):
+        raise FormatError("not a LAS/LAZ file (it does not start with 'LASF')", path)
+    if len(head) < _LAS_MIN_HEADER:
+        raise FormatError("truncated LAS/LAZ file: the header is cut short", path)
+    header_size, offset = struct.unpack_from("<HI", head, 94)
+    if not header_size <= offset <= path.stat().st_size:
+        raise FormatError("corrupt LAS/LAZ header: its points would start beyond the end of the file", path)
+
+
+def _check_las_count(header, path: Path) -> None:
+    """Refuse a header that promises more points than the file can hold, before laspy allocates them
+    (a corrupt count would otherwise ask for gigabytes)."""
+    size = path.stat().st_size
+    if header.are_points_compressed:
+        room = size  # LAZ needs more than one byte per point
+    else:
+        room = max(size - header.offset_to_point_data, 0) // max(header.point_format.size, 1)
+    if header.point_count > room:
+        raise FormatError(f"truncated or corrupt LAS/LAZ: the header promises {header.point_count} points", path)
+
+
 def _read_e57(path: Path, with_colors: bool) -> tuple[np.ndarray, np.ndarray | None]:
     import pye57
     from pye57.libe57 import E57Exception
 
+    if _not_utf8(path):
+        raise FormatError("the E57 reader needs a UTF-8 file name: rename the file", path)
     try:
         e57 = pye57.E57(str(path))
         scans = [
             e57.read_scan(i, colors=with_colors, ignore_missing_fields=True, transform=True)
             for i in range(e57.scan_count)
         ]
-    except (E57Exception, RuntimeError, ValueError, OSError, KeyError) as exc:
-        raise FormatError(f"not a readable E57 file ({_first_line(exc)})", path) from None
+    except (E57Exception, RuntimeError, ValueError, OSError, KeyError):
+        raise FormatError("not a readable E57 file (corrupt or truncated)", path) from None
     if not scans:
         raise FormatError("the E57 file holds no scans", path)
     points = np.concatenate(
@@ -136,8 +171,8 @@ def _read_pts(path: Path, with_colors: bool) -> tuple[np.ndarray, np.ndarray | N
             raise FormatError(f"truncated PTS: a block promises {count} points but holds {len(rows)}", path)
         try:
             block = np.loadtxt(rows, dtype=np.float64, ndmin=2) if count else np.empty((0, 3))
-        except ValueError as exc:
-            raise FormatError(f"truncated or malformed PTS rows ({exc})", path) from None
+        except ValueError:
+            raise FormatError("truncated or malformed PTS rows (not numbers, or rows cut short)", path) from None
         if block.shape[1] not in (3, 4, 6, 7):
             raise FormatError(f"PTS rows have {block.shape[1]} columns; expected x y z [i] [r g b]", path)
         blocks.append(block)
@@ -162,6 +197,9 @@ def _first_row_width(path: Path) -> int:
     return 0
 
 
-def _first_line(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()
-    return text[0] if text else exc.__class__.__name__
+def _not_utf8(path: Path) -> bool:
+    try:
+        str(path).encode("utf-8")
+    except UnicodeEncodeError:  # undecodable bytes, kept by Python as lone surrogates
+        return True
+    return False

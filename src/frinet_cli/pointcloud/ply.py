@@ -135,8 +135,8 @@ def _read_ascii_vertices(path: Path, header: _Header, vertex_index: int) -> dict
                 handle, dtype=np.float64, skiprows=skip, max_rows=vertex.count, ndmin=2,
                 usecols=range(len(vertex.properties)),
             )  # fmt: skip
-        except ValueError as exc:
-            raise FormatError(f"truncated or malformed PLY vertex rows ({exc})", path) from None
+        except ValueError:
+            raise FormatError("truncated or malformed PLY vertex rows (not numbers, or rows cut short)", path) from None
     if rows.shape[0] < vertex.count:
         raise FormatError(
             f"truncated PLY: the header promises {vertex.count} vertices but the file holds {rows.shape[0]}", path

@@ -21,6 +21,7 @@ from shapely.geometry import shape
 from frinet_cli import __version__
 from frinet_cli.atomic import write_text
 from frinet_cli.core import Floorplan, ImageTransform, Room
+from frinet_cli.core.floorplan import ROOM_SOURCES
 from frinet_cli.errors import FormatError
 from frinet_cli.jsonfile import read_json
 from frinet_cli.writers.geojson_openings import is_opening_feature, opening_feature, read_opening_feature
@@ -47,6 +48,8 @@ def plan_to_geojson(plan: Floorplan, units: str = DEFAULT_OUT_UNITS) -> dict:
                     "area_m2": round(room.area_m2, 6),
                     "perimeter_m": round(room.perimeter_m, 6),
                     "score": float(room.score),
+                    "source": room.source,
+                    "support": room.support,
                 },
             }
         )
@@ -93,7 +96,7 @@ def read_geojson(path: str | Path, warnings: list[str] | None = None) -> Floorpl
 
     meta = data.get("frinet") if isinstance(data.get("frinet"), dict) else {}
     units = read_units(meta.get("units", "m"), path)
-    transform = ImageTransform.from_dict(meta["transform"]) if meta.get("transform") else None
+    transform = _transform(meta.get("transform"), path)
 
     rooms: list[Room] = []
     openings = []
@@ -109,14 +112,35 @@ def read_geojson(path: str | Path, warnings: list[str] | None = None) -> Floorpl
     )
 
 
+def _transform(data, path: Path) -> ImageTransform | None:
+    if not data:
+        return None
+    try:
+        if not isinstance(data, dict):
+            raise FormatError("not an object")
+        transform = ImageTransform.from_dict(data)
+    except (FormatError, OverflowError):
+        raise FormatError("frinet.transform is not a valid image transform", path) from None
+    if transform.width <= 0 or transform.height <= 0 or not transform.scale_x or not transform.scale_y:
+        raise FormatError("frinet.transform has an empty image or a zero scale", path)
+    return transform
+
+
 def _feature_rooms(feature, index: int, next_id: int, units: str, path: Path, warnings: list[str]) -> list[Room]:
     if not isinstance(feature, dict) or not isinstance(feature.get("geometry"), dict):
         raise FormatError(f"feature {index} has no geometry", path)
     props = feature.get("properties") or {}
+    if not isinstance(props, dict):
+        raise FormatError(f"feature {index}: properties must be an object", path)
+    try:
+        score = float(props.get("score", 1.0))
+    except (TypeError, ValueError):
+        raise FormatError(f"feature {index}: score {str(props.get('score'))[:20]!r} is not a number", path) from None
     try:
         geometry = shape(feature["geometry"])
-    except (ValueError, TypeError, AttributeError, KeyError, IndexError) as exc:
-        raise FormatError(f"feature {index}: bad geometry ({exc})", path) from None
+    except (ValueError, TypeError, AttributeError, KeyError, IndexError, shapely.errors.GEOSException):
+        kind = str(feature["geometry"].get("type"))[:20]
+        raise FormatError(f"feature {index}: its {kind!r} geometry is not valid GeoJSON", path) from None
     if geometry.geom_type not in ("Polygon", "MultiPolygon"):
         warnings.append(f"feature {index}: {geometry.geom_type} skipped (only polygons are rooms)")
         return []
@@ -142,13 +166,24 @@ def _feature_rooms(feature, index: int, next_id: int, units: str, path: Path, wa
             warnings.append(f"feature {index}: holes dropped (a room is a simple polygon)")
         room_id = int(feature_id) if len(parts) == 1 and _is_int(feature_id) else next_id + len(rooms)
         label = str(props.get("label", props.get("name", "room")))
-        rooms.append(Room(Polygon(part.exterior), id=room_id, label=label, score=float(props.get("score", 1.0))))
+        rooms.append(Room(Polygon(part.exterior), id=room_id, label=label, score=score, **_provenance(props)))
     return rooms
+
+
+def _provenance(props: dict) -> dict:
+    """``source`` and ``support`` as the fitting stage wrote them; a plan from elsewhere has neither."""
+    out = {}
+    if props.get("source") in ROOM_SOURCES:
+        out["source"] = props["source"]
+    support = props.get("support")
+    if isinstance(support, int | float) and not isinstance(support, bool) and 0 <= support <= 1:
+        out["support"] = float(support)
+    return out
 
 
 def _is_int(value) -> bool:
     try:
         int(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         return False
     return True
