@@ -12,6 +12,7 @@ from frinet_cli.core.openings import Opening
 from frinet_cli.core.transform import ImageTransform
 
 UNITS = "m"
+ROOM_SOURCES = ("network", "scan", "both")  # who proposed a room: FRI-Net, the scan's walls, or both
 
 
 @dataclass

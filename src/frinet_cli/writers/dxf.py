@@ -17,6 +17,7 @@ from frinet_cli.atomic import atomic_path
 from frinet_cli.core import Floorplan
 from frinet_cli.errors import OutputError
 from frinet_cli.writers.dxf_annotations import add_dimensions, add_openings
+from frinet_cli.writers.provenance import room_provenance
 from frinet_cli.writers.units import DEFAULT_OUT_UNITS, DXF_INSUNITS, check_out_units, from_metres
 
 ROOMS, LABELS, FILL = "ROOMS", "ROOM_LABELS", "ROOM_FILL"
@@ -47,7 +48,8 @@ def write_dxf(
             fill = msp.add_hatch(color=254, dxfattribs={"layer": FILL})
             fill.paths.add_polyline_path(points, is_closed=True)
         outline = msp.add_lwpolyline(points, format="xy", close=True, dxfattribs={"layer": ROOMS})
-        outline.set_xdata(APPID, [(1000, f"id={room.id}"), (1000, f"label={room.label}"), (1040, room.score)])
+        outline.set_xdata(APPID, [(1000, f"id={room.id}"), (1000, f"label={room.label}"), (1040, room.score),
+                                  (1000, room_provenance(room))])
         anchor = from_metres(room.polygon.representative_point().coords[0], units)
         msp.add_text(
             f"{room.label} {room.area_m2:.1f} m²",

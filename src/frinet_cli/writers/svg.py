@@ -16,6 +16,7 @@ import svgwrite
 
 from frinet_cli.atomic import atomic_path
 from frinet_cli.core import Floorplan
+from frinet_cli.writers.provenance import room_provenance
 from frinet_cli.writers.svg_annotations import dimensions_group, openings_group, scale_bar_and_north
 from frinet_cli.writers.units import DEFAULT_OUT_UNITS, UNITS_PER_METRE, check_out_units, from_metres
 
@@ -58,17 +59,17 @@ def write_svg(
     font = max(0.15 * scale, min(0.4 * scale, 0.03 * max(width, height)))
     for index, room in enumerate(plan.rooms):
         points = [(float(x), float(-y)) for x, y in from_metres(room.coords, units)]
-        rooms.add(
-            drawing.polygon(
-                points,
-                id=f"room-{room.id}",
-                fill=PALETTE[index % len(PALETTE)],
-                fill_opacity=0.6,
-                stroke="#222222",
-                stroke_width=stroke_m * scale,  # in user units: vector-effect is not honoured by every renderer
-                stroke_linejoin="miter",
-            )
+        outline = drawing.polygon(
+            points,
+            id=f"room-{room.id}",
+            fill=PALETTE[index % len(PALETTE)],
+            fill_opacity=0.6,
+            stroke="#222222",
+            stroke_width=stroke_m * scale,  # in user units: vector-effect is not honoured by every renderer
+            stroke_linejoin="miter",
         )
+        outline.set_desc(title=room.label, desc=room_provenance(room))
+        rooms.add(outline)
         anchor_x, anchor_y = from_metres(room.polygon.representative_point().coords[0], units)
         text = drawing.text("", insert=(anchor_x, -anchor_y), font_size=font)
         text.add(drawing.tspan(room.label, x=[anchor_x], dy=[0]))
