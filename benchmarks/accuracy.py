@@ -15,14 +15,15 @@ the bundled model). Prints a table and writes ``benchmarks/results/accuracy.json
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import time
 from pathlib import Path
 
 from frinet_cli.atomic import write_text
-from frinet_cli.evaluation.runner import evaluate_checkpoint
+from frinet_cli.evaluation.runner import evaluate_predictor
 from frinet_cli.evaluation.summary import summarize
-from frinet_cli.inference import bundled_checkpoint
+from frinet_cli.inference import Predictor, bundled_checkpoint
 from frinet_cli.synth.ground_truth import read_ground_truth
 
 RESULTS = Path(__file__).resolve().parent / "results" / "accuracy.json"
@@ -47,9 +48,10 @@ def main() -> None:
 
     tags = {}
     results, table, errors_cm, seconds = {}, {}, {}, {}
+    predictor = _OncePerImage(Predictor.from_checkpoint(checkpoint, device=args.device))
     for mode in args.fit:
         start = time.perf_counter()
-        result = evaluate_checkpoint(checkpoint, "synthetic", args.data, split=args.split, device=args.device, fit=mode)
+        result = evaluate_predictor(predictor, "synthetic", args.data, split=args.split, fit=mode)
         seconds[mode] = time.perf_counter() - start
         results[mode] = result
         for record in result.scenes:
@@ -83,6 +85,22 @@ def main() -> None:
         "failed": {m: [r.scene_id for r in res.failed] for m, res in results.items()},
         "paper_structured3d_reference": PAPER_STRUCTURED3D,
     }, indent=1))
+
+
+class _OncePerImage:
+    """The predictor, run once per image: the three outputs scored differ only after the network."""
+
+    def __init__(self, predictor: Predictor):
+        self.predictor = predictor
+        self.input_channels = predictor.input_channels
+        self.uses_height = predictor.uses_height
+        self.cache: dict[bytes, object] = {}
+
+    def predict_image(self, image, transform):
+        key = hashlib.sha1(image.tobytes()).digest()
+        if key not in self.cache:
+            self.cache[key] = self.predictor.predict_image(image, transform)
+        return self.cache[key]
 
 
 def _subset_table(result, tags: dict) -> dict:

@@ -1,4 +1,4 @@
-"""Per-stage latency of ``frinet predict``: read, preprocess, model, polygons, export.
+"""Per-stage latency of ``frinet predict``: read, preprocess, model, polygons, fit, export.
 
 One synthetic flat (``frinet_cli.synth``) is scanned at 0.2 M and 1 M points and written as binary PLY.
 For each preset (``paper`` and ``cpu``, random weights, batch 1, phase-2 decoder) the whole predict
@@ -34,7 +34,7 @@ from frinet_cli.synth.dataset import SynthConfig, make_scene
 from frinet_cli.synth.ply import write_ply
 
 RESULTS = Path(__file__).resolve().parent / "results" / "predict_latency.json"
-STAGES = ("read", "preprocess", "model", "polygons", "export", "total")
+STAGES = ("read", "preprocess", "model", "polygons", "fit", "export", "total")
 
 
 def make_scan(points: int, folder: Path, seed: int) -> Path:
@@ -60,6 +60,7 @@ def stage_times(timings: dict[str, float]) -> dict[str, float]:
         "preprocess": preprocess,
         "model": timings["network"],
         "polygons": timings["validity"] + timings["polygons"] + timings["rooms"],
+        "fit": timings.get("fit", 0.0),
         "export": timings["export"],
     }
 

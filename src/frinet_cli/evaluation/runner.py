@@ -18,6 +18,7 @@ from frinet_cli.core.evidence import read_evidence
 from frinet_cli.core.transform import ImageTransform
 from frinet_cli.errors import ConfigError, FrinetError, InputError, OutputError
 from frinet_cli.evaluation.groundtruth import DATA_HELP, CocoGroundTruth, GroundTruthScene
+from frinet_cli.data.folders import read_gray
 from frinet_cli.evaluation.inputs import model_input, scene_image_paths
 from frinet_cli.evaluation.metrics import SceneMetrics, evaluate_scene
 from frinet_cli.evaluation.openings import score_split_openings
@@ -26,6 +27,7 @@ from frinet_cli.evaluation.protocol import Protocol, get_protocol
 from frinet_cli.evaluation.structured3d import MonteFloorGroundTruth
 from frinet_cli.evaluation.summary import Summary, f1_score, scene_score, summarize
 from frinet_cli.fitting import FIT_MODES, FitConfig, fit_floorplan
+from frinet_cli.fitting.image_evidence import image_evidence
 
 SCORED, MISSING, FAILED = "scored", "missing", "failed"
 
@@ -277,6 +279,7 @@ def evaluate_predictor(
     on_scene: OnScene | None = None,
     fit: str = "evidence",
     fit_config: FitConfig = FitConfig(),
+    evidence: str = "auto",
 ) -> EvaluationResult:
     """Run ``predictor`` (``input_channels`` and ``predict_image(image, transform)``) on every scene and score it.
 
@@ -285,9 +288,10 @@ def evaluate_predictor(
     :data:`~frinet_cli.fitting.FIT_MODES`: ``evidence`` fits the rooms to each scene's evidence
     (``evidence/<split>/<id>.npz`` beside the images, as ``frinet synth`` writes it), ``none`` scores the
     network's own rooms, ``cells`` the rooms the walls alone enclose (the scan-only baseline).
+    ``evidence="image"`` fits to the walls the images show even where the scan's evidence is saved.
     """
     protocol, split, source = _open(dataset, data_root, split)
-    return _run_predictor(predictor, protocol, split, source, images, save_predictions, on_scene, "predictor", fit, fit_config)
+    return _run_predictor(predictor, protocol, split, source, images, save_predictions, on_scene, "predictor", fit, fit_config, evidence)
 
 
 def evaluate_checkpoint(
@@ -301,6 +305,7 @@ def evaluate_checkpoint(
     on_scene: OnScene | None = None,
     fit: str = "evidence",
     fit_config: FitConfig = FitConfig(),
+    evidence: str = "auto",
 ) -> EvaluationResult:
     """Load a checkpoint with :class:`frinet_cli.inference.Predictor` and score it on the split."""
     protocol, split, source = _open(dataset, data_root, split)  # bad data fails before the model loads
@@ -310,12 +315,13 @@ def evaluate_checkpoint(
 
     predictor = Predictor.from_checkpoint(checkpoint, device=device)
     return _run_predictor(
-        predictor, protocol, split, source, images, save_predictions, on_scene, str(checkpoint), fit, fit_config
+        predictor, protocol, split, source, images, save_predictions, on_scene, str(checkpoint), fit, fit_config, evidence
     )
 
 
 def _run_predictor(
-    predictor, protocol, split, source, images, save_predictions, on_scene, name, fit: str, fit_config: FitConfig
+    predictor, protocol, split, source, images, save_predictions, on_scene, name, fit: str, fit_config: FitConfig,
+    evidence: str = "auto",
 ) -> EvaluationResult:
     if fit not in FIT_MODES:
         raise ConfigError(f"fit must be one of {', '.join(FIT_MODES)}, got {fit!r}")
@@ -341,7 +347,7 @@ def _run_predictor(
         polygons = result.pixel_polygons
         if fit != "none":
             plan = result.floorplan if fit == "evidence" else replace(result.floorplan, rooms=[])
-            fitted = fit_floorplan(plan, _scene_evidence(density, split, plan.transform), fit_config)
+            fitted = fit_floorplan(plan, _scene_evidence(density, height, split, plan.transform, evidence), fit_config)
             notes[gt.scene_id] = "; ".join(fitted.warnings) or None
             polygons = [fitted.floorplan.transform.world_to_pixel(room.coords) for room in fitted.floorplan.rooms]
         seconds = time.perf_counter() - start
@@ -370,9 +376,12 @@ def _openings(source, split: str, records: list[SceneRecord]) -> dict | None:
     return score_split_openings(source.root, split, [r.gt for r in records if r.status == SCORED])
 
 
-def _scene_evidence(density: Path, split: str, transform):
-    """The scene's evidence beside its image (``<root>/evidence/<split>/<id>.npz``), or None."""
+def _scene_evidence(density: Path, height: Path | None, split: str, transform, source: str):
+    """The scene's evidence: the scan's, saved beside its image (``<root>/evidence/<split>/<id>.npz``), when
+    there is one and ``source`` is ``auto``; else what the density and height images show."""
     if transform is None:
         return None
     path = density.parent.parent / "evidence" / split / f"{density.stem}.npz"
-    return read_evidence(path, (transform.height, transform.width))
+    if source == "auto" and path.is_file():
+        return read_evidence(path, (transform.height, transform.width))
+    return image_evidence(read_gray(density), read_gray(height) if height is not None else None, transform)

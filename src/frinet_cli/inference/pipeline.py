@@ -5,12 +5,13 @@ from __future__ import annotations
 import time
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from frinet_cli.core.openings import attach_openings
 from frinet_cli.errors import FrinetError
 from frinet_cli.fitting import FitConfig, fit_floorplan
+from frinet_cli.fitting.image_evidence import image_evidence
 from frinet_cli.inference.inputs import load_input
 from frinet_cli.inference.predictor import InferenceConfig, Prediction, Predictor
 from frinet_cli.pointcloud.preprocess import PreprocessConfig
@@ -29,6 +30,8 @@ class PredictOptions:
     openings: bool = True  # doors and windows from the scan's evidence, attached to the final rooms
     dimensions: bool = True  # wall lengths, extent, scale bar and north arrow in the SVG and DXF
     inference: InferenceConfig = InferenceConfig()
+    fit: str = "evidence"  # "evidence": rooms fitted to the scan's walls; "none": FRI-Net's own; "cells": walls alone
+    fit_config: FitConfig = FitConfig()
 
     def preprocess_config(self) -> PreprocessConfig:
         return PreprocessConfig(units=self.units, up=self.up, align=self.align)
@@ -67,7 +70,7 @@ def predict_file(
     prediction.floorplan.provenance.update(
         {"input": str(source), "input_meta": model_input.meta}
     )
-    warnings = fit_prediction(prediction, model_input.evidence, options) if options.fit != "none" else []
+    warnings = fit_prediction(prediction, _evidence_of(model_input), options) if options.fit != "none" else []
     if options.openings and model_input.evidence is not None:
         prediction.floorplan.openings = attach_openings(model_input.evidence.openings, prediction.floorplan.rooms)
     timings.update(prediction.timings)
@@ -93,10 +96,18 @@ def predict_file(
     return PredictResult(prediction=prediction, written=written, timings=timings, warnings=warnings)
 
 
+def _evidence_of(model_input):
+    """The scan's evidence; for an image input, the walls the image shows."""
+    if model_input.evidence is not None:
+        return model_input.evidence
+    return image_evidence(model_input.density, model_input.height, model_input.transform)
+
+
 def fit_prediction(prediction: Prediction, evidence, options: PredictOptions) -> list[str]:
     """Replace the prediction's rooms by the rooms fitted to ``evidence``; returns the fitting's warnings."""
     clock = time.perf_counter()
-    result = fit_floorplan(prediction.floorplan, evidence, options.fit_config)
+    plan = prediction.floorplan if options.fit == "evidence" else replace(prediction.floorplan, rooms=[])
+    result = fit_floorplan(plan, evidence, options.fit_config)
     prediction.floorplan = result.floorplan
     transform = result.floorplan.transform
     if transform is not None:
