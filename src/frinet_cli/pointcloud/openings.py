@@ -48,9 +48,11 @@ _EXPECTED_IN_BOX = 4.0  # points the wall's density puts in a box before its emp
 _LOCAL = (1.6, 0.7)  # metres (along, up) over which the wall's local density is taken
 _MIN_WIDTH = 0.4  # metres: narrower gaps are not doors or windows (a missing strip, a pipe)
 _MIN_HEIGHT = 0.35  # metres
+_EMPTY_INSIDE = 0.05  # of the points the wall would have: at most this many inside a measured opening
 _MIN_FILL = 0.5  # of the gap's bounding box that must be empty cells (a gap is a rectangle)
 _FRAME = 0.25  # metres: the strips of wall around a gap that must be seen (lintel, jambs, sill)
-_FRAME_SEEN = 0.35  # of the points expected in a frame strip at the face's density
+_FRAME_SEEN = 0.6  # of a frame strip's pieces that must hold a wall point
+_PIECE = 0.1  # metres
 _DEPTH = 0.45  # metres behind a face searched for reveals and solid surfaces (walls are thinner)
 _RIM = 0.06  # metres: how far from a gap's edge a reveal point may lie
 _MIN_REVEAL = 0.15  # reveal points per point expected on an edge strip of the rim width
@@ -60,6 +62,7 @@ _HIDDEN_POINTS = 2  # points in front within a 3-cell box that make a cell hidde
 _FAR_FRONT = (0.6, 1.5)  # metres in front of a face searched for an object that casts a shadow on it
 _CASTER = 0.1  # of the wall's density: more points than this in front of a gap can cast it
 _MIN_REVEAL_POINTS = 5
+_RIM_CONTRAST = 3.0  # reveal points per area on the rim, at least this many times those behind the interior
 _DOOR_MIN_HEAD = 1.8  # metres: a gap from the floor that ends lower is under furniture, not a door
 _EDGE_WINDOW = 0.15  # metres each side of a rough edge over which points are counted
 _EDGE_BIN = 0.01  # metres
@@ -222,7 +225,9 @@ class _FaceScan:
         if measured is None:
             return None
         u0, u1, b, t = measured
-        if u1 - u0 < _MIN_WIDTH or t - b < _MIN_HEIGHT or not self._framed(u0, u1, b, t, reaches_floor):
+        if u1 - u0 < _MIN_WIDTH or t - b < _MIN_HEIGHT or not self._rectangular(u0, u1, b, t):
+            return None
+        if not self._framed(u0, u1, b, t, reaches_floor):
             return None
         if self._solid_behind(u0, u1, b, t):
             return None
@@ -257,23 +262,41 @@ class _FaceScan:
             sill = b  # furniture hides the wall under the gap: the sill lies at or below its top
         return left, right, sill, head
 
+    def _rectangular(self, u0, u1, b, t) -> bool:
+        """The measured rectangle holds (almost) no wall point: a door or a window is a rectangle, while a
+        round hole in the coverage (a glossy patch, clutter the scan dropped) leaves wall in its corners."""
+        z0, z1 = max(b, _FLOOR_CLEARANCE) + _CELL, t - _CELL
+        area = max(u1 - u0 - 2 * _CELL, 0.0) * max(z1 - z0, 0.0)
+        return self.face.count(u0 + _CELL, u1 - _CELL, z0, z1) <= _EMPTY_INSIDE * self.density * area
+
     def _framed(self, u0, u1, b, t, reaches_floor: bool) -> bool:
         """Wall seen above, on both sides and (for a window) below the gap, on the same plane; beside and
-        below it, furniture in front may hide the wall instead (a window over a desk)."""
+        below it, furniture in front may hide the wall instead (a window over a desk). A strip is seen when
+        most of its 10 cm pieces hold a wall point: the wall just under a ceiling, seen at a grazing angle,
+        is sparse, but an open stretch up to the ceiling has no point at all."""
         z0 = max(b, _FLOOR_CLEARANCE)
         strips = [(u0, u1, t, min(self.z_top, t + _FRAME), False)]  # the lintel must be seen
         strips += [(max(0.0, u0 - _FRAME), u0, z0, t, True), (u1, min(self.length, u1 + _FRAME), z0, t, True)]
         if not reaches_floor:
             strips.append((u0, u1, max(_FLOOR_CLEARANCE, b - _FRAME), b, True))
         for s_u0, s_u1, s_z0, s_z1, may_hide in strips:
-            area = (s_u1 - s_u0) * (s_z1 - s_z0)
-            if area < 0.25 * _CELL**2:
+            if (s_u1 - s_u0) * (s_z1 - s_z0) < 0.25 * _CELL**2:
                 return False
-            if self.face.count(s_u0, s_u1, s_z0, s_z1) >= _FRAME_SEEN * self.density * area:
+            if self._coverage(s_u0, s_u1, s_z0, s_z1) >= _FRAME_SEEN:
                 continue
             if not (may_hide and self._hidden_fraction(s_u0, s_u1, s_z0, s_z1) >= 0.5):
                 return False
         return True
+
+    def _coverage(self, u0, u1, z0, z1) -> float:
+        """The fraction of a strip's ``_PIECE`` pieces, along its longer side, that hold a wall point."""
+        along_u = u1 - u0 >= z1 - z0
+        lo, hi = (u0, u1) if along_u else (z0, z1)
+        pieces = max(1, int(round((hi - lo) / _PIECE)))
+        inside = self.face.inside(u0, u1, z0, z1)
+        values = self.face.u[inside] if along_u else self.face.z[inside]
+        counts, _ = np.histogram(values, bins=pieces, range=(lo, hi))
+        return float((counts > 0).mean())
 
     def _hidden_fraction(self, u0, u1, z0, z1) -> float:
         i0, i1 = int(np.clip(u0 / _CELL, 0, self.cols - 1)), int(np.clip(np.ceil(u1 / _CELL), 1, self.cols))
@@ -295,10 +318,15 @@ class _FaceScan:
         """The wall's thickness seen in the gap's rim (jambs, lintel underside, sill top): the depth of
         the reveal points, or None when there are too few of them."""
         z0 = max(b, _FLOOR_CLEARANCE)
-        rim = self.behind.inside(u0 - _RIM, u1 + _RIM, z0 - (0 if reaches_floor else _RIM), t + _RIM)
-        rim &= ~self.behind.inside(*self._interior(u0, u1, b, t))
+        i_u0, i_u1, i_z0, i_z1 = self._interior(u0, u1, b, t)
+        interior = self.behind.inside(i_u0, i_u1, i_z0, i_z1)
+        rim = self.behind.inside(u0 - _RIM, u1 + _RIM, z0 - (0 if reaches_floor else _RIM), t + _RIM) & ~interior
         rim_length = 2 * (t - z0) + (u1 - u0) * (1 if reaches_floor else 2)
         if rim.sum() < max(_MIN_REVEAL_POINTS, _MIN_REVEAL * self.density * _RIM * rim_length):
+            return None
+        # reveals crowd the rim; a surface behind the gap (the wall's other face) spreads over all of it
+        interior_area = max(i_u1 - i_u0, _CELL) * max(i_z1 - i_z0, _CELL)
+        if rim.sum() / (2 * _RIM * rim_length) < _RIM_CONTRAST * interior.sum() / interior_area:
             return None
         return float(np.quantile(self.behind.depth[rim], 0.9))
 
