@@ -17,6 +17,9 @@ def check_writable(path: str | Path) -> Path:
     path = Path(path)
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
+        missing = next((p for p in [parent, *parent.parents] if p.exists()), None)
+        if missing is not None and not missing.is_dir():
+            raise OutputError(f"output folder {parent} cannot exist: {missing} is a file", path)
         raise OutputError(f"output folder {parent} does not exist", path)
     if not os.access(parent, os.W_OK):
         raise OutputError(f"output folder {parent} is not writable", path)

@@ -140,8 +140,8 @@ def _report_click_exception(exc: Exception) -> int:
     if name == "NoArgsIsHelpError":
         exc.show()  # typer prints the help text for a bare group
         return 2
-    console.print(f"[red]error:[/red] {escape(one_line(exc.format_message()))}", soft_wrap=True)
+    message = one_line(exc.format_message().replace("Value error, ", ""))  # Typer's wording, not the user's
     ctx = getattr(exc, "ctx", None)
-    if ctx is not None:
-        console.print(f"see '{ctx.command_path} --help'")
+    see = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+    console.print(f"[red]error:[/red] {escape(message)}{escape(see)}", soft_wrap=True)
     return int(exc.exit_code)

@@ -116,8 +116,10 @@ class ImageTransform:
                 offset_y=float(data["offset_y"]),
                 yaw=float(data.get("yaw", 0.0)),
             )
-        except (KeyError, TypeError, ValueError) as exc:
-            raise FormatError(f"not an image transform ({exc.__class__.__name__}: {exc})") from None
+        except KeyError as exc:
+            raise FormatError(f"not an image transform (no {exc.args[0]!r})") from None
+        except (TypeError, ValueError, OverflowError):
+            raise FormatError("not an image transform (its members must be numbers)") from None
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict())
@@ -127,7 +129,7 @@ class ImageTransform:
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise FormatError(f"image transform is not JSON ({exc})") from None
+            raise FormatError(f"image transform is not JSON ({exc.msg} at line {exc.lineno} column {exc.colno})") from None
         if not isinstance(data, dict):
             raise FormatError("image transform must be a JSON object")
         return cls.from_dict(data)

@@ -75,8 +75,10 @@ def parse_structured3d_annotation(annos: dict) -> list[tuple[str, np.ndarray]]:
             if semantic["type"] in ("window", "door"):
                 for plane_id in semantic["planeID"]:
                     holes.update(np.nonzero(plane_lines[plane_id])[0].tolist())
-    except (KeyError, IndexError, TypeError, ValueError) as exc:
-        raise FormatError(f"not a Structured3D annotation_3d.json ({exc.__class__.__name__}: {exc})") from None
+    except KeyError as exc:
+        raise FormatError(f"not a Structured3D annotation_3d.json (no {str(exc.args[0])[:30]!r})") from None
+    except (IndexError, TypeError, ValueError):
+        raise FormatError("not a Structured3D annotation_3d.json (entries of the wrong type or out of range)") from None
 
     def pairs_of(line_ids) -> np.ndarray:
         rows = [np.nonzero(line_junctions[i])[0] for i in line_ids]

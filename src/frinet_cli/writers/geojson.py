@@ -115,15 +115,16 @@ def read_geojson(path: str | Path, warnings: list[str] | None = None) -> Floorpl
 def _transform(data, path: Path) -> ImageTransform | None:
     if not data:
         return None
+    if not isinstance(data, dict):
+        raise FormatError("frinet.transform is not a valid image transform", path)
     try:
-        if not isinstance(data, dict):
-            raise FormatError("not an object")
-        transform = ImageTransform.from_dict(data)
-    except (FormatError, OverflowError):
+        return ImageTransform.from_dict(data)
+    except OverflowError:
         raise FormatError("frinet.transform is not a valid image transform", path) from None
-    if transform.width <= 0 or transform.height <= 0 or not transform.scale_x or not transform.scale_y:
-        raise FormatError("frinet.transform has an empty image or a zero scale", path)
-    return transform
+    except FormatError as exc:
+        if exc.reason.startswith("image transform"):  # values out of range: the transform's own words
+            raise FormatError(f"frinet.transform: {exc.reason}", path) from None
+        raise FormatError("frinet.transform is not a valid image transform", path) from None
 
 
 def _feature_rooms(feature, index: int, next_id: int, units: str, path: Path, warnings: list[str]) -> list[Room]:
@@ -138,7 +139,7 @@ def _feature_rooms(feature, index: int, next_id: int, units: str, path: Path, wa
         raise FormatError(f"feature {index}: score {str(props.get('score'))[:20]!r} is not a number", path) from None
     try:
         geometry = shape(feature["geometry"])
-    except (ValueError, TypeError, AttributeError, KeyError, IndexError, shapely.errors.GEOSException):
+    except (ValueError, TypeError, AttributeError, KeyError, IndexError, shapely.errors.ShapelyError):
         kind = str(feature["geometry"].get("type"))[:20]
         raise FormatError(f"feature {index}: its {kind!r} geometry is not valid GeoJSON", path) from None
     if geometry.geom_type not in ("Polygon", "MultiPolygon"):
