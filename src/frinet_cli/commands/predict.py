@@ -13,6 +13,7 @@ from frinet_cli.commands.common import (
     console,
     detail,
     info,
+    one_line,
     out_units_option,
     progress,
     quiet_option,
@@ -68,7 +69,7 @@ def predict(
     program overlays plan and scan without scaling); --units is the unit of the input scan. With -v,
     the time of every stage is printed. Examples:
 
-        frinet predict scan.ply --out plan.dxf --out plan.geojson --preview plan.png
+        frinet predict scan.ply -o plan.dxf -o plan.geojson --preview plan.png
 
         frinet predict scan_mm.ply --units mm --out-units mm --out plan.dxf
 
@@ -205,7 +206,8 @@ def _run_batch(files: list[Path], out_dir: Path, formats: str, options, workers:
             bar.update(task, advance=1, status=source.name)
     info(f"{len(jobs) - len(failures)} of {len(jobs)} plans written to {out_dir}")
     for source, error in failures:
-        console.print(f"[red]failed:[/red] {escape(printable_path(source))}: {escape(error)}", soft_wrap=True)
+        reason = escape(one_line(error))
+        console.print(f"[red]failed:[/red] {escape(printable_path(source))}: {reason}", soft_wrap=True)
     if failures:
         raise typer.Exit(1)
 
