@@ -8,6 +8,12 @@ clutter, single rooms.
 
 The paper's Structured3D numbers are printed beside them for reference only: a different dataset.
 
+Doors and windows (issue 14) get their own table: every scan of the split goes through the preprocess
+and its openings are scored against the GT under the metric rule and RoomFormer's window_door rule
+(:mod:`frinet_cli.evaluation.openings`). They come from the scan, not the network, so the table does not
+depend on the checkpoint; ``--openings-only`` prints it alone. It is written to
+``benchmarks/results/openings.json``.
+
 Run: ``.venv/bin/python benchmarks/accuracy.py --data /path/to/synth --checkpoint CKPT`` (default:
 the bundled model). Prints a table and writes ``benchmarks/results/accuracy.json``.
 """
@@ -27,6 +33,7 @@ from frinet_cli.inference import Predictor, bundled_checkpoint
 from frinet_cli.synth.ground_truth import read_ground_truth
 
 RESULTS = Path(__file__).resolve().parent / "results" / "accuracy.json"
+OPENINGS_RESULTS = Path(__file__).resolve().parent / "results" / "openings.json"
 SUBSETS = ("manhattan", "diagonal_walls", "rotated", "heavy_clutter", "single_room", "exterior_clutter")
 METHOD_NAMES = {"none": "FRI-Net alone", "evidence": "fitted", "cells": "cells alone"}
 PAPER_STRUCTURED3D = {"room": (99.5, 98.7, 99.1), "corner": (90.8, 84.9, 87.8), "angle": (89.6, 84.3, 86.9)}
@@ -41,7 +48,12 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=RESULTS)
     parser.add_argument("--fit", nargs="+", default=list(METHOD_NAMES), choices=list(METHOD_NAMES),
                         help="which outputs to score: none (FRI-Net alone), evidence (fitted), cells (walls alone)")
+    parser.add_argument("--openings-only", action="store_true", help="only the doors and windows table")
+    parser.add_argument("--no-openings", action="store_true", help="leave out the doors and windows table")
     args = parser.parse_args()
+    if args.openings_only:
+        _openings_table(args.data, args.split)
+        return
     checkpoint = args.checkpoint or bundled_checkpoint()
     if checkpoint is None:
         raise SystemExit("no --checkpoint and no bundled model")
@@ -84,6 +96,36 @@ def main() -> None:
         "missing": {m: [r.scene_id for r in res.missing] for m, res in results.items()},
         "failed": {m: [r.scene_id for r in res.failed] for m, res in results.items()},
         "paper_structured3d_reference": PAPER_STRUCTURED3D,
+    }, indent=1))
+    if not args.no_openings:
+        _openings_table(args.data, args.split)
+
+
+def _openings_table(data: Path, split: str) -> None:
+    """Door and window P / R / F1 (metric rule and RoomFormer's), median width and centre errors."""
+    from frinet_cli.evaluation.openings import score_scans_openings
+
+    start = time.perf_counter()
+    summary = score_scans_openings(data, split)
+    if summary is None:
+        print(f"no scans with opening ground truth in {data}/scans/{split}")
+        return
+    print(f"doors and windows measured in the {summary['scenes']} scans of {data} ({split}), P / R / F1 in %")
+    print(f"{'kind':<8}{'GT':>6}{'pred':>6}  {'metric rule':>18}  {'RoomFormer rule':>18}  "
+          f"{'width err':>10}  {'centre err':>10}")
+    for kind in ("door", "window"):
+        row, metric, roomformer = summary[kind], summary[kind]["metric"], summary[kind]["roomformer"]
+        cells = ["/".join(f"{100 * r[k]:.1f}" for k in ("precision", "recall", "f1")) for r in (metric, roomformer)]
+        errors = [metric[k] for k in ("median_width_error_m", "median_centre_error_m")]
+        errors_text = [f"{100 * e:.1f} cm" if e is not None else "-" for e in errors]
+        print(f"{kind:<8}{row['gt']:>6}{row['pred']:>6}  {cells[0]:>18}  {cells[1]:>18}  "
+              f"{errors_text[0]:>10}  {errors_text[1]:>10}")
+    for name, rule in summary["rules"].items():
+        print(f"{name} rule: {rule}")
+    OPENINGS_RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    write_text(OPENINGS_RESULTS, json.dumps({
+        "benchmark": "openings", "data": str(data), "split": split, "seconds": time.perf_counter() - start,
+        **summary,
     }, indent=1))
 
 

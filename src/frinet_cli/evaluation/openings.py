@@ -184,10 +184,12 @@ def score_split_openings(root: str | Path, split: str, scenes) -> dict | None:
         for kind in KINDS:
             totals[kind].add(counts[kind])
         scored += 1
-    if not scored:
-        return None
+    return _summary(totals, scored) if scored else None
+
+
+def _summary(totals: dict[str, KindCounts], scenes: int) -> dict:
     return {
-        "scenes": scored,
+        "scenes": scenes,
         "rules": {
             "metric": f"same kind and wall, centres within {CENTRE_TOLERANCE_M} m, widths within "
                       f"{WIDTH_TOLERANCE:.0%}; one-to-one; counts pooled over scenes",
@@ -239,3 +241,31 @@ def openings_html(summary: dict) -> str:
         "<th>R</th><th>F1</th><th>pred / GT</th><th>median width error (cm)</th><th>median centre error (cm)</th>"
         f"</tr>{''.join(rows)}</table><ul>{rules}</ul>"
     )
+
+
+def score_scans_openings(root: str | Path, split: str, on_scene: Callable[[str], None] | None = None) -> dict | None:
+    """Like :func:`score_split_openings`, but the openings are measured afresh: every scan of a synthetic
+    split (``scans/<split>/<id>.ply``) goes through the preprocess, so the scores are those of the current
+    detector whatever evidence the dataset was written with."""
+    from frinet_cli.pointcloud.preprocess import preprocess_file
+    from frinet_cli.synth.ground_truth import read_ground_truth
+
+    root = Path(root)
+    totals = {kind: KindCounts() for kind in KINDS}
+    scored = 0
+    for scan in sorted((root / "scans" / split).glob("*.ply")):
+        gt_path = root / "gt" / split / f"{scan.stem}.json"
+        if not gt_path.is_file():
+            continue
+        truth = read_ground_truth(gt_path)
+        result = preprocess_file(scan)
+        openings = result.evidence.openings if result.evidence is not None else []
+        predicted = {kind: [o.segment for o in openings if o.kind == kind] for kind in KINDS}
+        truth_openings = {"door": truth["doors"], "window": truth["windows"]}
+        counts = score_openings(predicted, truth_openings, result.transform.world_to_pixel)
+        for kind in KINDS:
+            totals[kind].add(counts[kind])
+        scored += 1
+        if on_scene is not None:
+            on_scene(scan.stem)
+    return _summary(totals, scored) if scored else None
