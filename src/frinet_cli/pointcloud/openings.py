@@ -17,10 +17,11 @@ wall makes no opening. A connected, roughly rectangular patch of empty cells is 
    wall's other face was scanned from the other room, a shadow on this face shows that face through
    the gap, and the two faces disagree; a window pane or blind is far sparser than a wall.
 3. **it was seen through, not shadowed**: a door shows the floor beyond the wall plane (the threshold,
-   the next room); a gap from the floor without it is a window whose lower wall the scan missed. A
-   window needs its reveals (the wall's thickness in its rim: jambs, lintel underside, sill top, just
-   behind the plane) or else nothing in front of it (``_FAR_FRONT``) that could have cast it as a
-   shadow: a shadow is explained by an occluder between the wall and the scanner.
+   the next room); a gap from the floor without it may still be a window whose lower wall the scan
+   missed. A window shows its reveals: the wall's thickness in its rim (jambs, lintel underside, sill
+   top, just behind the plane), crowded there rather than spread over the gap as a surface behind it
+   would be. A shadow (an occluder between the wall and the scanner) or a patch the scan missed has no
+   reveal: the wall there is solid, only unseen.
 
 The edges are measured on the points just in front of the plane (behind it the reveals sit exactly on
 the edges): the change point of the point counts in 1 cm bins across each rough edge, which is unbiased
@@ -59,8 +60,6 @@ _MIN_REVEAL = 0.15  # reveal points per point expected on an edge strip of the r
 _SOLID = 0.6  # of the wall's density: more points than this in the gap's interior behind it is a surface
 _FRONT = (0.08, 0.6)  # metres in front of a face where furniture hides the wall (a bookcase, a wardrobe)
 _HIDDEN_POINTS = 2  # points in front within a 3-cell box that make a cell hidden rather than empty
-_FAR_FRONT = (0.6, 1.5)  # metres in front of a face searched for an object that casts a shadow on it
-_CASTER = 0.1  # of the wall's density: more points than this in front of a gap can cast it
 _MIN_REVEAL_POINTS = 5
 _RIM_CONTRAST = 3.0  # reveal points per area on the rim, at least this many times those behind the interior
 _DOOR_MIN_HEAD = 1.8  # metres: a gap from the floor that ends lower is under furniture, not a door
@@ -174,7 +173,7 @@ class _FaceScan:
         self.index, self.frame, self.length = index, frame, frame.face.length
         self.z_top = height - _CEILING_CLEARANCE
         u, w = frame.uw(xy)
-        near = (u >= 0) & (u <= self.length) & (w >= -_DEPTH) & (w <= _FAR_FRONT[1])
+        near = (u >= 0) & (u <= self.length) & (w >= -_DEPTH) & (w <= _FRONT[1])
         u, w, z = u[near], w[near], z[near]
         in_height = (z >= _FLOOR_CLEARANCE) & (z <= self.z_top)
         self.face = _Points(u[(np.abs(w) <= tolerance) & in_height], z[(np.abs(w) <= tolerance) & in_height])
@@ -186,8 +185,6 @@ class _FaceScan:
         self.behind = _Points(u[back], z[back], -w[back])
         close = (w >= _FRONT[0]) & (w <= _FRONT[1]) & in_height
         self.close = _Points(u[close], z[close])
-        far = (w > _FAR_FRONT[0]) & (w <= _FAR_FRONT[1]) & in_height
-        self.far = _Points(u[far], z[far])
         self.cols, self.rows = max(1, int(self.length / _CELL)), max(1, int((self.z_top - _FLOOR_CLEARANCE) / _CELL))
         self.counts = self._grid(self.face)
         self.hidden = ndimage.uniform_filter(self._grid(self.close), size=3, mode="constant") * 9 >= _HIDDEN_POINTS
@@ -240,8 +237,8 @@ class _FaceScan:
             else:
                 b = _FLOOR_CLEARANCE  # no floor through it: a window whose lower wall the scan missed
         depth = self._reveal_depth(u0, u1, b, t, reaches_floor)
-        if depth is None and kind == "window" and self._caster(u0, u1, b, t):
-            return None  # no reveal, and something in front that could have cast it: a shadow
+        if depth is None and kind == "window":
+            return None  # nothing seen through it: a shadow, or a patch the scan missed
         return _Gap(self.index, kind, u0, u1, b, t, depth)
 
     def _measured(self, u0, u1, b, t, reaches_floor: bool):
@@ -334,12 +331,6 @@ class _FaceScan:
         """The floor seen through a door: points at floor level behind the face plane, inside the gap."""
         floor = self.behind.inside(u0 + _RIM, u1 - _RIM, -1.0, _FLOOR_CLEARANCE)
         return int(floor.sum()) >= _MIN_REVEAL_POINTS
-
-    def _caster(self, u0, u1, b, t) -> bool:
-        """Something in the room in front of the gap, at its heights, that could cast it as a shadow."""
-        z0 = max(b, _FLOOR_CLEARANCE)
-        area = (u1 - u0) * (t - z0)
-        return self.far.count(u0, u1, z0, t) > _CASTER * self.density * area
 
 
 def _local_density(counts: np.ndarray) -> np.ndarray:
