@@ -14,6 +14,20 @@ echo "== 2. predict: rooms in metres with the bundled model"
 "$BIN/frinet" predict "$OUT/scan.frinet.npz" --out "$OUT/plan.dxf" --out "$OUT/plan.svg" \
   --out "$OUT/plan.geojson" --preview "$OUT/plan.png"
 
+echo "== 2b. doors, windows and dimensions, measured in the scan: the DXF opens cleanly with ezdxf.recover"
+"$BIN/python" - "$OUT/plan.dxf" "$OUT/plan.geojson" <<'PY'
+import json, sys
+from collections import Counter
+from ezdxf import recover
+doc, auditor = recover.readfile(sys.argv[1])
+layers = Counter(entity.dxf.layer for entity in doc.modelspace())
+features = json.load(open(sys.argv[2], encoding="utf-8"))["features"]
+kinds = Counter(f["properties"]["kind"] for f in features if f["geometry"]["type"] == "LineString")
+print(f"ezdxf.recover: {len(auditor.errors)} errors; entities on DOORS {layers['DOORS']}, WINDOWS {layers['WINDOWS']}, "
+      f"DIMENSIONS {layers['DIMENSIONS']}; plan.geojson: {kinds['door']} doors, {kinds['window']} windows")
+sys.exit(1 if auditor.has_errors else 0)
+PY
+
 echo "== 3. evaluate against the ground truth (examples/dataset, RoomFormer metrics)"
 cp "$OUT/plan.geojson" "$OUT/predictions/00000.geojson"
 "$BIN/frinet" evaluate --dataset synthetic --data-root examples/dataset --split test \
@@ -22,4 +36,5 @@ cp "$OUT/plan.geojson" "$OUT/predictions/00000.geojson"
 echo "== 4. export: the ground-truth plan as DXF, for comparison in a CAD viewer"
 "$BIN/frinet" export examples/plan.geojson --format dxf --out "$OUT/ground-truth.dxf"
 
-echo "demo outputs in $OUT/: plan.dxf plan.svg plan.geojson plan.png scores.json report/index.html"
+echo "demo outputs in $OUT/: plan.dxf plan.svg plan.geojson plan.png (rooms, doors, windows, dimensions)" \
+  "scores.json report/index.html"
