@@ -40,8 +40,12 @@ class Backbone(nn.Module):
         if config.freeze_stem:
             for module in (self.conv1, self.bn1, self.stages[0]):
                 module.requires_grad_(False)
+        # Channels-last weights and activations: oneDNN and cuDNN convolutions skip a layout reorder per
+        # layer (a fifth of the backbone's time on a CPU). The values and the state dict are the same.
+        self.to(memory_format=torch.channels_last)
 
     def forward(self, images: torch.Tensor) -> list[torch.Tensor]:
+        images = images.contiguous(memory_format=torch.channels_last)
         x = self.maxpool(self.relu(self.bn1(self.conv1(images))))
         features = []
         for index, stage in enumerate(self.stages, start=1):

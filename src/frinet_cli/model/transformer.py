@@ -56,12 +56,17 @@ class DecoderLayer(nn.Module):
         self.ffn = FeedForward(d, config.ffn_dim, config.dropout)
 
     def forward(self, tgt, query_pos, reference_points, memory, shapes, room_mask):
-        q = k = tgt + query_pos
-        tgt = tgt + self.dropout_self(self.self_attn(q, k, tgt, need_weights=False)[0])
-        if self.room_attn is not None:
-            # Official order: same q/k as the global attention, value = the updated tgt.
-            tgt = tgt + self.dropout_room(self.room_attn(q, k, tgt, attn_mask=room_mask, need_weights=False)[0])
-        tgt = self.norm_self(tgt)
+        # The attention over the m x k queries (56 in the cpu preset) runs in float32: it is tiny, and a
+        # CPU's bfloat16 attention backward is slower than the whole float32 layer.
+        with torch.autocast(tgt.device.type, enabled=False):
+            tgt = tgt.float()
+            q = k = tgt + query_pos.float()
+            tgt = tgt + self.dropout_self(self.self_attn(q, k, tgt, need_weights=False)[0])
+            if self.room_attn is not None:
+                # Official order: same q/k as the global attention, value = the updated tgt.
+                room = self.room_attn(q, k, tgt, attn_mask=room_mask, need_weights=False)[0]
+                tgt = tgt + self.dropout_room(room)
+            tgt = self.norm_self(tgt)
         cross = self.cross_attn(tgt + query_pos, reference_points, memory, shapes)
         tgt = self.norm_cross(tgt + self.dropout_cross(cross))
         return self.ffn(tgt)
