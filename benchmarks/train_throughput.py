@@ -1,14 +1,25 @@
-"""Training throughput of FRI-Net (forward + backward + AdamW step) per preset, and a learning curve.
+"""Training throughput of the trainer itself, before and after a change, side by side; and learning curves.
 
-    .venv/bin/python benchmarks/train_throughput.py [--presets cpu,paper] [--repeats 5] [--run RUN_DIR]
+    .venv/bin/python benchmarks/train_throughput.py --data DIR [--before REV] [--rounds 3] [--steps 8]
+    .venv/bin/python benchmarks/train_throughput.py --data DIR --curve OUT_DIR [--src SRC] [--steps 300]
+    .venv/bin/python benchmarks/train_throughput.py --compare BEFORE_RUN AFTER_RUN
+    .venv/bin/python benchmarks/train_throughput.py --run RUN_DIR
 
-Images/s are medians over ``--repeats`` timed steps after one warm-up step, on random images at the
-preset's resolution and its training query grid, for each phase's line set / union. ``paper`` on a
-CPU uses a small batch (``--paper-batch``, default 2) because its decoder tensor h1 (B x 20 x 4096 x
-768 floats) would not fit a CPU run at batch 16. ``--run`` adds the learning curve (validation
-occupancy IoU and room recall against wall-clock) read from a training run's metrics.jsonl. Prints a
-table and writes benchmarks/results/train_throughput.json. The machine's load average is recorded
-before and after each preset: on shared cores other jobs can slow the steps many times over.
+**Throughput.** ``--before REV`` (a git revision) is exported with ``git archive`` to a temporary folder,
+so "before" is that revision's code and "after" is this working tree's. Each measurement is a fresh
+process running ``Trainer`` on ``--steps`` batches of the dataset's training split for one phase, with
+the preset's loader workers, one thread, no validation; images/s is the trainer's own per-step rate
+(``log_every = 1``: data waiting included), the first two steps left out. Rounds alternate before and
+after, phase by phase, and the table gives medians over every measured step: on shared cores other
+jobs slow single steps many times over, and alternating spreads that over both columns.
+
+**Learning per step.** ``--curve OUT`` trains phase 0 for ``--steps`` steps with validation after every
+epoch (the trainer's grid metrics on the val split, float32) with the code in ``--src`` (default this
+tree; a folder made by ``--export REV`` for another revision). ``--compare A B`` prints two such runs'
+validation curves at equal steps.
+
+``--run RUN_DIR`` prints a run's validation curve against wall-clock (the bundled model's, for the
+README). Results go to benchmarks/results/train_throughput.json.
 """
 
 from __future__ import annotations
@@ -18,115 +29,198 @@ import json
 import os
 import platform
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
-import torch
-from rich.console import Console
-from rich.table import Table
-
-from frinet_cli.model.config import get_preset
-from frinet_cli.model.frinet import FRINet
-from frinet_cli.model.matcher import match_rooms, matched_target
-from frinet_cli.training.run_log import read_records
-from frinet_cli.training.schedule import build_optimizer
-
-RESULTS = Path(__file__).parent / "results" / "train_throughput.json"
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "benchmarks" / "results" / "train_throughput.json"
+DEFAULT_BEFORE = "c92f9f9"  # the last commit before the CPU speed work of issue 12
 
 
-def grid_query(size: int, grid: int) -> torch.Tensor:
-    stride = size // grid
-    values = torch.arange(grid, dtype=torch.float32) * stride + round(stride / 4)
-    return torch.stack(torch.meshgrid(values, values, indexing="xy"), -1).reshape(-1, 2)
+def export_revision(revision: str, folder: Path) -> Path:
+    """``git archive`` of ``revision``'s src/ into ``folder``; returns the folder to put on sys.path."""
+    folder.mkdir(parents=True, exist_ok=True)
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", revision, "src"], check=True,
+                             capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive, check=True)
+    return folder / "src"
 
 
-def random_rooms(batch: int, n: int, generator: torch.Generator) -> list[torch.Tensor]:
-    return [(torch.rand(6, n, generator=generator) > 0.8).float() for _ in range(batch)]
+def worker(args) -> None:
+    """Runs inside a fresh process with ``--src`` first on sys.path: one phase on a few batches."""
+    sys.path.insert(0, str(args.src))
+    import dataclasses
+
+    import torch
+    from torch.utils.data import Subset
+
+    from frinet_cli.model.config import get_preset
+    from frinet_cli.training.datasets import training_datasets
+    from frinet_cli.training.distributed import DistContext
+    from frinet_cli.training.run_log import read_records
+    from frinet_cli.training.trainer import Reporter, Trainer, TrainOptions
+
+    class Clocks(Reporter):
+        """Wall-clock and this process's CPU time at the end of every step."""
+
+        def __init__(self):
+            self.marks = [(time.perf_counter(), time.process_time())]
+
+        def step(self, loss, images_per_s, budget_left_s):
+            self.marks.append((time.perf_counter(), time.process_time()))
+
+    torch.set_num_threads(1)
+    preset = get_preset(args.preset)
+    train = preset.train
+    phases = tuple(dataclasses.replace(p, epochs=args.epochs) for p in train.phases)
+    train = dataclasses.replace(train, phases=phases, log_every=1, checkpoint_every=10**9, time_budget_min=0.0,
+                                query=args.query)
+    preset = dataclasses.replace(preset, train=train)
+    train_set, val_set, collate = training_datasets(args.data, preset)
+    if not args.curve:
+        train_set, val_set = Subset(train_set, range(min(len(train_set), args.steps * train.batch_size))), None
+    out = Path(args.out)
+    ctx = DistContext(rank=0, world_size=1, device=torch.device("cpu"))
+    clocks = Clocks()
+    Trainer(preset, train_set, val_set, collate, TrainOptions(out=out, phases=[args.phase]), ctx, clocks).run()
+    records = read_records(out / "metrics.jsonl")
+    wall = [r["images_per_s"] for r in records if r.get("type") == "train"][2:]
+    marks = clocks.marks[2:]
+    cpu = [train.batch_size / max(b[1] - a[1], 1e-9) for a, b in zip(marks, marks[1:])]
+    import frinet_cli
+
+    (out / "rates.json").write_text(json.dumps({"code": frinet_cli.__file__, "wall": wall, "cpu": cpu}))
 
 
-def time_steps(preset_name: str, batch: int, repeats: int) -> list[dict]:
-    preset = get_preset(preset_name)
-    cfg, train = preset.model, preset.train
-    torch.manual_seed(0)
-    model = FRINet(cfg)
-    g = torch.Generator().manual_seed(0)
-    images = torch.rand(batch, cfg.in_channels, cfg.image_size, cfg.image_size, generator=g)
-    query = grid_query(cfg.image_size, train.grid_size)
-    gt = random_rooms(batch, query.shape[0], g)
+def measure(src: Path, args, phase: int, tmp: Path) -> dict[str, list[float]]:
+    out = Path(tempfile.mkdtemp(dir=tmp))
+    command = [sys.executable, __file__, "--worker", "--src", str(src), "--data", str(args.data), "--phase",
+               str(phase), "--steps", str(args.steps + 2), "--out", str(out), "--preset", args.preset,
+               "--query", args.query]
+    env = dict(os.environ, OMP_NUM_THREADS="1", PYTHONPATH=str(src))
+    subprocess.run(command, check=True, env=env, stdout=subprocess.DEVNULL)
+    measured = json.loads((out / "rates.json").read_text())
+    if not Path(measured["code"]).resolve().is_relative_to(src.resolve()):
+        raise SystemExit(f"the worker ran {measured['code']}, not the code in {src}")
+    return {"wall": measured["wall"], "cpu": measured["cpu"]}
+
+
+def throughput(args) -> dict:
+    tmp = Path(tempfile.mkdtemp(prefix="frinet-throughput-"))
+    before = export_revision(args.before, tmp / "before")
+    variants = {"before": before, "after": ROOT / "src"}
+    rates: dict[tuple[str, str, int], list[float]] = {}
+    loads = []
+    for round_index in range(args.rounds):
+        for phase in range(3):
+            for name, src in (variants.items() if round_index % 2 == 0 else reversed(variants.items())):
+                loads.append(os.getloadavg()[0])
+                for clock, values in measure(src, args, phase, tmp).items():
+                    rates.setdefault((clock, name, phase), []).extend(values)
+                print(f"round {round_index + 1} phase {phase} {name}: "
+                      f"{statistics.median(rates[('wall', name, phase)]):.2f} images/s wall, "
+                      f"{statistics.median(rates[('cpu', name, phase)]):.2f} per CPU second so far", flush=True)
     rows = []
-    for phase in preset.train.phases:
-        model.set_phase(phase.lines, phase.union)
-        model.train()
-        optimizer = build_optimizer(model, train.lr, train.weight_decay)
-        times = []
-        for i in range(repeats + 1):
-            start = time.perf_counter()
-            out = model(images, query)
-            union = model.union
-            target = matched_target(out["occupancy"], gt, match_rooms(out["occupancy"].detach(), gt, union))
-            loss = union.loss(out["occupancy"], target, model.room_decoder.selection,
-                              model.room_decoder.merge)["loss"]
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            optimizer.step()
-            if i:  # the first step is warm-up
-                times.append(time.perf_counter() - start)
-        median = statistics.median(times)
-        rows.append({"preset": preset_name, "phase": phase.name, "batch": batch,
-                     "image_size": cfg.image_size, "query_points": int(query.shape[0]),
-                     "step_s_median": median, "images_per_s": batch / median,
-                     "step_s_all": times})
-    return rows
+    for phase in range(3):
+        row = {"phase": phase, "steps_each": len(rates[("wall", "before", phase)])}
+        for clock in ("wall", "cpu"):
+            b, a = (statistics.median(rates[(clock, n, phase)]) for n in ("before", "after"))
+            row |= {f"{clock}_before": b, f"{clock}_after": a, f"{clock}_speedup": a / b}
+        rows.append(row)
+    print(f"\ntrainer images/s, {args.preset} preset, 1 thread, medians over {args.rounds} rounds; "
+          f"before = {args.before}, after = this tree")
+    print(f"{'phase':<7}{'wall before':>12}{'wall after':>11}{'speed-up':>9}   "
+          f"{'CPU before':>11}{'CPU after':>10}{'speed-up':>9}")
+    for r in rows:
+        print(f"{r['phase']:<7}{r['wall_before']:>12.2f}{r['wall_after']:>11.2f}{r['wall_speedup']:>8.2f}x   "
+              f"{r['cpu_before']:>11.2f}{r['cpu_after']:>10.2f}{r['cpu_speedup']:>8.2f}x")
+    print(f"load average (1 min) during the runs: {min(loads):.1f} - {max(loads):.1f} on {os.cpu_count()} cores")
+    return {"before": args.before, "rounds": args.rounds, "steps_per_run": args.steps, "query": args.query,
+            "load_average_1min": [min(loads), max(loads)], "rows": rows,
+            "all_rates": {f"{c}/{n}/phase{p}": v for (c, n, p), v in rates.items()}}
 
 
-def learning_curve(run: Path) -> list[dict]:
-    records = read_records(run / "metrics.jsonl")
-    return [{k: r[k] for k in ("phase", "epoch", "step", "wall_s", "occupancy_iou", "room_recall", "room_precision")
-             if k in r} for r in records if r.get("type") == "val"]
+def validation_curve(run: Path) -> list[dict]:
+    records = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines() if line.strip()]
+    keys = ("phase", "epoch", "step", "wall_s", "occupancy_iou", "room_recall", "room_precision")
+    return [{k: r[k] for k in keys if k in r} for r in records if r.get("type") == "val"]
+
+
+def compare(before: Path, after: Path) -> dict:
+    a, b = validation_curve(before), validation_curve(after)
+    by_step = {p["step"]: p for p in b}
+    print(f"validation at equal steps: {before} (before) vs {after} (after)")
+    print(f"{'step':>6}{'IoU before':>12}{'IoU after':>11}{'recall before':>15}{'recall after':>14}"
+          f"{'min before':>12}{'min after':>11}")
+    rows = []
+    for p in a:
+        q = by_step.get(p["step"])
+        if q is None:
+            continue
+        rows.append({"step": p["step"], "before": p, "after": q})
+        print(f"{p['step']:>6}{p['occupancy_iou']:>12.3f}{q['occupancy_iou']:>11.3f}{p['room_recall']:>15.3f}"
+              f"{q['room_recall']:>14.3f}{p['wall_s'] / 60:>12.1f}{q['wall_s'] / 60:>11.1f}")
+    return {"before_run": str(before), "after_run": str(after), "points": rows}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--presets", default="cpu,paper")
-    parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--paper-batch", type=int, default=2)
-    parser.add_argument("--run", type=Path, default=None, help="training run folder for the learning curve")
+    parser.add_argument("--data", type=Path)
+    parser.add_argument("--before", default=DEFAULT_BEFORE)
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--steps", type=int, default=8)
+    parser.add_argument("--preset", default="cpu")
+    parser.add_argument("--query", default="random", help="grid or random (the bundled model's)")
+    parser.add_argument("--curve", type=Path, help="train phase 0 for --steps steps into this folder")
+    parser.add_argument("--export", help="write REV's src/ to --curve's parent and print its path")
+    parser.add_argument("--compare", nargs=2, type=Path, metavar=("BEFORE_RUN", "AFTER_RUN"))
+    parser.add_argument("--run", type=Path, help="a training run folder: print its validation curve")
+    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--src", type=Path, default=ROOT / "src", help=argparse.SUPPRESS)
+    parser.add_argument("--phase", type=int, default=0, help=argparse.SUPPRESS)
+    parser.add_argument("--epochs", type=int, default=1, help=argparse.SUPPRESS)
+    parser.add_argument("--out", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
-    console = Console()
-    rows = []
-    for name in args.presets.split(","):
-        batch = args.paper_batch if name == "paper" else get_preset(name).train.batch_size
-        repeats = max(2, args.repeats // 2) if name == "paper" else args.repeats
-        load_before = os.getloadavg()[0]
-        timed = time_steps(name, batch, repeats)
-        load_after = os.getloadavg()[0]
-        for row in timed:
-            row["load_average_1min"] = [load_before, load_after]
-        rows += timed
-    table = Table(title=f"FRI-Net training step on CPU ({torch.get_num_threads()} threads)")
-    for col in ("preset", "phase", "batch", "image", "points", "step s (median)", "images/s", "load avg"):
-        table.add_column(col, justify="right")
-    for r in rows:
-        load = "/".join(f"{v:.1f}" for v in r["load_average_1min"])
-        table.add_row(r["preset"], r["phase"], str(r["batch"]), f"{r['image_size']}^2", str(r["query_points"]),
-                      f"{r['step_s_median']:.3f}", f"{r['images_per_s']:.2f}", load)
-    console.print(table)
-    result = {"machine": {"platform": platform.platform(), "threads": torch.get_num_threads(),
-                          "torch": torch.__version__}, "throughput": rows}
-    if args.run is not None:
-        curve = learning_curve(args.run)
+    if args.worker:
+        worker(args)
+        return
+    if args.export:
+        print(export_revision(args.export, Path(tempfile.mkdtemp(prefix=f"frinet-{args.export}-"))))
+        return
+    result = json.loads(RESULTS.read_text()) if RESULTS.is_file() else {}
+    result["machine"] = {"platform": platform.platform(), "cores": os.cpu_count(), "threads": 1}
+    if args.curve:  # the worker validates after every epoch
+        from frinet_cli.model.config import get_preset
+
+        batch = get_preset(args.preset).train.batch_size
+        size = len(json.loads((args.data / "annotations" / "train.json").read_text())["images"])
+        epoch_steps = size // batch
+        args.epochs = -(-args.steps // epoch_steps)
+        command = [sys.executable, __file__, "--worker", "--curve", str(args.curve), "--src", str(args.src),
+                   "--data", str(args.data), "--phase", "0", "--epochs", str(args.epochs), "--out", str(args.curve),
+                   "--preset", args.preset, "--query", args.query, "--steps", str(args.steps)]
+        env = dict(os.environ, OMP_NUM_THREADS="1", PYTHONPATH=str(args.src))
+        subprocess.run(command, check=True, env=env)
+        print(f"{args.curve}: {args.epochs} epochs of {epoch_steps} steps")
+        return
+    if args.compare:
+        result["learning_per_step"] = compare(*args.compare)
+    elif args.run:
+        curve = validation_curve(args.run)
         result["learning_curve"] = {"run": str(args.run), "points": curve}
-        curve_table = Table(title=f"Validation curve of {args.run}")
-        for col in ("phase", "epoch", "wall min", "occupancy IoU", "room recall", "room precision"):
-            curve_table.add_column(col, justify="right")
         for p in curve:
-            curve_table.add_row(str(p["phase"]), str(p["epoch"]), f"{p['wall_s'] / 60:.1f}",
-                                f"{p.get('occupancy_iou', 0):.3f}", f"{p.get('room_recall', 0):.3f}",
-                                f"{p.get('room_precision', 0):.3f}")
-        console.print(curve_table)
+            print(f"phase {p['phase']} epoch {p['epoch']} {p['wall_s'] / 60:.1f} min: IoU {p['occupancy_iou']:.3f} "
+                  f"recall {p['room_recall']:.3f} precision {p['room_precision']:.3f}")
+    else:
+        if args.data is None:
+            parser.error("--data is needed for the throughput table")
+        result["throughput"] = throughput(args)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
-    console.print(f"wrote {RESULTS}")
+    RESULTS.write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
+    print(f"wrote {RESULTS}")
 
 
 if __name__ == "__main__":
