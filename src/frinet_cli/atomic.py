@@ -19,12 +19,25 @@ def check_writable(path: str | Path) -> Path:
     if not parent.is_dir():
         missing = next((p for p in [parent, *parent.parents] if p.exists()), None)
         if missing is not None and not missing.is_dir():
-            raise OutputError(f"output folder {parent} cannot exist: {missing} is a file", path)
+            raise OutputError(f"cannot be written: {missing} is a file, not a folder", path)
         raise OutputError(f"output folder {parent} does not exist", path)
     if not os.access(parent, os.W_OK):
         raise OutputError(f"output folder {parent} is not writable", path)
     if path.is_dir():
         raise OutputError("output path is a folder", path)
+    return path
+
+
+def check_output_folder(path: str | Path) -> Path:
+    """Fail early, with a clear message, unless ``path`` is a folder or can be made one."""
+    path = Path(path)
+    existing = next(p for p in [path, *path.parents] if p.exists())
+    if not existing.is_dir():
+        if existing == path:
+            raise OutputError("output path exists and is not a folder", path)
+        raise OutputError(f"output folder cannot be created: {existing} is a file", path)
+    if not os.access(existing, os.W_OK):
+        raise OutputError(f"output folder {existing} is not writable", path)
     return path
 
 

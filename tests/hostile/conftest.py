@@ -51,14 +51,15 @@ def files_under(folder: Path) -> set[Path]:
 @pytest.fixture
 def refused(frinet, tmp_path):
     """``refused(code, args, *fragments)``: run ``frinet *args`` and check that it failed with exit
-    ``code`` and one error line of bounded length holding every fragment, and that it left no file
-    (a partial output, a stray temporary) under tmp_path. Returns the error line."""
+    ``code`` and one error line of bounded length holding every fragment (warnings may come before it,
+    nothing else), and that it left no file (a partial output, a stray temporary) under tmp_path.
+    Returns the error line."""
 
     def check(code: int, args, *fragments: str) -> str:
         before = files_under(tmp_path)
         run = frinet(*args)
         assert run.code == code, run.err
-        lines = [line for line in run.err.splitlines() if line.strip()]
+        lines = [line for line in run.err.splitlines() if line.strip() and not line.startswith("warning: ")]
         assert len(lines) == 1, run.err
         line = lines[0]
         assert line.startswith("error: ") and "Traceback" not in run.err, line
@@ -83,10 +84,12 @@ def npz_file(tmp_path):
     from frinet_cli.core import ImageTransform
     from frinet_cli.pointcloud.preprocess import PreprocessResult
 
-    rng = np.random.default_rng(0)
+    density = np.zeros((256, 256), np.float32)
+    density[60:151, 40:181] = 0.2  # a floor, with its four walls dense
+    density[[60, 150], 40:181] = 1.0
+    density[60:151, [40, 180]] = 1.0
     transform = ImageTransform.fit((10.0, 20.0), (22.0, 30.0), 256)
-    result = PreprocessResult(rng.random((256, 256), dtype=np.float32), np.zeros((256, 256), np.float32), transform,
-                              {"file": "x.ply"})
+    result = PreprocessResult(density, np.zeros((256, 256), np.float32), transform, {"file": "x.ply"})
     return result.save(tmp_path / "scan.frinet.npz")
 
 
@@ -126,3 +129,23 @@ def coco_root(tmp_path):
     transform = ImageTransform.fit((0.0, 0.0), (12.0, 12.0), 256)
     (root / "transforms" / "test" / "00001.json").write_text(transform.to_json())
     return root
+
+
+@pytest.fixture
+def disk_full(monkeypatch):
+    """Every file write frinet's writers use gets a few bytes onto the disk, then fails with ENOSPC."""
+    import errno
+    import pathlib
+
+    import ezdxf.document
+    from PIL import Image
+
+    def fail(target) -> None:
+        with open(target, "wb") as handle:
+            handle.write(b"partial")
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(target))
+
+    monkeypatch.setattr(pathlib.Path, "write_text", lambda self, *args, **kwargs: fail(self))
+    monkeypatch.setattr(pathlib.Path, "write_bytes", lambda self, *args, **kwargs: fail(self))
+    monkeypatch.setattr(ezdxf.document.Drawing, "saveas", lambda self, target, *args, **kwargs: fail(target))
+    monkeypatch.setattr(Image.Image, "save", lambda self, target, *args, **kwargs: fail(target))

@@ -122,4 +122,4 @@ def test_train_refuses_broken_data(refused, tmp_path, case):
 def test_train_run_folder_is_a_file(refused, coco_root, tmp_path):
     (coco_root / "annotations" / "train.json").write_text("{}")
     (tmp_path / "run").write_text("not a folder")
-    refused(1, ["train", "--data", coco_root, "--out", tmp_path / "run"], "run folder exists and is not a folder")
+    refused(1, ["train", "--data", coco_root, "--out", tmp_path / "run"], "output path exists and is not a folder")

@@ -113,8 +113,7 @@ def test_predict_glob_without_matches(refused, tmp_path, rectangle_checkpoint):
 
 @pytest.mark.parametrize("command", ["preprocess", "predict"])
 def test_missing_and_through_a_file(refused, tmp_path, rectangle_checkpoint, command):
-    what = "scan" if command == "preprocess" else "input"
-    refused(1, command_line(command, tmp_path / "absent.ply", tmp_path, rectangle_checkpoint), f"{what} does not exist")
+    refused(1, command_line(command, tmp_path / "absent.ply", tmp_path, rectangle_checkpoint), "scan does not exist")
     # Works as root too: no permission bit stops root, but a regular file cannot hold a folder.
     write(tmp_path / "notes.txt", b"a file")
     through = tmp_path / "notes.txt" / "scan.ply"

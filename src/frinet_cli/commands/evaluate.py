@@ -9,7 +9,7 @@ from pathlib import Path
 import typer
 
 from frinet_cli.commands.common import info, progress, quiet_option, stdout, verbose_option, warn
-from frinet_cli.errors import InputError, OutputError, UsageError
+from frinet_cli.errors import InputError, UsageError
 
 
 class Dataset(str, Enum):
@@ -66,7 +66,7 @@ def evaluate(
 
         frinet evaluate -d synthetic --data-root synth/ --checkpoint model.pt
     """
-    from frinet_cli.atomic import check_writable, write_text
+    from frinet_cli.atomic import check_output_folder, check_writable, write_text
     from frinet_cli.checks import readable_folder, torch_archive
     from frinet_cli.evaluation.inputs import check_data_root
     from frinet_cli.evaluation.runner import evaluate_checkpoint, evaluate_predictions
@@ -93,8 +93,8 @@ def evaluate(
     if json_path is not None:
         check_writable(json_path)
     for folder in (report, save_predictions):
-        if folder is not None and folder.exists() and not folder.is_dir():
-            raise OutputError("exists and is not a folder", folder)
+        if folder is not None:
+            check_output_folder(folder)
     if bundled:
         info(f"no --predictions or --checkpoint: running the bundled model ({checkpoint.name})")
     if checkpoint is not None and dataset is Dataset.structured3d and images is None:

@@ -20,7 +20,7 @@ from frinet_cli.commands.common import (
     verbose_option,
     warn,
 )
-from frinet_cli.errors import InputError, OutputError, UsageError, printable_path
+from frinet_cli.errors import InputError, UsageError, printable_path
 
 if TYPE_CHECKING:
     from frinet_cli.pointcloud.config import PreprocessConfig
@@ -137,21 +137,22 @@ def _run_folder(
     recursive: bool,
     redo: bool,
 ) -> None:
+    from frinet_cli.atomic import check_output_folder
     from frinet_cli.checks import readable_folder
     from frinet_cli.pointcloud.batch import find_scans, plan_batch, run_batch
     from frinet_cli.pointcloud.io import SUPPORTED_EXTENSIONS
 
     scans = find_scans(readable_folder(folder, "input folder"), recursive)
-    if not scans:
-        if folder.suffix.lower() in SUPPORTED_EXTENSIONS:
-            raise InputError("is a folder, not a scan file", folder)
-        where = "in this folder or below" if recursive else "in this folder (-r looks in sub-folders)"
-        raise InputError(f"no scan files ({' '.join(SUPPORTED_EXTENSIONS)}) {where}", folder)
+    if not scans and folder.suffix.lower() in SUPPORTED_EXTENSIONS:
+        raise InputError("is a folder, not a scan file", folder)
     if out is None:
         raise UsageError("a folder of scans needs --out OUTPUT_FOLDER")
+    if not scans:
+        where = "in this folder or below" if recursive else "in this folder (-r looks in sub-folders)"
+        raise InputError(f"no scan files ({' '.join(SUPPORTED_EXTENSIONS)}) {where}", folder)
     for target in (out, preview):
-        if target is not None and target.exists() and not target.is_dir():
-            raise OutputError("must be a folder when the input is a folder", target)
+        if target is not None:
+            check_output_folder(target)
     out.mkdir(parents=True, exist_ok=True)
     items = plan_batch(scans, folder, out, preview)
     counts = {"done": 0, "skipped": 0, "failed": 0}

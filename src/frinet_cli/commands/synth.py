@@ -9,7 +9,7 @@ from pathlib import Path
 
 import typer
 
-from frinet_cli.commands.common import detail, info, progress
+from frinet_cli.commands.common import detail, info, progress, quiet_option, verbose_option
 from frinet_cli.errors import UsageError
 
 
@@ -40,6 +40,8 @@ def synth(
     generator: int = typer.Option(
         1, "--generator", help="Generator version: 1 (the original scenes, reproduced exactly) or 2 (adds real-capture effects)."
     ),
+    verbose: bool = verbose_option(),
+    quiet: bool = quiet_option(),
 ) -> None:
     """Generate synthetic apartment scans with exact ground truth, in the Structured3D/COCO layout.
 
@@ -55,6 +57,7 @@ def synth(
 
         frinet synth data/v2 --generator 2 --split-counts 3000,250,250 --points 150000 --only-splits test
     """
+    from frinet_cli.atomic import check_output_folder
     from frinet_cli.synth.dataset import SynthConfig, generate_dataset, prepare_root, scene_plan
 
     counts = _parse_split_counts(split_counts)
@@ -76,6 +79,7 @@ def synth(
         only_splits=tuple(p.strip() for p in only_splits.split(",")) if only_splits else None,
         generator=generator,
     )
+    check_output_folder(out_dir)
     done = prepare_root(out_dir, config)
     total = len(scene_plan(config))
     if done:

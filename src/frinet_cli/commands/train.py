@@ -9,7 +9,7 @@ from pathlib import Path
 import typer
 
 from frinet_cli.commands.common import console, info, progress, quiet_option, settings, verbose_option, warn
-from frinet_cli.errors import OutputError, UsageError
+from frinet_cli.errors import UsageError
 
 
 def _int_list(text: str | None, option: str) -> list[int] | None:
@@ -110,17 +110,17 @@ def train(
 
         frinet train --data s3d/ --preset paper --out runs/paper --device cuda
     """
+    from frinet_cli.atomic import check_output_folder
+    from frinet_cli.checkpoints import run_config
     from frinet_cli.checks import readable_file, readable_folder, torch_archive
     from frinet_cli.model.config import get_preset
-    from frinet_cli.checkpoints import run_config
     from frinet_cli.training.datasets import training_datasets
     from frinet_cli.training.distributed import init_distributed, shutdown
     from frinet_cli.training.trainer import Trainer, TrainOptions
 
     # Everything given is checked before a dataset is read or a model built.
     readable_file(readable_folder(data, "dataset folder") / "annotations" / "train.json", "training annotations")
-    if out.exists() and not out.is_dir():
-        raise OutputError("run folder exists and is not a folder", out)
+    check_output_folder(out)
     if backbone_weights is not None:
         readable_file(backbone_weights, "backbone weights")  # torchvision's older files are not zip archives
     phase_list, minutes = _int_list(phases, "--phases"), _float_list(phase_minutes, "--phase-minutes")

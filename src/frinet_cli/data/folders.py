@@ -69,8 +69,10 @@ def read_gray(path: str | Path) -> np.ndarray:
             return np.asarray(image, dtype=np.float32) / 255.0
     except FileNotFoundError:
         raise InputError("image file is missing", path) from None
-    except (UnidentifiedImageError, OSError, ValueError) as exc:
-        raise FormatError(f"not a readable image ({exc.__class__.__name__}: {exc})", path) from None
+    except UnidentifiedImageError:
+        raise FormatError("not an image in a format frinet reads (PNG, 8 or 16 bit)", path) from None
+    except (OSError, ValueError):
+        raise FormatError("not a readable image (truncated or corrupt)", path) from None
 
 
 def read_transform(path: str | Path) -> ImageTransform:

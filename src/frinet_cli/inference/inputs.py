@@ -50,10 +50,11 @@ def load_input(
 def check_input(path: str | Path, metres_per_pixel: float | None = None, height_image=None) -> Path:
     """Everything about an input that can be known without reading it whole: a readable file of an
     accepted kind whose first bytes (or, for a scan, header) are right, with the options its kind needs."""
-    path = readable_file(path, "input")
+    path = Path(path)
     if is_preprocessed(path):
-        _check_magic(path, ZIP_MAGIC, "not a .frinet.npz file (not a zip archive)")
+        _check_magic(readable_file(path, "input"), ZIP_MAGIC, "not a .frinet.npz file (not a zip archive)")
     elif path.suffix.lower() in IMAGE_SUFFIXES:
+        readable_file(path, "image")
         if metres_per_pixel is None:
             raise UsageError(f"{path}: a density image needs --metres-per-pixel (its pixel size in metres)")
         if not np.isfinite(metres_per_pixel) or metres_per_pixel <= 0:
