@@ -186,6 +186,7 @@ def _run_single(source: Path, outputs: list[Path], preview: Path | None, options
 
 
 def _run_batch(files: list[Path], out_dir: Path, formats: str, options, workers: int) -> None:
+    from frinet_cli.atomic import check_output_folder
     from frinet_cli.inference.pipeline import predict_batch
 
     suffixes = []
@@ -193,8 +194,7 @@ def _run_batch(files: list[Path], out_dir: Path, formats: str, options, workers:
         if name not in ("geojson", "dxf", "svg"):
             raise UsageError(f"--formats: unknown format {name!r} (use geojson, dxf, svg)")
         suffixes.append("." + name)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise OutputError("output path exists and is not a folder", out_dir)
+    check_output_folder(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     jobs = [(f, [out_dir / (_stem(f) + s) for s in suffixes]) for f in files]
     failures: list[tuple[Path, str]] = []
