@@ -44,7 +44,9 @@ def test_geojson_openings_are_linestrings_that_read_back(plan, tmp_path):
     assert len(back.rooms) == 2 and len(back.openings) == 2
     for read, written in zip(back.openings, plan.openings):
         np.testing.assert_allclose(read.segment, written.segment, atol=1e-9)
-        assert (read.kind, read.rooms, read.sill, read.head) == (written.kind, written.rooms, written.sill, written.head)
+        assert (read.kind, read.rooms, read.sill, read.head) == (
+            written.kind, written.rooms, written.sill, written.head
+        )
 
 
 def test_dxf_openings_and_rendered_dimensions_recover_cleanly(plan, tmp_path):
@@ -101,7 +103,8 @@ def test_export_flags_leave_openings_and_dimensions_out(plan, tmp_path):
     runner = CliRunner()
     full, bare = tmp_path / "full.dxf", tmp_path / "bare.dxf"
     assert runner.invoke(app, ["export", str(source), "-f", "dxf", "-o", str(full)]).exit_code == 0
-    result = runner.invoke(app, ["export", str(source), "-f", "dxf", "-o", str(bare), "--no-openings", "--no-dimensions"])
+    flags = ["--no-openings", "--no-dimensions"]
+    result = runner.invoke(app, ["export", str(source), "-f", "dxf", "-o", str(bare), *flags])
     assert result.exit_code == 0, result.output
     layers = [{e.dxf.layer for e in ezdxf.readfile(p).modelspace()} for p in (full, bare)]
     assert {"DOORS", "WINDOWS", "DIMENSIONS"} <= layers[0]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -53,3 +55,30 @@ def test_a_scene_without_gt_lines_is_left_out_of_roomformer_recall():
     assert summary["roomformer"]["recall"] == 1.0 and summary["roomformer"]["scenes_in_recall"] == 1
     assert summary["metric"]["precision"] == 0.5 and summary["metric"]["recall"] == 1.0  # pooled counts
     assert summary["metric"]["median_width_error_m"] == 0.0
+
+
+def test_a_synthetic_split_is_scored_from_its_evidence_files(tmp_path):
+    """What ``frinet evaluate`` reports: the evidence's openings against the GT file's, per split."""
+    from frinet_cli.core.evidence import SceneEvidence, write_evidence
+    from frinet_cli.core.openings import Opening
+    from frinet_cli.core.transform import ImageTransform
+    from frinet_cli.evaluation.groundtruth import GroundTruthScene
+    from frinet_cli.evaluation.openings import score_split_openings
+
+    transform = ImageTransform.fit((0.0, 0.0), (10.0, 10.0), size=64, margin=0.1)
+    gt = {"scene_id": 3, "rooms": [{"polygon": [[0, 0], [4, 0], [4, 3]]}],
+          "doors": [[[4.0, 1.0], [4.0, 1.9]]], "windows": [[[1.0, 0.0], [2.4, 0.0]], [[0.0, 1.0], [0.0, 2.0]]]}
+    (tmp_path / "gt" / "test").mkdir(parents=True)
+    (tmp_path / "gt" / "test" / "00003.json").write_text(json.dumps(gt))
+    found = [Opening("door", (4.0, 1.02), (4.0, 1.9), (1.0, 0.0), 0.1, 0.0, 2.0),
+             Opening("window", (1.0, 0.0), (2.4, 0.0), (0.0, 1.0), 0.2, 0.9, 2.1)]
+    mask = np.zeros((64, 64), bool)
+    (tmp_path / "evidence" / "test").mkdir(parents=True)
+    write_evidence(tmp_path / "evidence" / "test" / "00003.npz", SceneEvidence([], mask, mask, openings=found))
+    scene = GroundTruthScene(3, [], shape=(64, 64), transform=transform, file_name="00003.png")
+    summary = score_split_openings(tmp_path, "test", [scene])
+    assert summary["scenes"] == 1
+    door = summary["door"]["metric"]
+    assert door["tp"] == 1 and door["median_width_error_m"] == pytest.approx(0.02)
+    assert summary["window"]["metric"]["recall"] == 0.5 and summary["window"]["metric"]["precision"] == 1.0
+    assert score_split_openings(tmp_path, "val", [scene]) is None  # no evidence there
