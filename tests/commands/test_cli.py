@@ -40,7 +40,8 @@ def npz(tmp_path):
     density = np.zeros((256, 256), np.float32)
     density[60:151, 40:181] = 0.3
     transform = ImageTransform.fit((0.0, 0.0), (12.0, 12.0), 256)
-    return PreprocessResult(density, np.zeros_like(density), transform, {"file": "x.ply"}).save(tmp_path / "s.frinet.npz")
+    result = PreprocessResult(density, np.zeros_like(density), transform, {"file": "x.ply"})
+    return result.save(tmp_path / "s.frinet.npz")
 
 
 @pytest.mark.parametrize("where", ["after", "before"])

@@ -10,7 +10,8 @@ from frinet_cli.writers import write_geojson
 
 
 def frinet(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "frinet_cli.cli", *map(str, args)], capture_output=True, text=True, cwd=cwd)
+    command = [sys.executable, "-m", "frinet_cli.cli", *map(str, args)]
+    return subprocess.run(command, capture_output=True, text=True, cwd=cwd)
 
 
 @pytest.fixture

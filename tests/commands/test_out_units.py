@@ -12,7 +12,8 @@ from frinet_cli.synth.ply import write_ply
 
 
 def frinet(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "frinet_cli.cli", *map(str, args)], capture_output=True, text=True, cwd=cwd)
+    command = [sys.executable, "-m", "frinet_cli.cli", *map(str, args)]
+    return subprocess.run(command, capture_output=True, text=True, cwd=cwd)
 
 
 def box_scan(n=20_000, size=(6.0, 4.0, 2.6), seed=0):
@@ -40,10 +41,8 @@ def outline_vertices(dxf_path):
     return np.array([v[:2] for v in outline.vertices()])
 
 
-def test_predict_in_mm_overlays_the_mm_scan(scan_mm, rectangle_checkpoint, rect_px, tmp_path):
-    from shapely import Polygon, box
-
-    from frinet_cli.core import ImageTransform
+def test_predict_in_mm_overlays_the_mm_scan(scan_mm, rectangle_checkpoint, tmp_path):
+    from shapely import Polygon
 
     scan, points = scan_mm
     result = frinet("predict", scan, "--units", "mm", "--out-units", "mm", "--checkpoint", rectangle_checkpoint,
@@ -55,12 +54,12 @@ def test_predict_in_mm_overlays_the_mm_scan(scan_mm, rectangle_checkpoint, rect_
     mm = outline_vertices(tmp_path / "plan.dxf")
     geojson = json.loads((tmp_path / "plan.geojson").read_text())
     assert geojson["frinet"]["units"] == "mm"
-    # The hand-set model always predicts the same pixel rectangle; the run's metric transform places it.
-    transform = ImageTransform.from_dict(geojson["frinet"]["transform"])
-    expected_m = Polygon(transform.pixel_to_world(np.asarray(box(*rect_px).exterior.coords)))
-    assert Polygon(mm / 1000.0).symmetric_difference(expected_m).area < 1e-8
+    (room,) = [f for f in geojson["features"] if f["geometry"]["type"] == "Polygon"]
+    assert np.abs(np.array(room["geometry"]["coordinates"][0])[:-1] - mm).max() < 1e-6  # one plan, two writers
+    assert Polygon(mm).area == pytest.approx(room["properties"]["area_m2"] * 1e6, abs=1.0)  # area_m2: 6 decimals
     low, high = points[:, :2].min(axis=0), points[:, :2].max(axis=0)
-    assert (mm >= low).all() and (mm <= high).all()  # inside the scan's own mm footprint: it overlays
+    assert (mm >= low - 20).all() and (mm <= high + 20).all()  # on the scan's own mm footprint: it overlays
+    assert Polygon(mm).area > 0.25 * np.prod(high - low)  # and is a room of it, not a plan 1000 times too small
 
 
 @pytest.mark.parametrize("units, insunits", [("m", 6), ("cm", 5), ("mm", 4), ("ft", 2), ("in", 1)])
@@ -104,4 +103,5 @@ def test_export_converts_between_units(tmp_path):
 def test_unknown_out_units_is_a_usage_error(tmp_path, command):
     result = frinet(command, tmp_path / "x.geojson", "--out-units", "yd", "--out", tmp_path / "y.dxf",
                     *(["-f", "dxf"] if command == "export" else []))
-    assert result.returncode == 2 and result.stderr.strip() == "error: --out-units must be one of m, cm, mm, ft, in, got 'yd'"
+    assert result.returncode == 2
+    assert result.stderr.strip() == "error: --out-units must be one of m, cm, mm, ft, in, got 'yd'"

@@ -12,14 +12,17 @@ from frinet_cli.pointcloud.preprocess import PreprocessResult
 
 
 def frinet(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "frinet_cli.cli", *map(str, args)], capture_output=True, text=True, cwd=cwd)
+    command = [sys.executable, "-m", "frinet_cli.cli", *map(str, args)]
+    return subprocess.run(command, capture_output=True, text=True, cwd=cwd)
 
 
 @pytest.fixture
 def npz(tmp_path):
-    rng = np.random.default_rng(0)
+    # A plain floor: no wall for the fitting to snap the hand-set model's rectangle to (and quick to search).
+    density = np.zeros((256, 256), np.float32)
+    density[30:220, 30:220] = 0.3
     transform = ImageTransform.fit((10.0, 20.0), (22.0, 30.0), 256, yaw=0.2)
-    result = PreprocessResult(rng.random((256, 256), dtype=np.float32), np.zeros((256, 256), np.float32), transform, {"file": "x.ply"})
+    result = PreprocessResult(density, np.zeros((256, 256), np.float32), transform, {"file": "x.ply"})
     return result.save(tmp_path / "scan.frinet.npz"), transform
 
 
@@ -36,7 +39,8 @@ def test_predict_writes_metric_dxf_geojson_and_preview(npz, rectangle_checkpoint
     assert plan["frinet"]["units"] == "m" and len(plan["features"]) == 1
     room = Polygon(plan["features"][0]["geometry"]["coordinates"][0])
     assert room.symmetric_difference(expected).area < 1e-6
-    scan_extent = Polygon(transform.pixel_to_world(np.array([[-0.5, -0.5], [255.5, -0.5], [255.5, 255.5], [-0.5, 255.5]])))
+    corners = np.array([[-0.5, -0.5], [255.5, -0.5], [255.5, 255.5], [-0.5, 255.5]])
+    scan_extent = Polygon(transform.pixel_to_world(corners))
     assert room.within(scan_extent)
     doc = ezdxf.readfile(tmp_path / "plan.dxf")
     assert doc.header["$INSUNITS"] == 6 and not doc.audit().has_errors
@@ -94,7 +98,8 @@ def test_png_input_needs_metres_per_pixel(rectangle_checkpoint, tmp_path):
     from PIL import Image
 
     Image.fromarray((np.random.default_rng(1).random((256, 256)) * 255).astype(np.uint8)).save(tmp_path / "d.png")
-    result = frinet("predict", tmp_path / "d.png", "--checkpoint", rectangle_checkpoint, "--out", tmp_path / "p.geojson")
+    density = tmp_path / "d.png"
+    result = frinet("predict", density, "--checkpoint", rectangle_checkpoint, "--out", tmp_path / "p.geojson")
     assert result.returncode == 2 and "--metres-per-pixel" in result.stderr
     result = frinet("predict", tmp_path / "d.png", "--checkpoint", rectangle_checkpoint, "--metres-per-pixel", "0.05",
                     "--out", tmp_path / "p.geojson")

@@ -54,7 +54,7 @@ CHECKPOINTS = {
     "pickle payload in a torch archive": (lambda valid: torch_bytes({"model": Payload()}), "refused to load"),
     "truncated": (lambda valid: valid[: len(valid) // 2], "damaged or truncated zip archive"),
     "zip of something else": (lambda valid: zip_bytes({"readme.txt": b"hello"}), "not one written by torch.save"),
-    "foreign state dict": (lambda valid: torch_bytes({"conv1.weight": np.zeros(3).tolist()}), "not a frinet checkpoint"),
+    "foreign state dict": (lambda valid: torch_bytes({"conv1.weight": [0.0, 0.0]}), "not a frinet checkpoint"),
     "another architecture": (other_architecture, "weights do not fit"),
 }
 
@@ -78,7 +78,8 @@ def test_bad_checkpoint(refused, frinet, tmp_path, rectangle_checkpoint, npz_fil
     checkpoint.parent.mkdir()
     checkpoint.write_bytes(make(rectangle_checkpoint.read_bytes()))
     (coco_root / "annotations" / "train.json").write_text((coco_root / "annotations" / "test.json").read_text())
-    line = refused(1, command_line(command, checkpoint, tmp_path, npz_file, coco_root), f"error: {checkpoint}: ", reason)
+    args = command_line(command, checkpoint, tmp_path, npz_file, coco_root)
+    line = refused(1, args, f"error: {checkpoint}: ", reason)
     assert "PWNED" not in line
 
 
@@ -87,7 +88,8 @@ def test_checkpoint_folder_or_missing(refused, tmp_path, npz_file, coco_root, co
     folder = tmp_path / "model.pt"
     folder.mkdir()
     refused(1, command_line(command, folder, tmp_path, npz_file, coco_root), "checkpoint is a folder, not a file")
-    refused(1, command_line(command, tmp_path / "absent.pt", tmp_path, npz_file, coco_root), "checkpoint does not exist")
+    absent = tmp_path / "absent.pt"
+    refused(1, command_line(command, absent, tmp_path, npz_file, coco_root), "checkpoint does not exist")
 
 
 def test_backbone_weights_missing(refused, tmp_path, coco_root):

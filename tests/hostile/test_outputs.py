@@ -48,8 +48,9 @@ def predictions(tmp_path):
 
 def test_evaluate_json_on_a_full_disk(refused, coco_root, predictions, tmp_path, disk_full):
     out = tmp_path / "scores.json"
-    refused(1, ["-q", "evaluate", "-d", "synthetic", "--data-root", coco_root, "--split", "test", "--predictions", predictions,
-                "--json", out], f"error: {out}: cannot be written (no space left on the device)")
+    args = ["-q", "evaluate", "-d", "synthetic", "--data-root", coco_root, "--split", "test",
+            "--predictions", predictions, "--json", out]
+    refused(1, args, f"error: {out}: cannot be written (no space left on the device)")
 
 
 @pytest.mark.parametrize("command", ["export", "predict", "evaluate"])

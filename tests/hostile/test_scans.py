@@ -49,8 +49,8 @@ SCANS = {
     "empty las": ("scan.las", b"", "scan is empty"),
     "truncated vertices": ("scan.ply", ply_bytes(BOX[:10], count=1000), "truncated PLY"),
     "truncated header": ("scan.ply", b"ply\nformat ascii 1.0\nelement vertex 9\n", "no end_header"),
-    "truncated ascii rows": ("scan.ply", b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                             b"property float z\nend_header\n0 0 0\n1 1\n", "truncated or malformed"),
+    "truncated ascii rows": ("scan.ply", b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                             b"property float y\nproperty float z\nend_header\n0 0 0\n1 1\n", "truncated or malformed"),
     "truncated las": ("scan.las", las_bytes(), "header is cut short"),
     "wrong magic ply": ("scan.ply", b"PK\x03\x04" + bytes(200), "not a PLY file"),
     "wrong magic las": ("scan.las", b"\x89PNG" + bytes(300), "not a LAS/LAZ file"),

@@ -79,7 +79,7 @@ def evaluate(
 
         checkpoint = bundled_checkpoint()
         if checkpoint is None:
-            raise UsageError("give exactly one of --predictions DIR or --checkpoint CKPT (this build has no bundled model)")
+            raise UsageError("give --predictions DIR or --checkpoint CKPT (this build has no bundled model)")
     if predictions is not None and (images is not None or save_predictions is not None):
         raise UsageError("--images and --save-predictions only apply to --checkpoint")
     # Everything given is checked before a model loads or a scene is scored.

@@ -53,7 +53,8 @@ def export(
     check_out_units(out_units)
     readable_file(plan, "plan")
     target = check_writable(out or plan.with_suffix(FORMATS[format.value]))
-    if target.suffix.lower() != FORMATS[format.value] and not (format.value == "geojson" and target.suffix.lower() == ".json"):
+    suffix = target.suffix.lower()
+    if suffix != FORMATS[format.value] and not (format.value == "geojson" and suffix == ".json"):
         warn(f"{target}: extension does not match --format {format.value}; writing {format.value} anyway")
     warnings: list[str] = []
     floorplan = read_geojson(plan, warnings)

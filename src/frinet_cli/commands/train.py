@@ -36,7 +36,8 @@ def _float_list(text: str | None, option: str) -> list[float] | None:
 def train(
     ctx: typer.Context,
     data: Path = typer.Option(
-        ..., "--data", "-d", help="Dataset folder in the COCO layout (train/, val/, annotations/), e.g. from 'frinet synth'."
+        ..., "--data", "-d",
+        help="Dataset folder in the COCO layout (train/, val/, annotations/), e.g. from 'frinet synth'.",
     ),
     preset: str = typer.Option(
         "cpu", "--preset", "-p",

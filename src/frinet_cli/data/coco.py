@@ -138,11 +138,13 @@ def _annotation(ann_id: int, image_id: int, category: int, coords: np.ndarray, a
         "area": round(area, 4),
         "iscrowd": 0,
         "image_id": int(image_id),
-        "bbox": [round(float(lo[0]), 4), round(float(lo[1]), 4), round(float(hi[0] - lo[0]), 4), round(float(hi[1] - lo[1]), 4)],
+        "bbox": [round(float(v), 4) for v in (lo[0], lo[1], hi[0] - lo[0], hi[1] - lo[1])],
         "category_id": int(category),
         "id": int(ann_id),
     }
 
 
 def _is_int(value) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool) or (isinstance(value, float) and value.is_integer() and math.isfinite(value))
+    if isinstance(value, bool):
+        return False
+    return isinstance(value, int) or (isinstance(value, float) and math.isfinite(value) and value.is_integer())

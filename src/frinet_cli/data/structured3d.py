@@ -83,15 +83,17 @@ def read_annotation_3d(path: str | Path) -> Structured3DAnnotation:
         plane_types = [p["type"] for p in data["planes"]]
         plane_lines = np.asarray(data["planeLineMatrix"], dtype=np.int64)
         line_junctions = np.asarray(data["lineJunctionMatrix"], dtype=np.int64)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise FormatError(f"malformed junctions, planes or matrices ({exc.__class__.__name__}: {exc})", path) from None
+    except KeyError as exc:
+        raise FormatError(f"malformed junctions or planes (an entry has no {str(exc.args[0])[:30]!r})", path) from None
+    except (TypeError, ValueError):
+        raise FormatError("malformed junctions, planes or matrices (entries of the wrong type)", path) from None
     n_lines = len(data["lines"]) if isinstance(data.get("lines"), list) else line_junctions.shape[0]
     if plane_lines.ndim != 2 or plane_lines.shape != (len(plane_types), n_lines):
-        raise FormatError(f"planeLineMatrix is {plane_lines.shape}, expected planes x lines = {(len(plane_types), n_lines)}", path)
+        expected = (len(plane_types), n_lines)
+        raise FormatError(f"planeLineMatrix is {plane_lines.shape}, expected planes x lines = {expected}", path)
     if line_junctions.ndim != 2 or line_junctions.shape != (n_lines, len(junctions)):
-        raise FormatError(
-            f"lineJunctionMatrix is {line_junctions.shape}, expected lines x junctions = {(n_lines, len(junctions))}", path
-        )
+        expected = (n_lines, len(junctions))
+        raise FormatError(f"lineJunctionMatrix is {line_junctions.shape}, expected lines x junctions {expected}", path)
 
     annotation = Structured3DAnnotation([], [], [])
     for index, semantic in enumerate(data["semantics"]):
@@ -104,7 +106,9 @@ def read_annotation_3d(path: str | Path) -> Structured3DAnnotation:
             raise FormatError(f"semantics[{index}] has unknown type {kind!r}", path)
         for plane_id in semantic["planeID"]:
             if not isinstance(plane_id, int) or not 0 <= plane_id < len(plane_types):
-                raise FormatError(f"semantics[{index}] refers to plane {plane_id!r}, not among the {len(plane_types)} planes", path)
+                raise FormatError(
+                    f"semantics[{index}] refers to plane {plane_id!r}, not among the {len(plane_types)} planes", path
+                )
             if plane_types[plane_id] != "floor":
                 continue
             pairs = [np.nonzero(line_junctions[line])[0].tolist() for line in np.nonzero(plane_lines[plane_id])[0]]

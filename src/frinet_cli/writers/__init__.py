@@ -30,4 +30,7 @@ def write_plan(plan: Floorplan, path: str | Path, **options) -> Path:
     return writer(plan, path, **options)
 
 
-__all__ = ["DEFAULT_OUT_UNITS", "FORMATS", "OUT_UNITS", "WRITERS", "read_geojson", "write_dxf", "write_geojson", "write_plan", "write_svg"]
+__all__ = [
+    "DEFAULT_OUT_UNITS", "FORMATS", "OUT_UNITS", "WRITERS",
+    "read_geojson", "write_dxf", "write_geojson", "write_plan", "write_svg",
+]

@@ -35,7 +35,8 @@ def write_dxf(
     """Write ``plan`` as DXF in ``units`` (m, cm, mm, ft, in). ``hatch`` adds a solid fill per room on its own
     layer; the plan's openings go on DOORS and WINDOWS; ``dimensions`` adds wall lengths and the overall
     extent on DIMENSIONS."""
-    doc = ezdxf.new(dxfversion="R2013", setup=True, units=DXF_INSUNITS[check_out_units(units)])  # also sets $MEASUREMENT
+    # ezdxf.new sets $MEASUREMENT from the unit too: metric, or imperial for ft and in.
+    doc = ezdxf.new(dxfversion="R2013", setup=True, units=DXF_INSUNITS[check_out_units(units)])
     doc.layers.add(ROOMS, color=3)
     doc.layers.add(LABELS, color=7)
     if hatch:

@@ -29,7 +29,8 @@ def write_preview(
     from PIL import Image, ImageDraw
 
     grey = (np.clip(np.asarray(image, dtype=np.float64), 0, 1) * 255).astype(np.uint8)
-    canvas = Image.fromarray(grey).convert("RGB").resize((grey.shape[1] * upscale, grey.shape[0] * upscale), Image.NEAREST)
+    size = (grey.shape[1] * upscale, grey.shape[0] * upscale)
+    canvas = Image.fromarray(grey).convert("RGB").resize(size, Image.NEAREST)
     overlay = Image.new("RGBA", canvas.size, (0, 0, 0, 0))
     draw = ImageDraw.Draw(overlay)
     for index, ring in enumerate(pixel_polygons):
