@@ -173,7 +173,8 @@ def _run_single(source: Path, outputs: list[Path], preview: Path | None, options
         from frinet_cli.atomic import check_writable
 
         check_writable(preview)
-    with console.status(f"predicting {source.name}", spinner="dots") if not settings.quiet else contextlib.nullcontext():
+    spinner = console.status(f"predicting {source.name}", spinner="dots")
+    with spinner if not settings.quiet else contextlib.nullcontext():
         result = predict_file(source, outputs, preview, options)
     plan = result.prediction.floorplan
     for stage, seconds in result.timings.items():
