@@ -138,3 +138,23 @@ def test_non_utf8_file_name(refused, tmp_path, rectangle_checkpoint, command, su
     write(tmp_path / scan, b"garbage" * 50)
     line = refused(1, command_line(command, scan, tmp_path, rectangle_checkpoint), "scan\\xff" + suffix)
     assert line.isprintable()
+
+
+@pytest.mark.parametrize("command", ["preprocess", "predict"])
+def test_batch_of_broken_scans_lists_each_failure_and_sums_up(frinet, tmp_path, rectangle_checkpoint, command):
+    folder = tmp_path / "scans"
+    folder.mkdir()
+    write(folder / "a.ply", b"")
+    write(folder / "b.ply", b"PK\x03\x04" + bytes(100))
+    out = tmp_path / "out"
+    if command == "preprocess":
+        run = frinet("preprocess", folder, "--out", out)
+        summary = "2 scans: 0 done, 0 skipped (up to date), 2 failed"
+    else:
+        run = frinet("predict", folder, "--checkpoint", rectangle_checkpoint, "--out-dir", out)
+        summary = "0 of 2 plans written"
+    assert run.code == 1 and "Traceback" not in run.err
+    failures = [line for line in run.err.splitlines() if line.startswith(("error: ", "failed: "))]
+    assert len(failures) == 2 and "a.ply: scan is empty" in failures[0] and "b.ply: not a PLY file" in failures[1]
+    assert summary in run.err
+    assert not [p for p in out.rglob("*") if p.is_file()]  # nothing written, not even a temporary

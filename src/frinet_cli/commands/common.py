@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import traceback
 from dataclasses import dataclass
+from enum import Enum
 
 import typer
 from rich.console import Console
@@ -24,6 +25,20 @@ class Settings:
 
 
 settings = Settings()
+
+
+class ScanUnits(str, Enum):
+    """What ``--units`` accepts: the unit of an input scan (pointcloud.units.UNIT_SCALES, or auto)."""
+
+    auto = "auto"
+    m = "m"
+    cm = "cm"
+    mm = "mm"
+
+
+class UpAxis(str, Enum):
+    z = "z"
+    y = "y"
 
 
 def _set_verbose(value: bool) -> None:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import time
-from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -11,6 +10,8 @@ import typer
 from rich.markup import escape
 
 from frinet_cli.commands.common import (
+    ScanUnits,
+    UpAxis,
     console,
     detail,
     one_line,
@@ -26,18 +27,6 @@ if TYPE_CHECKING:
     from frinet_cli.pointcloud.config import PreprocessConfig
 
 
-class Units(str, Enum):
-    auto = "auto"
-    m = "m"
-    cm = "cm"
-    mm = "mm"
-
-
-class UpAxis(str, Enum):
-    z = "z"
-    y = "y"
-
-
 def preprocess(
     scan: Path = typer.Argument(
         ..., help="A scan (.ply .pcd .xyz .xyzn .xyzrgb .pts .las .laz .e57), or a folder of scans."
@@ -51,8 +40,8 @@ def preprocess(
     preview: Path | None = typer.Option(
         None, "--preview", help="Also write a PNG: density | wall height | model input. For a folder: a folder of PNGs."
     ),
-    units: Units = typer.Option(
-        Units.auto, "--units", help="Units of the scan; 'auto' decides from its size and says so."
+    units: ScanUnits = typer.Option(
+        ScanUnits.auto, "--units", help="Units of the scan; 'auto' decides from its size and says so."
     ),
     up: UpAxis = typer.Option(UpAxis.z, "--up", help="The scan's vertical axis; 'y' maps (x, y, z) to (x, -z, y)."),
     size: int = typer.Option(256, "--size", help="Image size in pixels (size x size)."),
