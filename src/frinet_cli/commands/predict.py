@@ -10,6 +10,8 @@ import typer
 from rich.markup import escape
 
 from frinet_cli.commands.common import (
+    ScanUnits,
+    UpAxis,
     console,
     detail,
     info,
@@ -47,8 +49,8 @@ def predict(
     height_image: Path | None = typer.Option(
         None, "--height-image", help="Wall-height PNG that goes with a density PNG."
     ),
-    units: str = typer.Option("auto", "--units", help="Scan units: m, cm, mm or auto."),
-    up: str = typer.Option("z", "--up", help="Scan up axis: z or y."),
+    units: ScanUnits = typer.Option(ScanUnits.auto, "--units", help="Units of the input scan; 'auto' decides."),
+    up: UpAxis = typer.Option(UpAxis.z, "--up", help="The scan's vertical axis."),
     align: bool = typer.Option(
         True, "--align/--no-align", help="Axis-align the main walls before the model sees the scan."
     ),
@@ -90,8 +92,8 @@ def predict(
         device=device,
         metres_per_pixel=metres_per_pixel,
         height_image=height_image,
-        units=units,
-        up=up,
+        units=units.value,
+        up=up.value,
         align=align,
         openings=openings,
         dimensions=dimensions,
