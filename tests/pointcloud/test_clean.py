@@ -51,3 +51,12 @@ def test_missing_ceiling_falls_back_to_a_percentile(box_rooms):
     levels = estimate_floor_ceiling(points[:, 2], np.ones(len(points)))
     assert abs(levels.floor_z) < 0.005 and levels.ceiling_source == "percentile"
     assert 2.4 < levels.ceiling_z <= 2.5
+
+
+def test_ground_seen_through_a_window_far_below_is_not_the_floor(box_rooms):
+    points = box_rooms(n=20000, offset=(0, 0, 1.25))
+    rng = np.random.default_rng(3)
+    ground = np.c_[rng.uniform(-20, 20, (6000, 2)), rng.normal(-9.0, 0.02, 6000)]  # a street ten metres down
+    z = np.r_[points[:, 2], ground[:, 2]]
+    levels = estimate_floor_ceiling(z, np.ones(len(z)))
+    assert abs(levels.floor_z - 1.25) < 0.005 and abs(levels.ceiling_z - 3.85) < 0.005

@@ -106,7 +106,8 @@ def test_saved_file_is_plain_npz(result, tmp_path):
     path = result.save(tmp_path / "scan.frinet.npz")
     with np.load(path, allow_pickle=False) as data:
         assert sorted(data.files) == [
-            "density", "evidence_faces", "evidence_footprint", "evidence_free", "evidence_openings", "evidence_source",
+            "density", "evidence_faces", "evidence_footprint", "evidence_free", "evidence_openings", "evidence_seen",
+            "evidence_source",
             "height", "meta",
             "transform",
         ]  # fmt: skip
@@ -182,7 +183,7 @@ def test_preprocess_file_records_the_input(tmp_path, scene):
         "bytes": path.stat().st_size,
         "sha256": file_sha256(path),
     }
-    assert set(timings) == {"read", "clean", "normals", "region_growing", "ransac", "rasterise"}
+    assert set(timings) == {"read", "clean", "normals", "region_growing", "ransac", "rasterise", "evidence"}
 
 
 @pytest.mark.parametrize(

@@ -7,6 +7,8 @@ preprocess (or an image-only reader) and the fitting stage.
 * **Free space**: image pixels where the floor was seen.
 * **Footprint**: image pixels inside the building: floor and ceiling both seen (gaps closed, holes filled).
   Points seen through windows or on a landing outside have no ceiling above them and fall outside it.
+* **Seen**: image pixels where anything at all was scanned. Outside the footprint, a seen pixel is known
+  to lie outside the building; an unseen one is merely unknown (a scanner's shadow, an unvisited corner).
 * **Openings**: the doors and windows measured in the wall faces (:mod:`frinet_cli.core.openings`).
 
 Everything is plain arrays so that a ``.frinet.npz`` stays loadable with ``allow_pickle=False``.
@@ -27,6 +29,7 @@ from frinet_cli.errors import FormatError
 
 FACE_COLUMNS = ("x0", "y0", "x1", "y1", "nx", "ny", "z_min", "z_max", "points")
 NPZ_KEYS = {"faces": "evidence_faces", "free": "evidence_free", "footprint": "evidence_footprint"}
+SEEN_KEY = "evidence_seen"  # optional, as openings
 OPENINGS_KEY = "evidence_openings"  # optional: files written before openings were detected lack it
 
 
@@ -73,6 +76,7 @@ class SceneEvidence:
     source: str = "scan"  # "scan": metric wall planes; "image": walls found in the density/height images
     notes: list[str] = field(default_factory=list)
     openings: list[Opening] = field(default_factory=list)
+    seen: np.ndarray | None = None  # (H, W) bool; None: unknown everywhere outside the footprint
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         faces = np.array([f.row() for f in self.faces], dtype=np.float64).reshape(-1, len(FACE_COLUMNS))
@@ -82,7 +86,7 @@ class SceneEvidence:
             NPZ_KEYS["footprint"]: self.footprint.astype(np.uint8),
             "evidence_source": np.array(self.source),
             OPENINGS_KEY: openings_to_array(self.openings),
-        }
+        } | ({SEEN_KEY: self.seen.astype(np.uint8)} if self.seen is not None else {})
 
     @classmethod
     def from_arrays(cls, arrays, shape: tuple[int, int]) -> SceneEvidence | None:
@@ -97,11 +101,14 @@ class SceneEvidence:
         if free.shape != shape or footprint.shape != shape:
             raise FormatError(f"evidence masks {free.shape}/{footprint.shape} do not match the image {shape}")
         source = str(arrays["evidence_source"]) if "evidence_source" in arrays else "scan"
+        seen = np.asarray(arrays[SEEN_KEY]).astype(bool) if SEEN_KEY in arrays else None
+        if seen is not None and seen.shape != shape:
+            raise FormatError(f"evidence mask {seen.shape} does not match the image {shape}")
         try:
             openings = openings_from_array(arrays[OPENINGS_KEY]) if OPENINGS_KEY in arrays else []
         except ValueError as exc:
             raise FormatError(str(exc)) from None
-        return cls([WallFace.from_row(r) for r in faces], free, footprint, source, openings=openings)
+        return cls([WallFace.from_row(r) for r in faces], free, footprint, source, openings=openings, seen=seen)
 
 
 def write_evidence(path: str | Path, evidence: SceneEvidence) -> Path:

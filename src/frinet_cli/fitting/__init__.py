@@ -25,7 +25,7 @@ from shapely import Polygon, box
 
 from frinet_cli.core.evidence import SceneEvidence
 from frinet_cli.core.floorplan import Floorplan, Room
-from frinet_cli.fitting.arrangement import cells_of, unsupported_edges, wall_lines
+from frinet_cli.fitting.arrangement import cells_of, network_edges, reach_out, wall_lines
 from frinet_cli.fitting.cells import describe_cells
 from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.selection import hypotheses, select
@@ -61,8 +61,9 @@ def fit_floorplan(plan: Floorplan, evidence: SceneEvidence | None, config: FitCo
 
     lines = wall_lines(faces, config)
     network = [room.polygon for room in plan.rooms]
-    segments = [s for line in lines for s in line.segments(config.extend_m)]
-    segments += unsupported_edges(network, lines, config)
+    edges = network_edges(network, lines, config)
+    segments = reach_out([s for line in lines for s in line.segments(config.extend_m)], edges, config.reach_m)
+    segments += edges
     crossings = len(shapely.STRtree(segments).query(segments, predicate="crosses")[0]) // 2
     if crossings > config.max_crossings:
         return _fallback(plan, f"{crossings} wall-line crossings (more than {config.max_crossings})", warnings)
@@ -71,7 +72,7 @@ def fit_floorplan(plan: Floorplan, evidence: SceneEvidence | None, config: FitCo
     cells = cells_of(segments, frame)
     if time.perf_counter() - start > config.time_limit_s:
         return _fallback(plan, f"the wall arrangement took over {config.time_limit_s:g} s", warnings)
-    described = describe_cells(cells, network, evidence, plan.transform, walls, config)
+    described = describe_cells(cells, network, evidence, plan.transform, walls, lines, config)
     candidates = hypotheses(described, walls, config)
     left = config.time_limit_s - (time.perf_counter() - start)
     chosen = select(candidates, len(cells), max(left, 0.1)) if left > 0 else None

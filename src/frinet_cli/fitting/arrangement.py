@@ -4,9 +4,9 @@ Faces of one wall line (split by a floor-to-ceiling opening, or found as two RAN
 millimetres apart) are merged into one least-squares line first, so that collinear walls stay exactly
 collinear and no corner gets a millimetre jog. Each line keeps the extents of its faces, extended by
 ``extend_m`` at both ends: far enough to meet the wall that closes a corner and to bridge a door-sized
-gap, not so far as to cut through a room. Network edges that no wall face supports (an open kitchen, a
-wall the scanner never saw) join the arrangement as lines of their own, so a room boundary there
-follows the network. Shapely nodes the segments (``unary_union``) and ``polygonize`` returns the cells.
+gap, not so far as to cut through a room. The network's room edges join the arrangement too; those that no
+wall face supports (an open kitchen, a wall the scanner never saw) are extended like wall lines, so a
+room boundary there follows the network. Shapely nodes the segments (``unary_union``) and ``polygonize`` returns the cells.
 """
 
 from __future__ import annotations
@@ -19,6 +19,9 @@ from shapely import LineString, Polygon
 
 from frinet_cli.core.evidence import WallFace
 from frinet_cli.fitting.config import FitConfig
+
+
+_OVERSHOOT_M = 0.05
 
 
 @dataclass
@@ -99,7 +102,7 @@ def edge_supported(a: np.ndarray, b: np.ndarray, inward: np.ndarray, lines: list
         if line.normal @ inward < cos_limit:
             continue
         distance = line.normal @ middle + line.offset  # > 0: the edge lies in front of the face
-        if not -0.05 <= distance <= config.support_distance_m:
+        if not -config.support_behind_m <= distance <= config.support_distance_m:
             continue
         lo, hi = sorted((float(a @ line.direction), float(b @ line.direction)))
         covered = sum(max(0.0, min(hi, end) - max(lo, start)) for start, end in line.intervals)
@@ -108,21 +111,57 @@ def edge_supported(a: np.ndarray, b: np.ndarray, inward: np.ndarray, lines: list
     return False
 
 
-def unsupported_edges(rooms: list[Polygon], lines: list[WallLine], config: FitConfig) -> list[LineString]:
-    """The network's room edges that no wall face supports, extended like the wall lines."""
+def network_edges(rooms: list[Polygon], lines: list[WallLine], config: FitConfig) -> list[LineString]:
+    """Every edge of the network's rooms: one that no wall face supports is extended like a wall line
+    (the room's boundary follows the network there); a supported one is kept as it is, so that the
+    network's outline is itself a union of cells wherever the walls end short of it."""
     edges = []
     for polygon in rooms:
         ring = np.asarray(shapely.geometry.polygon.orient(polygon, 1.0).exterior.coords)
         for a, b in zip(ring[:-1], ring[1:]):
             vector = b - a
             length = float(np.linalg.norm(vector))
-            if length < 0.2:
+            if length < 1e-6:
                 continue
             unit = vector / length
             inward = np.array([-unit[1], unit[0]])  # counter-clockwise ring: the room is on the left
-            if not edge_supported(a, b, inward, lines, config):
-                edges.append(LineString([a - config.extend_m * unit, b + config.extend_m * unit]))
+            # A supported edge still runs on a little: corners must be crossings, which noding finds
+            # exactly, not end points on a neighbour's extension, which it may miss by a rounding error.
+            reach = _OVERSHOOT_M if edge_supported(a, b, inward, lines, config) else config.extend_m
+            edges.append(LineString([a - reach * unit, b + reach * unit]))
     return edges
+
+
+def reach_out(segments: list[LineString], others: list[LineString], max_reach: float) -> list[LineString]:
+    """Each segment run on at both ends to the first line it meets within ``max_reach`` (a wall that the
+    scan saw end short of the corner still closes its room), and a little past it, so that the meeting is
+    a crossing; a segment that meets nothing keeps its length."""
+    lines = [*segments, *others]
+    tree = shapely.STRtree(lines)
+    result = []
+    for index, segment in enumerate(segments):
+        a, b = (np.asarray(p, dtype=np.float64) for p in segment.coords)
+        length = float(np.linalg.norm(b - a))
+        if length == 0:
+            continue
+        unit = (b - a) / length
+        ends = []
+        for point, direction in ((a, -unit), (b, unit)):
+            ray = LineString([point + 1e-6 * direction, point + max_reach * direction])
+            best = None
+            for hit in tree.query(ray, predicate="intersects"):
+                if hit == index:
+                    continue
+                crossing = ray.intersection(lines[hit])
+                if crossing.is_empty:
+                    continue
+                for p in shapely.get_coordinates(crossing):
+                    distance = float((p - point) @ direction)
+                    if best is None or distance < best:
+                        best = distance
+            ends.append(point + (best + _OVERSHOOT_M) * direction if best is not None else point)
+        result.append(LineString(ends))
+    return result
 
 
 def cells_of(segments: list[LineString], frame: Polygon) -> list[Polygon]:

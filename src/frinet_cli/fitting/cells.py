@@ -11,6 +11,7 @@ from shapely import Polygon
 
 from frinet_cli.core.evidence import SceneEvidence
 from frinet_cli.core.transform import ImageTransform
+from frinet_cli.fitting.arrangement import WallLine
 from frinet_cli.fitting.config import FitConfig
 
 
@@ -36,13 +37,17 @@ class Cells:
 
 def describe_cells(
     polygons: list[Polygon], rooms: list[Polygon], evidence: SceneEvidence, transform: ImageTransform,
-    walls: shapely.Geometry, config: FitConfig,
+    walls: shapely.Geometry, lines: list[WallLine], config: FitConfig,
 ) -> Cells:  # fmt: skip
     """``walls``: the scanned face segments, slightly buffered (a boundary on it is a wall)."""
     area = np.array([p.area for p in polygons], dtype=np.float64)
-    footprint, free = _mask_fractions(polygons, transform, evidence)
+    footprint, free, outside = _mask_fractions(polygons, transform, evidence)
     thin = 2 * area / np.maximum([p.length for p in polygons], 1e-9) < config.wall_cell_width_m
-    usable = (footprint >= config.min_footprint_fraction) & ~(thin & (free < config.wall_cell_free_fraction))
+    in_wall = np.array([t and _behind_a_face(p, lines, config) for t, p in zip(thin, polygons)], dtype=bool)
+    inside = footprint >= config.min_footprint_fraction
+    # A cell the scan never saw (no point outside the footprint there) may still be a room's, if the
+    # network puts one there: a shadow or an unscanned corner is not the outside.
+    unknown = (outside <= config.max_outside_fraction) & ~inside
     overlap = np.zeros((len(polygons), len(rooms)), dtype=np.float64)
     if rooms and polygons:
         tree = shapely.STRtree(polygons)
@@ -50,11 +55,52 @@ def describe_cells(
             for c in tree.query(room, predicate="intersects"):
                 overlap[c, r] = polygons[c].intersection(room).area
     owner = np.full(len(polygons), -1, dtype=np.int64)
+    usable = inside & ~in_wall
     if rooms:
         best = overlap.argmax(axis=1)
         covered = overlap[np.arange(len(polygons)), best] >= config.assign_coverage * area
+        usable |= unknown & covered & ~in_wall
         owner[covered & usable] = best[covered & usable]
-    return Cells(polygons, area, footprint, free, usable, overlap, owner, _adjacency(polygons, walls))
+    adjacency = _adjacency(polygons, walls)
+    _grow(owner, usable, adjacency)
+    return Cells(polygons, area, footprint, free, usable, overlap, owner, adjacency)
+
+
+def _grow(owner: np.ndarray, usable: np.ndarray, adjacency: list[Adjacency]) -> None:
+    """Give each usable cell that no network room covers to the room it borders most where no wall
+    separates them, round by round: the strip between a network room's edge and its wall (the network
+    draws rooms inside their walls) is that room's. Walls stop the growth."""
+    for _ in range(len(owner)):
+        claims: dict[int, dict[int, float]] = {}
+        for adj in adjacency:
+            open_length = adj.length - adj.wall
+            if open_length <= 1e-6:
+                continue
+            for cell, other in ((adj.a, adj.b), (adj.b, adj.a)):
+                if owner[cell] < 0 and usable[cell] and owner[other] >= 0:
+                    room = claims.setdefault(cell, {})
+                    room[int(owner[other])] = room.get(int(owner[other]), 0.0) + open_length
+        if not claims:
+            return
+        for cell, rooms in claims.items():
+            owner[cell] = max(rooms, key=rooms.get)
+
+
+def _behind_a_face(cell: Polygon, lines: list[WallLine], config: FitConfig) -> bool:
+    """Whether a thin cell lies in a wall's own thickness: right behind a scanned face, with no face
+    nearer in front of it (a strip between a face and a network edge is part of the room)."""
+    point = np.asarray(cell.representative_point().coords[0])
+    behind, in_front = np.inf, np.inf
+    for line in lines:
+        t = float(point @ line.direction)
+        if not any(start - 0.05 <= t <= end + 0.05 for start, end in line.intervals):
+            continue
+        distance = float(line.normal @ point + line.offset)
+        if distance < 0:
+            behind = min(behind, -distance)
+        else:
+            in_front = min(in_front, distance)
+    return behind <= config.wall_cell_width_m and behind < in_front
 
 
 def _adjacency(polygons: list[Polygon], walls: shapely.Geometry) -> list[Adjacency]:
@@ -75,10 +121,12 @@ def _adjacency(polygons: list[Polygon], walls: shapely.Geometry) -> list[Adjacen
 
 
 def _mask_fractions(polygons: list[Polygon], transform: ImageTransform, evidence: SceneEvidence):
-    """Fraction of each cell's pixel centres in the footprint and in free space (the cell itself where it
-    is smaller than a pixel: its centroid's pixel)."""
+    """Fraction of each cell's pixel centres in the footprint, in free space, and seen outside the
+    footprint (the cell itself where it is smaller than a pixel: its centroid's pixel)."""
     footprint = np.zeros(len(polygons))
     free = np.zeros(len(polygons))
+    outside = np.ones(len(polygons))
+    seen_outside = evidence.seen & ~evidence.footprint if evidence.seen is not None else ~evidence.footprint
     height, width = evidence.footprint.shape
     for index, polygon in enumerate(polygons):
         ring = transform.world_to_pixel(np.asarray(polygon.exterior.coords))
@@ -98,4 +146,5 @@ def _mask_fractions(polygons: list[Polygon], transform: ImageTransform, evidence
             rows = np.clip(np.rint([point.y]), 0, height - 1).astype(int)
         footprint[index] = evidence.footprint[rows, cols].mean()
         free[index] = evidence.free[rows, cols].mean()
-    return footprint, free
+        outside[index] = seen_outside[rows, cols].mean()
+    return footprint, free, outside

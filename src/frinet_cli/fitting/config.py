@@ -13,19 +13,23 @@ class FitConfig:
     merge_angle_deg: float = 2.0  # faces this parallel...
     merge_offset_m: float = 0.03  # ...and this close, facing the same way, are one wall line
     extend_m: float = 0.6  # each face is extended this far at both ends: closes corners and door-sized gaps
+    reach_m: float = 2.0  # beyond that, a wall line runs on to the first line it meets within this distance
     max_faces: int = 600  # more faces than this: the longest are kept, with a warning
     max_crossings: int = 20_000  # an arrangement with more segment crossings is not built (it would take long)
     # Network edges
     support_distance_m: float = 0.45  # a network edge is on a wall face in front of it up to this far...
+    support_behind_m: float = 0.3  # ...or behind it up to this far (inside the wall's thickness)...
     support_angle_deg: float = 12.0  # ...at this angle at most...
     support_overlap: float = 0.5  # ...over this fraction of its length; otherwise the edge is kept as a line
     # Cells
     min_footprint_fraction: float = 0.5  # a cell inside the building
-    wall_cell_width_m: float = 0.16  # a cell thinner than this (2 area / perimeter) with little free space...
-    wall_cell_free_fraction: float = 0.3  # ...is a wall's own thickness, not a room
+    max_outside_fraction: float = 0.15  # a cell not inside, but with no more of it seen outside, is unknown
+    wall_cell_width_m: float = 0.3  # a cell thinner than this (2 area / perimeter) right behind a face is
+    # the wall's own thickness, not a room
     assign_coverage: float = 0.3  # a cell belongs to the network room covering this much of it
     # Hypotheses
     min_room_area_m2: float = 0.8
+    min_room_width_m: float = 0.5  # 2 area / perimeter: about the width of a long room (a wall's thickness is less)
     min_support: float = 0.25  # a room with less of its outline on walls is not a room
     scan_room_min_support: float = 0.6  # a room the network did not see must be this enclosed by walls
     # Objective (m^2 and m^2 per metre / per corner)

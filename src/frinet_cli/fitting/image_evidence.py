@@ -47,7 +47,7 @@ def image_evidence(
     for normal, offset, start, end, count, band in _wall_lines(pixels, np.random.default_rng(seed)):
         faces.extend(_faces(normal, offset, start, end, count, band, free, transform))
     notes = [] if height is not None else ["walls from the density alone"]
-    return SceneEvidence(faces, free, footprint, source="image", notes=notes)
+    return SceneEvidence(faces, free, footprint, source="image", notes=notes, seen=density > 0)
 
 
 def _wall_lines(pixels: np.ndarray, rng: np.random.Generator):

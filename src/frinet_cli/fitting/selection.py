@@ -84,6 +84,8 @@ def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConf
     polygon = outline(cells, part, config)
     if polygon is None or polygon.area < config.min_room_area_m2:
         return
+    if 2 * polygon.area / polygon.length < config.min_room_width_m:
+        return
     length = polygon.exterior.length
     on_wall = polygon.exterior.intersection(walls).length
     support = on_wall / length if length else 0.0

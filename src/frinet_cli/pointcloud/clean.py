@@ -77,13 +77,19 @@ class FloorCeiling:
 def estimate_floor_ceiling(
     z: np.ndarray, weights: np.ndarray, bin_size: float = 0.05, min_contrast: float = 4.0
 ) -> FloorCeiling:
-    """Floor and ceiling as the strongest height levels of the lower and upper half of the cloud.
+    """Floor and ceiling as the strongest pair of horizontal levels a storey apart.
 
     ``weights`` are surface areas (fine voxels per analysis voxel), so walls spread evenly over all
-    levels while a floor or ceiling piles up in one. A half whose strongest level is under
-    ``min_contrast`` times its median level has no such surface (a scan without ceiling, say) and falls
-    back to the 0.5 / 99.5 percentile of z.
+    levels while a floor or ceiling piles up in one. The two heaviest levels between ``_STOREY`` metres
+    apart are the floor and the ceiling: the ground seen through a window from an upper floor is a
+    heavy level too, but ten metres below the ceiling. Without such a pair, the strongest level of the
+    lower and of the upper half of the cloud; a half whose strongest level is under ``min_contrast``
+    times its median level has no such surface (a scan without ceiling, say) and falls back to the
+    0.5 / 99.5 percentile of z.
     """
+    pair = _storey_levels(z, weights, bin_size, min_contrast)
+    if pair is not None:
+        return FloorCeiling(pair[0], pair[1], "horizontal surface", "horizontal surface")
     lo, hi = (float(v) for v in np.percentile(z, [0.5, 99.5]))
     middle = (lo + hi) / 2
     lower, upper = z < middle, z >= middle
@@ -95,6 +101,37 @@ def estimate_floor_ceiling(
         "percentile" if floor_z is None else "horizontal surface",
         "percentile" if ceiling_z is None else "horizontal surface",
     )
+
+
+_STOREY = (1.8, 6.0)  # metres from floor to ceiling
+
+
+def _storey_levels(z: np.ndarray, weights: np.ndarray, bin_size: float, min_contrast: float):
+    """(floor, ceiling) from the heaviest pair of level peaks a storey apart, or None."""
+    if len(z) == 0:
+        return None
+    bins = np.floor(z / bin_size).astype(np.int64)
+    first = bins.min()
+    mass = np.bincount(bins - first, weights=weights)
+    occupied = mass[mass > 0]
+    padded = np.concatenate([[0.0], mass, [0.0]])
+    is_peak = (mass >= padded[:-2]) & (mass > padded[2:]) & (mass >= min_contrast * np.median(occupied))
+    peaks = np.flatnonzero(is_peak)
+    peaks = peaks[np.argsort(-mass[peaks])][:8]
+    best = None
+    for i, low in enumerate(peaks):
+        for high in peaks[i + 1 :]:
+            a, b = sorted((int(low), int(high)))
+            if _STOREY[0] <= (b - a) * bin_size <= _STOREY[1] and (best is None or mass[a] + mass[b] > best[0]):
+                best = (mass[a] + mass[b], a, b)
+    if best is None:
+        return None
+
+    def refined(peak: int) -> float:
+        near = np.abs(bins - first - peak) <= 1
+        return float(np.average(z[near], weights=weights[near]))
+
+    return refined(best[1]), refined(best[2])
 
 
 def _strongest_level(z: np.ndarray, weights: np.ndarray, bin_size: float, min_contrast: float) -> float | None:

@@ -33,6 +33,7 @@ def scene_evidence(
     planes: list[WallPlane],
     floor_xy: np.ndarray,
     ceiling_xy: np.ndarray,
+    seen_xy: np.ndarray,
     transform: ImageTransform,
     max_gap: float = 0.3,
     footprint_closing_m: float = 0.3,
@@ -40,7 +41,7 @@ def scene_evidence(
     """Evidence in world metres (faces) and in ``transform``'s pixels (masks).
 
     ``wall_xyz`` are the analysed points with ``plane_of`` their plane index (-1: not a wall);
-    ``floor_xy`` and ``ceiling_xy`` the points seen on the floor and ceiling levels.
+    ``floor_xy`` and ``ceiling_xy`` the points seen on the floor and ceiling levels, ``seen_xy`` all points.
     """
     surfaces = _SurfaceGrid(np.concatenate([floor_xy, ceiling_xy]))
     faces: list[WallFace] = []
@@ -51,12 +52,26 @@ def scene_evidence(
         faces.extend(_faces_of_plane(plane, inliers, surfaces, max_gap))
     free = _mask(floor_xy, transform)
     ceiling = _mask(ceiling_xy, transform)
-    walls = _mask(wall_xyz[plane_of >= 0, :2], transform)
+    walls = _mask(wall_xyz[plane_of >= 0, :2], transform) | _mask(_face_samples(faces, 2 * max_gap, transform), transform)
     radius = max(1, int(round(footprint_closing_m / transform.metres_per_pixel)))
-    # Walls close the rings, so that the floor hidden under a bed or a wardrobe against a wall is a hole
-    # of the floor mask, filled like any other.
+    # Walls close the rings, so that the floor hidden under a bed or a wardrobe against a wall, or in a
+    # scanner's shadow, is a hole of the floor mask, filled like any other. The faces are drawn as
+    # continuous lines, run on a little past their ends: their points alone leave gaps at the corners.
     footprint = _filled(free | walls, radius) & _filled(ceiling | walls, radius)
-    return SceneEvidence(faces, ndimage.binary_closing(free) | free, footprint, source="scan")
+    seen = _mask(seen_xy, transform)
+    return SceneEvidence(faces, ndimage.binary_closing(free) | free, footprint, source="scan", seen=seen)
+
+
+def _face_samples(faces: list[WallFace], extend: float, transform: ImageTransform) -> np.ndarray:
+    """Points every half pixel along each face, extended by ``extend`` at both ends."""
+    step = 0.5 * transform.metres_per_pixel
+    samples = []
+    for face in faces:
+        start, end = np.asarray(face.start), np.asarray(face.end)
+        unit = (end - start) / max(face.length, 1e-12)
+        t = np.arange(-extend, face.length + extend + step, step)
+        samples.append(start + t[:, None] * unit)
+    return np.concatenate(samples) if samples else np.zeros((0, 2))
 
 
 def _filled(mask: np.ndarray, radius: int) -> np.ndarray:

@@ -63,9 +63,15 @@ MIN_HEIGHT_M = 0.3
 
 
 def preprocess_file(
-    path: str | Path, config: PreprocessConfig | None = None, *, timings: dict[str, float] | None = None
+    path: str | Path,
+    config: PreprocessConfig | None = None,
+    *,
+    timings: dict[str, float] | None = None,
+    frame: ImageTransform | None = None,
 ) -> PreprocessResult:
-    """Read a scan and preprocess it; every error names the file."""
+    """Read a scan and preprocess it; every error names the file. ``frame``, when given, is the image
+    transform to draw into (another scan's, say, so that two images share their pixels) instead of one
+    fitted to this scan."""
     path = Path(path)
     config = (config or PreprocessConfig()).validate()
     timer = _StageTimer(timings)
@@ -74,7 +80,7 @@ def preprocess_file(
         provenance = {"file": path.name, "format": path.suffix.lower().lstrip("."), "bytes": path.stat().st_size,
                       "sha256": file_sha256(path)}  # fmt: skip
     try:
-        return _preprocess(points, config, provenance, timer)
+        return _preprocess(points, config, provenance, timer, frame)
     except FrinetError as exc:
         if exc.path is None:
             exc.path = str(path)
@@ -104,7 +110,10 @@ def preprocess(
     return _preprocess(points, config, provenance, _StageTimer(timings))
 
 
-def _preprocess(points: np.ndarray, config: PreprocessConfig, provenance: dict, timer: _StageTimer) -> PreprocessResult:
+def _preprocess(
+    points: np.ndarray, config: PreprocessConfig, provenance: dict, timer: _StageTimer,
+    frame: ImageTransform | None = None,
+) -> PreprocessResult:  # fmt: skip
     with timer("clean"):
         raw_count = len(points)
         points, units = _metric_points(points, config)
@@ -135,8 +144,8 @@ def _preprocess(points: np.ndarray, config: PreprocessConfig, provenance: dict, 
             "(--allow-no-walls writes a density-only image)"
         )
     with timer("rasterise"):
-        yaw = 0.0
-        if config.align and walls.planes:
+        yaw = frame.yaw if frame is not None else 0.0
+        if frame is None and config.align and walls.planes:
             yaw = alignment_yaw(
                 np.array([p.direction_angle for p in walls.planes]), np.array([p.points for p in walls.planes])
             )
@@ -148,13 +157,14 @@ def _preprocess(points: np.ndarray, config: PreprocessConfig, provenance: dict, 
         on_wall = plane_of_fine >= 0
         wall_fine = snap_to_planes(fine[on_wall], plane_of_fine[on_wall], walls.planes, config.wall_snap_distance)
         floor_level = np.abs(fine[:, 2] - levels.floor_z) <= 0.75 * config.analysis_voxel
-        transform = _fit_transform(wall_fine[:, :2], fine[floor_level, :2], fine[:, :2], yaw, config)
+        transform = frame or _fit_transform(wall_fine[:, :2], fine[floor_level, :2], fine[:, :2], yaw, config)
         density = density_image(fine[:, :2], transform)
         height = height_image(wall_fine, transform, levels.floor_z, levels.ceiling_z)
     with timer("evidence"):
         ceiling_level = np.abs(fine[:, 2] - levels.ceiling_z) <= 0.75 * config.analysis_voxel
         evidence = scene_evidence(
-            candidates, walls.plane_of, walls.planes, fine[floor_level, :2], fine[ceiling_level, :2], transform
+            candidates, walls.plane_of, walls.planes, fine[floor_level, :2], fine[ceiling_level, :2], fine[:, :2],
+            transform,
         )
         evidence.openings = detect_openings(fine, evidence.faces, levels.floor_z, levels.ceiling_z)
     counts = {
