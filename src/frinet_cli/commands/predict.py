@@ -55,6 +55,11 @@ def predict(
         True, "--align/--no-align", help="Axis-align the main walls before the model sees the scan."
     ),
     workers: int = typer.Option(1, "--workers", min=1, help="Batch mode: parallel processes."),
+    fit: str = typer.Option(
+        "evidence", "--fit",
+        help="evidence: fit the rooms to the scan's wall faces (the default); none: FRI-Net's own output, "
+        "unchanged; cells: the rooms the scan's walls alone enclose (no network).",
+    ),
     openings: bool = typer.Option(
         True, "--openings/--no-openings", help="Doors and windows measured in the scan, in every output plan."
     ),
@@ -81,10 +86,13 @@ def predict(
     """
     from frinet_cli.checks import torch_archive
     from frinet_cli.inference.inputs import check_input
+    from frinet_cli.fitting import FIT_MODES
     from frinet_cli.inference.pipeline import PredictOptions
     from frinet_cli.writers.units import check_out_units
 
     check_out_units(out_units)
+    if fit not in FIT_MODES:
+        raise UsageError(f"--fit must be one of {', '.join(FIT_MODES)}, got {fit!r}")
     if checkpoint is not None:
         torch_archive(checkpoint)  # before any input is read, so a wrong file fails in a second
     options = PredictOptions(
@@ -98,6 +106,7 @@ def predict(
         openings=openings,
         dimensions=dimensions,
         out_units=out_units,
+        fit=fit,
     )
     batch = _batch_inputs(input)
     if batch is not None:
@@ -181,6 +190,8 @@ def _run_single(source: Path, outputs: list[Path], preview: Path | None, options
     plan = result.prediction.floorplan
     for stage, seconds in result.timings.items():
         detail(f"{stage:>12}: {seconds * 1000:8.1f} ms")
+    for message in result.warnings:
+        warn(f"{source}: {message}")
     if not plan.rooms:
         warn(f"{source}: no room found")
     for path in result.written:

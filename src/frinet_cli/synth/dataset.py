@@ -17,7 +17,6 @@ the transform (or, without images, the ground truth) is written last, as the sce
 
 from __future__ import annotations
 
-import io
 import json
 import multiprocessing
 import time
@@ -32,7 +31,7 @@ from PIL import Image
 
 from frinet_cli import __version__
 from frinet_cli.atomic import atomic_path, write_text
-from frinet_cli.core.evidence import SceneEvidence
+from frinet_cli.core.evidence import write_evidence
 from frinet_cli.core.transform import ImageTransform
 from frinet_cli.data.coco import CocoImage, write_coco
 from frinet_cli.errors import ConfigError, FrinetError, OutputError, UsageError
@@ -379,22 +378,6 @@ def _tag_counts(root: Path, config: SynthConfig) -> dict[str, int]:
         for tag, value in gt.get("tags", {}).items():
             counts[tag] = counts.get(tag, 0) + int(bool(value))
     return counts
-
-
-def write_evidence(path: Path, evidence: SceneEvidence) -> None:
-    """A scene's evidence as a plain ``.npz`` (the evidence arrays of a ``.frinet.npz``)."""
-    buffer = io.BytesIO()
-    np.savez_compressed(buffer, **evidence.to_arrays())
-    with atomic_path(path) as tmp:
-        tmp.write_bytes(buffer.getvalue())
-
-
-def read_evidence(path: Path, transform: ImageTransform) -> SceneEvidence | None:
-    """The evidence :func:`write_evidence` wrote; None when the dataset has none for this scene."""
-    if not path.is_file():
-        return None
-    with np.load(path, allow_pickle=False) as data:
-        return SceneEvidence.from_arrays({key: data[key] for key in data.files}, (transform.height, transform.width))
 
 
 def _write_png(path: Path, image: np.ndarray) -> None:
