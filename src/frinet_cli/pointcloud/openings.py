@@ -67,8 +67,10 @@ _EDGE_WINDOW = 0.15  # metres each side of a rough edge over which points are co
 _EDGE_BIN = 0.01  # metres
 _SAME_PLANE_COS = 0.995  # faces whose normals agree this well (6 degrees)...
 _SAME_PLANE_OFFSET = 0.04  # ...and whose ends lie this close to one plane are one wall line
-_LINE_EXTENSION = 0.6  # metres searched past a wall line's known ends
-_PAIR_DISTANCE = (0.04, 0.45)  # metres between the two faces of one wall
+_LINE_EXTENSION = 1.2  # metres searched past a wall line's known ends (an opening and its far jamb)
+_SAME_FACE_OFFSET = 0.04  # metres: planes closer than this are one face seen twice
+_PAIR_DISTANCE = 0.45  # metres: the farthest apart two faces of one wall can be
+_PARALLEL_COS = 0.95
 _THICKNESS = (0.06, 0.4)  # metres: the range a wall thickness measured from reveals is clipped to
 
 
@@ -393,41 +395,41 @@ def _merged(gaps: list[_Gap], frames: list[_FaceFrame]) -> list[Opening]:
 
 
 def _opening(group: list[_Gap], frames: list[_FaceFrame], typical_thickness: float) -> Opening:
-    """The opening a group of gaps measures: edges averaged per face side, on the wall's centre line."""
+    """The opening a group of gaps measures, on the wall's centre line: midway between the outermost face
+    planes it was seen on, or, seen on one plane, half the reveal depth behind it. The planes are told
+    apart by where they lie, not by their facing, which the preprocess can get wrong for one face."""
     first = frames[group[0].face]
-    sides: dict[bool, list[tuple[np.ndarray, np.ndarray]]] = {True: [], False: []}
+    ends, offsets = [], []
     for gap in group:
         frame = frames[gap.face]
-        ends = sorted((frame.world(gap.u0), frame.world(gap.u1)), key=lambda p: float(p @ first.direction))
-        sides[bool(frame.normal @ first.normal > 0)].append(tuple(ends))
-    start = {side: np.mean([e[0] for e in ends], axis=0) for side, ends in sides.items() if ends}
-    end = {side: np.mean([e[1] for e in ends], axis=0) for side, ends in sides.items() if ends}
-    if len(start) == 2:  # both faces: the centre line lies midway, the thickness is their distance
-        thickness = float(abs((start[False] - start[True]) @ first.normal))
-        a, b = (start[True] + start[False]) / 2, (end[True] + end[False]) / 2
+        pair = sorted((frame.world(gap.u0), frame.world(gap.u1)), key=lambda p: float(p @ first.direction))
+        ends.append([float((p - first.origin) @ first.direction) for p in pair])
+        offsets.append(float((frame.origin - first.origin) @ first.normal))
+    u0, u1 = np.mean(ends, axis=0)
+    spread = max(offsets) - min(offsets)
+    if spread > _SAME_FACE_OFFSET:  # both faces: the thickness is their distance
+        thickness, middle = spread, (max(offsets) + min(offsets)) / 2
     else:
-        side = next(iter(start))
         depths = [g.depth for g in group if g.depth is not None]
         thickness = float(np.clip(np.mean(depths), *_THICKNESS)) if depths else typical_thickness
-        normal = first.normal if side else -first.normal
-        a, b = start[side] - normal * thickness / 2, end[side] - normal * thickness / 2
+        middle = float(np.mean(offsets)) - thickness / 2  # behind the face: the room is on its normal's side
+    a, b = first.world(u0, middle), first.world(u1, middle)
     doors = [g for g in group if g.kind == "door"]
     kind = "door" if doors else "window"
     sill = 0.0 if doors else float(np.mean([g.sill for g in group]))
     head = float(np.mean([g.head for g in (doors or group)]))
-    return Opening(kind, _pair(a), _pair(b), _pair(first.normal), thickness, sill, head, len(start))
+    faces = 2 if spread > _SAME_FACE_OFFSET else 1
+    return Opening(kind, _pair(a), _pair(b), _pair(first.normal), float(thickness), sill, head, faces)
 
 
 def _same_opening(a: _Gap, frame_a: _FaceFrame, b: _Gap, frame_b: _FaceFrame) -> bool:
-    """Gaps whose intervals overlap by half, on faces that are the same plane or the two faces of one wall
-    (antiparallel, a wall thickness apart). Their kinds may differ: one side may not see the floor beyond."""
-    alignment = float(frame_a.normal @ frame_b.normal)
-    ends_b = np.array([frame_b.world(b.u0), frame_b.world(b.u1)])
-    u, w = frame_a.uw(ends_b)
-    if alignment > 0.95:
-        if abs(w.mean()) > _PAIR_DISTANCE[0]:
-            return False
-    elif alignment > -0.95 or not (-_PAIR_DISTANCE[1] <= w.mean() <= -_PAIR_DISTANCE[0]):
+    """Gaps whose intervals overlap by half, on parallel planes at most a wall's thickness apart: the same
+    opening seen from both faces of a wall, or twice on one face (the preprocess can split a wall's points
+    between two coincident planes). Their kinds may differ: one side may not see the floor beyond."""
+    if abs(float(frame_a.normal @ frame_b.normal)) < _PARALLEL_COS:
+        return False
+    u, w = frame_a.uw(np.array([frame_b.world(b.u0), frame_b.world(b.u1)]))
+    if abs(w.mean()) > _PAIR_DISTANCE:
         return False
     overlap = min(a.u1, u.max()) - max(a.u0, u.min())
     return overlap >= 0.5 * min(a.u1 - a.u0, b.u1 - b.u0)
