@@ -91,8 +91,15 @@ def test_help_is_wrapped_by_the_terminal(name):
 
 
 def test_readme_and_help_name_the_same_options():
+    """The README's command section names every option, and every frinet command line anywhere in the
+    README uses only options that exist (flags of the benchmark scripts are theirs)."""
     readme = README.read_text()
-    documented = set(re.findall(r"(?<![\w-])(--[a-z][a-z0-9-]*)(?![\w_])", readme))
+    section = readme[readme.index("## The commands"):]
+    section = section[: section.index("\n## ", 1)]
+    flag = r"(?<![\w-])(--[a-z][a-z0-9-]*)(?![\w_])"
+    documented = set(re.findall(flag, section))
+    command_lines = re.findall(r"`(frinet [^`]*)`", readme) + re.findall(r"^frinet .*$", readme, re.MULTILINE)
+    used = {f for line in command_lines for f in re.findall(flag, line)}
     group = commands()
     offered = {opt for param in group.params for opt in param.opts + param.secondary_opts}
     for command in group.commands.values():
@@ -100,3 +107,4 @@ def test_readme_and_help_name_the_same_options():
     offered = {opt for opt in offered if opt.startswith("--")} | {"--help"}  # click adds --help itself
     assert sorted(offered - documented) == []
     assert sorted(documented - offered) == []
+    assert sorted(used - offered) == []
