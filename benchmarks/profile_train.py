@@ -10,6 +10,9 @@ whose forward op created each autograd node (the profiler's sequence numbers), s
 backbone's forward + backward. Data loading is the cost of building one batch in this process (the
 trainer overlaps it in loader workers); it is not part of the step.
 
+``--src DIR`` profiles another tree's code, e.g. the revision before a change (``train_throughput.py
+--export REV`` writes one); a tree older than training/step.py gets its trainer's float32 step.
+
 Rows: backbone, input projections (+ position encodings), encoder, decoder, line MLPs, occupancy
 (h1, convexes, union), matcher, loss, optimizer (zero_grad + AdamW), other (the rest of the step:
 transfers, autocast casts, gradient accumulation), and data loading. Median over ``--steps`` profiled
@@ -24,9 +27,13 @@ import json
 import os
 import platform
 import statistics
+import sys
 import time
 from collections import defaultdict
 from pathlib import Path
+
+if "--src" in sys.argv:  # profile another tree's code (see --src): it must come first on sys.path
+    sys.path.insert(0, sys.argv[sys.argv.index("--src") + 1])
 
 import torch
 from torch.profiler import ProfilerActivity, profile, record_function
@@ -34,10 +41,39 @@ from torch.utils.data import DataLoader
 
 from frinet_cli.model.config import get_preset
 from frinet_cli.model.frinet import FRINet
-from frinet_cli.training import step as step_module
 from frinet_cli.training.datasets import training_datasets
 from frinet_cli.training.schedule import build_optimizer
-from frinet_cli.training.step import StepOptions, train_step
+
+try:
+    from frinet_cli.training import step as step_module
+    from frinet_cli.training.step import StepOptions, train_step
+except ImportError:  # a tree from before training/step.py: its trainer's step, float32, written out here
+    from types import SimpleNamespace
+
+    from frinet_cli.model.matcher import match_rooms, matched_target
+
+    step_module = sys.modules[__name__]
+
+    class StepOptions(SimpleNamespace):
+        @classmethod
+        def baseline(cls, device):
+            return cls(device=device, autocast_dtype=None)
+
+        for_device = classmethod(lambda cls, train, device: cls.baseline(device))
+
+        def describe(self):
+            return f"{self.device.type}, float32 (the tree's own step)"
+
+    def train_step(net, model, optimizer, scaler, batch, options):
+        out = net(batch["image"], batch["query"])
+        occupancy, union = out["occupancy"], model.union
+        target = step_module.matched_target(occupancy, batch["occupancy"],
+                                            step_module.match_rooms(occupancy.detach(), batch["occupancy"], union))
+        losses = union.loss(occupancy, target, model.room_decoder.selection, model.room_decoder.merge)
+        optimizer.zero_grad(set_to_none=True)
+        losses["loss"].backward()
+        optimizer.step()
+        return {k: float(v.detach()) for k, v in losses.items()}
 
 RESULTS = Path(__file__).resolve().parent / "results" / "profile_train.json"
 ROWS = ("backbone", "input projections", "encoder", "decoder", "line MLPs", "occupancy", "matcher", "loss",
@@ -150,6 +186,7 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--options", default="auto", help="step options: auto (the trainer's) or baseline")
     parser.add_argument("--out", type=Path, default=RESULTS)
+    parser.add_argument("--src", help="the src/ folder of another tree to profile (train_throughput.py --export REV)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     preset = get_preset(args.preset)
@@ -180,7 +217,7 @@ def main() -> None:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({
         "benchmark": "profile_train", "preset": args.preset, "batch": batch, "threads": args.threads,
-        "step_options": options.describe(), "data": str(args.data), "load_average_1min": os.getloadavg()[0],
+        "step_options": options.describe(), "data": str(args.data), "code": args.src or "this tree", "load_average_1min": os.getloadavg()[0],
         "machine": {"platform": platform.platform(), "torch": torch.__version__},
         "milliseconds": rows,
     }, indent=1) + "\n", encoding="utf-8")

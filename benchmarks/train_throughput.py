@@ -1,17 +1,18 @@
 """Training throughput of the trainer itself, before and after a change, side by side; and learning curves.
 
-    .venv/bin/python benchmarks/train_throughput.py --data DIR [--before REV] [--rounds 3] [--steps 8]
+    .venv/bin/python benchmarks/train_throughput.py [--data DIR] [--before REV] [--rounds 3] [--steps 8]
     .venv/bin/python benchmarks/train_throughput.py --data DIR --curve OUT_DIR [--src SRC] [--steps 300]
     .venv/bin/python benchmarks/train_throughput.py --compare BEFORE_RUN AFTER_RUN
     .venv/bin/python benchmarks/train_throughput.py --run RUN_DIR
 
-**Throughput.** ``--before REV`` (a git revision) is exported with ``git archive`` to a temporary folder,
-so "before" is that revision's code and "after" is this working tree's. Each measurement is a fresh
-process running ``Trainer`` on ``--steps`` batches of the dataset's training split for one phase, with
-the preset's loader workers, one thread, no validation; images/s is the trainer's own per-step rate
-(``log_every = 1``: data waiting included), the first two steps left out. Rounds alternate before and
-after, phase by phase, and the table gives medians over every measured step: on shared cores other
-jobs slow single steps many times over, and alternating spreads that over both columns.
+**Throughput** (without ``--data``: on 200 synthetic scenes made for the run). ``--before REV`` (a git
+revision) is exported with ``git archive`` to a temporary folder, so "before" is that revision's code and
+"after" is this working tree's. Each measurement is a fresh process running ``Trainer`` on ``--steps``
+batches of the training split for one phase, with the preset's loader workers, one thread, no
+validation. Two rates per step, the first two steps left out: wall-clock images/s (the trainer's own,
+``log_every = 1``, data waiting included) and images per second of the process's CPU time, which
+other jobs on shared cores disturb far less. Rounds alternate before and after, phase by phase, and
+the table gives medians over every measured step.
 
 **Learning per step.** ``--curve OUT`` trains phase 0 for ``--steps`` steps with validation after every
 epoch (the trainer's grid metrics on the val split, float32) with the code in ``--src`` (default this
@@ -38,6 +39,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results" / "train_throughput.json"
 DEFAULT_BEFORE = "c92f9f9"  # the last commit before the CPU speed work of issue 12
+
+
+def small_dataset() -> Path:
+    """A small synthetic set (200 / 40 / 10 scenes at 128^2) in a temporary folder, for runs without --data."""
+    folder = Path(tempfile.mkdtemp(prefix="frinet-throughput-data-"))
+    subprocess.run([sys.executable, "-m", "frinet_cli.cli", "synth", str(folder), "--split-counts", "200,40,10",
+                    "--points", "60000", "--size", "128", "--seed", "7"], check=True, stdout=subprocess.DEVNULL)
+    return folder
 
 
 def export_revision(revision: str, folder: Path) -> Path:
@@ -149,20 +158,37 @@ def validation_curve(run: Path) -> list[dict]:
     return [{k: r[k] for k in keys if k in r} for r in records if r.get("type") == "val"]
 
 
+def train_losses(run: Path, window: int) -> dict[int, dict[str, float]]:
+    """Mean training loss terms over each ``window`` steps, keyed by the window's last step."""
+    records = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines() if line.strip()]
+    sums: dict[int, dict[str, list[float]]] = {}
+    for r in records:
+        if r.get("type") == "train":
+            end = -(-r["step"] // window) * window
+            for key in ("loss", "reconstruction"):
+                sums.setdefault(end, {}).setdefault(key, []).append(r[key])
+    return {end: {k: statistics.mean(v) for k, v in terms.items()} for end, terms in sums.items()}
+
+
 def compare(before: Path, after: Path) -> dict:
+    """The two runs' validation and mean training loss at every validated step both reached."""
     a, b = validation_curve(before), validation_curve(after)
     by_step = {p["step"]: p for p in b}
-    print(f"validation at equal steps: {before} (before) vs {after} (after)")
-    print(f"{'step':>6}{'IoU before':>12}{'IoU after':>11}{'recall before':>15}{'recall after':>14}"
-          f"{'min before':>12}{'min after':>11}")
+    window = a[0]["step"] if a else 1  # one epoch
+    losses_a, losses_b = train_losses(before, window), train_losses(after, window)
+    print(f"at equal steps: {before} (before) vs {after} (after); train reconstruction = mean over the epoch")
+    print(f"{'step':>6}{'recon. before':>15}{'recon. after':>14}{'IoU before':>12}{'IoU after':>11}"
+          f"{'recall before':>15}{'recall after':>14}{'min before':>12}{'min after':>11}")
     rows = []
     for p in a:
         q = by_step.get(p["step"])
         if q is None:
             continue
-        rows.append({"step": p["step"], "before": p, "after": q})
-        print(f"{p['step']:>6}{p['occupancy_iou']:>12.3f}{q['occupancy_iou']:>11.3f}{p['room_recall']:>15.3f}"
-              f"{q['room_recall']:>14.3f}{p['wall_s'] / 60:>12.1f}{q['wall_s'] / 60:>11.1f}")
+        la, lb = losses_a[p["step"]]["reconstruction"], losses_b[p["step"]]["reconstruction"]
+        rows.append({"step": p["step"], "before": p | {"train_reconstruction": la},
+                     "after": q | {"train_reconstruction": lb}})
+        print(f"{p['step']:>6}{la:>15.4f}{lb:>14.4f}{p['occupancy_iou']:>12.3f}{q['occupancy_iou']:>11.3f}"
+              f"{p['room_recall']:>15.3f}{q['room_recall']:>14.3f}{p['wall_s'] / 60:>12.1f}{q['wall_s'] / 60:>11.1f}")
     return {"before_run": str(before), "after_run": str(after), "points": rows}
 
 
@@ -215,8 +241,7 @@ def main() -> None:
             print(f"phase {p['phase']} epoch {p['epoch']} {p['wall_s'] / 60:.1f} min: IoU {p['occupancy_iou']:.3f} "
                   f"recall {p['room_recall']:.3f} precision {p['room_precision']:.3f}")
     else:
-        if args.data is None:
-            parser.error("--data is needed for the throughput table")
+        args.data = args.data or small_dataset()
         result["throughput"] = throughput(args)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")

@@ -106,13 +106,11 @@ class FRINet(nn.Module):
         codes = self.room_codes(images)
         query = pixel_to_query(query_px.float(), (width, height))
         decoder, union = self.room_decoder, self.union
-        device_type = images.device.type
-        autocast = torch.get_autocast_dtype(device_type) if torch.is_autocast_enabled(device_type) else None
-        with torch.autocast(device_type=device_type, enabled=False):
-            # The implicit decoder stays in float32 (lines, line distances, union); only its product
-            # with T takes the autocast dtype, where a step spends most of the decoder's time.
+        with torch.autocast(device_type=images.device.type, enabled=False):
+            # The implicit decoder stays in float32: h1 sums many line distances. (Its product with T in
+            # bfloat16 was measured on this project's AMX CPU: no faster, the casts cost what AMX saves.)
             lines = decoder.line_params(codes.float())
-            convex = decoder.convex_distances(lines, query, product_dtype=autocast)
+            convex = decoder.convex_distances(lines, query)
             occupancy = union.occupancy(convex, decoder.merge)
         return {
             "line_params": lines,

@@ -95,22 +95,17 @@ class RoomDecoder(nn.Module):
             families.append(self.diagonal_line_mlp(room_codes).view(b, r, 3, l).transpose(2, 3))
         return torch.cat(families, 2)
 
-    def convex_distances(self, lines: torch.Tensor, query: torch.Tensor,
-                         product_dtype: torch.dtype | None = None) -> torch.Tensor:
+    def convex_distances(self, lines: torch.Tensor, query: torch.Tensor) -> torch.Tensor:
         """C = ReLU(X L^T) T per block: [B, R, n, convexes], 0 inside a convex and > 0 outside.
 
-        ``query`` is [B, n, 2] or [n, 2] in query space. The line distances h1 are computed in the
-        lines' dtype; the product with T, the largest matrix product of a training step, runs in
-        ``product_dtype`` when given (bfloat16 under autocast: float32 accumulation, a zero stays an
-        exact zero) and C comes back in the lines' dtype.
+        ``query`` is [B, n, 2] or [n, 2] in query space.
         """
         if query.dim() == 2:
             query = query[None].expand(lines.shape[0], -1, -1)
         homogeneous = torch.cat([query, torch.ones_like(query[..., :1])], -1)[:, None]  # [B, 1, n, 3]
-        dtype = product_dtype or lines.dtype
         blocks = []
         for rows, _ in self.convex_blocks():
             # h1 = ReLU(X L^T) per block, [B, R, n, block lines]: never sliced from one big tensor.
             h1 = torch.relu(homogeneous @ lines[:, :, rows].transpose(-1, -2))
-            blocks.append((h1.to(dtype) @ self.selection[rows].to(dtype)).to(lines.dtype))
+            blocks.append(h1 @ self.selection[rows])
         return torch.cat(blocks, -1)
