@@ -129,8 +129,8 @@ def _mask_fractions(polygons: list[Polygon], transform: ImageTransform, evidence
     seen_outside = evidence.seen & ~evidence.footprint if evidence.seen is not None else ~evidence.footprint
     height, width = evidence.footprint.shape
     for index, polygon in enumerate(polygons):
-        ring = transform.world_to_pixel(np.asarray(polygon.exterior.coords))
-        pixel_polygon = Polygon(ring)
+        pixel_polygon = shapely.transform(polygon, transform.world_to_pixel)  # holes included
+        ring = np.asarray(pixel_polygon.exterior.coords)
         x0, y0 = np.floor(ring.min(axis=0)).astype(int)
         x1, y1 = np.ceil(ring.max(axis=0)).astype(int)
         x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, width - 1), min(y1, height - 1)

@@ -25,6 +25,7 @@ _FACING_BAND = (0.03, 0.09)  # metres in front of / behind a face
 _SAMPLE_STEP = 0.05  # metres between facing samples along a face
 _MIN_FACE_LENGTH = 0.2  # metres
 _MIN_FACE_POINTS = 8
+_RING_CLOSURE_M = 1.0  # faces drawn this far past their ends close the footprint's rings at corners
 
 
 def scene_evidence(
@@ -52,7 +53,7 @@ def scene_evidence(
         faces.extend(_faces_of_plane(plane, inliers, surfaces, max_gap))
     free = _mask(floor_xy, transform)
     ceiling = _mask(ceiling_xy, transform)
-    walls = _mask(wall_xyz[plane_of >= 0, :2], transform) | _mask(_face_samples(faces, 2 * max_gap, transform), transform)
+    walls = _mask(wall_xyz[plane_of >= 0, :2], transform) | _mask(_face_samples(faces, _RING_CLOSURE_M, transform), transform)
     radius = max(1, int(round(footprint_closing_m / transform.metres_per_pixel)))
     # Walls close the rings, so that the floor hidden under a bed or a wardrobe against a wall, or in a
     # scanner's shadow, is a hole of the floor mask, filled like any other. The faces are drawn as
