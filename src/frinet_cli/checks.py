@@ -17,8 +17,8 @@ from frinet_cli.errors import FormatError, InputError
 ZIP_MAGIC = b"PK\x03\x04"
 
 
-def readable_file(path: str | Path, what: str = "file", allow_empty: bool = False) -> Path:
-    """``path`` as a Path once it is known to be a regular, readable (and non-empty) file."""
+def readable_file(path: str | Path, what: str = "file") -> Path:
+    """``path`` as a Path once it is known to be a regular, readable, non-empty file."""
     path = Path(path)
     try:
         info = path.stat()
@@ -30,7 +30,7 @@ def readable_file(path: str | Path, what: str = "file", allow_empty: bool = Fals
             pass
     except OSError as exc:
         raise InputError(f"{what} {os_reason(exc)}", path) from None
-    if info.st_size == 0 and not allow_empty:
+    if info.st_size == 0:
         raise FormatError(f"{what} is empty", path)
     return path
 
