@@ -51,7 +51,7 @@ def fit_floorplan(plan: Floorplan, evidence: SceneEvidence | None, config: FitCo
         return _fallback(plan, "no scene evidence for this input (an image without walls to fit to)")
     if plan.transform is None:
         return _fallback(plan, "the plan has no image transform to relate it to the evidence")
-    faces = sorted(evidence.faces, key=lambda f: -f.length)
+    faces = sorted(_full_height(evidence.faces, config), key=lambda f: -f.length)
     warnings = []
     if len(faces) > config.max_faces:
         warnings.append(f"{len(faces)} wall faces: fitting to the longest {config.max_faces}")
@@ -86,6 +86,16 @@ def fit_floorplan(plan: Floorplan, evidence: SceneEvidence | None, config: FitCo
         "network_rooms": len(plan.rooms), "rooms": len(rooms), "seconds": time.perf_counter() - start,
     }  # fmt: skip
     return FitResult(fitted, warnings, stats)
+
+
+def _full_height(faces, config: FitConfig):
+    """The faces that reach up to the ceiling, as walls do; a wardrobe's or a shelf's front stops short of
+    it and would otherwise split its room. Faces without heights (found in an image) all count."""
+    tops = [f.z_max for f in faces if f.z_max > f.z_min]
+    if not tops:
+        return list(faces)
+    ceiling = float(np.percentile(tops, 90))
+    return [f for f in faces if f.z_max <= f.z_min or f.z_max >= ceiling - config.wall_top_margin_m]
 
 
 def _frame(evidence: SceneEvidence, plan: Floorplan, segments) -> Polygon:

@@ -10,6 +10,7 @@ from frinet_cli.errors import ConfigError
 @dataclass(frozen=True)
 class FitConfig:
     # Wall faces -> lines of the arrangement
+    wall_top_margin_m: float = 0.35  # a face whose top stays this far below the walls' tops is furniture
     merge_angle_deg: float = 2.0  # faces this parallel...
     merge_offset_m: float = 0.03  # ...and this close, facing the same way, are one wall line
     extend_m: float = 0.6  # each face is extended this far at both ends: closes corners and door-sized gaps
@@ -27,13 +28,16 @@ class FitConfig:
     wall_cell_width_m: float = 0.3  # a cell thinner than this (2 area / perimeter) right behind a face is
     # the wall's own thickness, not a room
     assign_coverage: float = 0.3  # a cell belongs to the network room covering this much of it
+    min_part_of_room: float = 0.25  # a connected part of a network room's cells proposes a room if it holds this much
     # Hypotheses
     min_room_area_m2: float = 0.8
     min_room_width_m: float = 0.5  # 2 area / perimeter: about the width of a long room (a wall's thickness is less)
     min_support: float = 0.25  # a room with less of its outline on walls is not a room
-    scan_room_min_support: float = 0.6  # a room the network did not see must be this enclosed by walls
+    scan_room_min_support: float = 0.6  # a room the network did not see must be this enclosed by walls...
+    scan_room_min_area_m2: float = 2.0  # ...this large...
+    scan_room_min_width_m: float = 0.7  # ...and this wide (2 area / perimeter)
     # Objective (m^2 and m^2 per metre / per corner)
-    network_weight: float = 1.0  # each m^2 of agreement with the network's best room
+    network_weight: float = 2.0  # each m^2 of agreement with the network's best room
     inner_wall_cost: float = 2.0  # each metre of scanned wall inside a room
     open_edge_cost: float = 0.5  # each metre of outline on no wall
     corner_cost: float = 0.05

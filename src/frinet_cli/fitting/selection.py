@@ -2,8 +2,8 @@
 
 Two sources propose rooms, each a connected set of usable cells:
 
-* **network**: the cells assigned to one network room (each connected part of them on its own, so a
-  network room that spans a thick wall becomes two);
+* **network**: the cells assigned to one network room (each connected part of them that holds at least
+  ``min_part_of_room`` of it on its own, so a network room that spans a thick wall becomes two);
 * **scan**: the cells that walls enclose, joined across every boundary that is not a scanned wall.
 
 The chosen set maximises one objective, each hypothesis h adding (all in m^2)::
@@ -47,8 +47,12 @@ def hypotheses(cells: Cells, walls: shapely.Geometry, config: FitConfig) -> list
     by_cells: dict[frozenset[int], Hypothesis] = {}
     for room in range(cells.overlap.shape[1]):
         members = set(np.flatnonzero(cells.owner == room).tolist())
+        room_area = cells.overlap[:, room].sum()
         for part in _components(members, cells, lambda adj: True):
-            _add(by_cells, part, cells, walls, config, from_network=True)
+            # a part that holds little of the network room is a stray strip (behind furniture, across a
+            # wall), not a room of its own; the walls' hypotheses may still claim it
+            if cells.overlap[list(part), room].sum() >= config.min_part_of_room * room_area:
+                _add(by_cells, part, cells, walls, config, from_network=True)
     usable = set(np.flatnonzero(cells.usable).tolist())
     for part in _components(usable, cells, lambda adj: adj.wall < 0.5 * adj.length):
         _add(by_cells, part, cells, walls, config, from_network=False)
@@ -95,6 +99,8 @@ def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConf
     seen = best is not None and agreement[best] >= config.assign_coverage * polygon.area
     if support < (config.min_support if seen else config.scan_room_min_support):
         return
+    if not seen and (polygon.area < config.scan_room_min_area_m2 or 2 * polygon.area / length < config.scan_room_min_width_m):
+        return  # a strip behind furniture or between two wall faces is no room the network missed
     inner = sum(a.wall for a in cells.adjacency if a.a in part and a.b in part)
     weight = (
         area
