@@ -70,16 +70,22 @@ def out_units_option():
 
 def info(message: str) -> None:
     if not settings.quiet:
-        console.print(message, soft_wrap=True)  # one line, however long its path: greppable
+        console.print(_plain(message), soft_wrap=True)  # one line, however long its path: greppable
 
 
 def detail(message: str) -> None:
     if settings.verbose:
-        console.print(f"[dim]{message}[/dim]")
+        console.print(f"[dim]{_plain(message)}[/dim]", soft_wrap=True)
 
 
 def warn(message: str) -> None:
-    console.print(f"[yellow]warning:[/yellow] {message}", soft_wrap=True)
+    console.print(f"[yellow]warning:[/yellow] {_plain(message)}", soft_wrap=True)
+
+
+def _plain(message: str) -> str:
+    """A message as plain text: brackets in a file name are not Rich markup, undecodable bytes print as
+    ``\\xNN``."""
+    return escape(printable_path(message))
 
 
 def progress() -> Progress:

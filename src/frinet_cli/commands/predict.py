@@ -178,6 +178,7 @@ def _check_outputs(paths: list[Path]) -> None:
 
 def _run_single(source: Path, outputs: list[Path], preview: Path | None, options) -> None:
     from frinet_cli.inference.pipeline import predict_file
+    from frinet_cli.writers.units import UNIT_NAMES
 
     _check_outputs(outputs)
     if preview is not None:
@@ -196,7 +197,8 @@ def _run_single(source: Path, outputs: list[Path], preview: Path | None, options
         warn(f"{source}: no room found")
     for path in result.written:
         info(f"wrote {path}")
-    info(f"{len(plan.rooms)} rooms, {plan.total_area_m2:.1f} m² (metres, the scan's own frame)")
+    units = UNIT_NAMES[options.out_units]
+    info(f"{len(plan.rooms)} rooms, {plan.total_area_m2:.1f} m² (plans in {units}, the scan's own frame)")
 
 
 def _run_batch(files: list[Path], out_dir: Path, formats: str, options, workers: int) -> None:

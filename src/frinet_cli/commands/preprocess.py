@@ -14,10 +14,10 @@ from frinet_cli.commands.common import (
     UpAxis,
     console,
     detail,
+    info,
     one_line,
     progress,
     quiet_option,
-    settings,
     verbose_option,
     warn,
 )
@@ -101,20 +101,20 @@ def _run_one(scan: Path, out: Path | None, preview: Path | None, config: Preproc
     result = preprocess_file(scan, config, timings=timings)
     meta = result.meta
     if config.units == "auto":
-        _say(f"units: auto -> {meta['units']} ({meta['units_reason']})")
+        info(f"units: auto -> {meta['units']} ({meta['units_reason']})")
     if not meta["walls_found"]:
         warn(f"{scan}: no walls found: the wall-height channel is empty (density only)")
     result.save(target)
     detail("stage times: " + ", ".join(f"{stage} {seconds:.2f} s" for stage, seconds in timings.items()))
     transform = result.transform
-    _say(
+    info(
         f"wrote {target}: {transform.width}x{transform.height} px, {transform.metres_per_pixel * 100:.1f} cm/px, "
         f"yaw {meta['yaw_deg']:.1f} deg, {len(meta['wall_planes'])} wall planes, "
         f"floor {meta['floor_z']:.2f} m, ceiling {meta['ceiling_z']:.2f} m"
     )
     if preview is not None:
         save_preview(result, preview)
-        _say(f"wrote {preview}")
+        info(f"wrote {preview}")
 
 
 def _run_folder(
@@ -156,18 +156,12 @@ def _run_folder(
             else:
                 detail(f"{outcome.item.source}: {outcome.status} ({outcome.message}, {outcome.seconds:.2f} s)")
             bar.update(task, advance=1, status=outcome.item.source.name)
-    _say(
+    info(
         f"{len(items)} scans: {counts['done']} done, {counts['skipped']} skipped (up to date), "
         f"{counts['failed']} failed, in {time.perf_counter() - start:.1f} s -> {out}"
     )
     if counts["failed"]:
         raise typer.Exit(code=1)
-
-
-def _say(message: str) -> None:
-    """Like ``common.info``, but a long path is never wrapped onto a second line."""
-    if not settings.quiet:
-        console.print(message, soft_wrap=True)
 
 
 def register(app: typer.Typer) -> None:
