@@ -108,3 +108,12 @@ def test_readme_and_help_name_the_same_options():
     assert sorted(offered - documented) == []
     assert sorted(documented - offered) == []
     assert sorted(used - offered) == []
+
+
+def test_file_names_are_printed_as_they_are(monkeypatch, capsys, npz, rectangle_checkpoint, tmp_path):
+    source = npz.rename(tmp_path / "flat[red]2.frinet.npz")  # Rich markup, were it not escaped
+    out = tmp_path / "plan[bold].geojson"
+    code, _, err = run_in_process(monkeypatch, capsys, "predict", source, "--checkpoint", rectangle_checkpoint,
+                                  "--out", out)
+    assert code == 0, err
+    assert f"wrote {out}" in err and out.is_file()
