@@ -7,12 +7,16 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely import Polygon
+from shapely import LineString, Polygon
 
 from frinet_cli.core.evidence import SceneEvidence
 from frinet_cli.core.transform import ImageTransform
 from frinet_cli.fitting.arrangement import WallLine
 from frinet_cli.fitting.config import FitConfig
+
+
+_RAYS = 16
+_RAY_LENGTH_M = 12.0
 
 
 @dataclass
@@ -48,6 +52,9 @@ def describe_cells(
     # A cell the scan never saw (no point outside the footprint there) may still be a room's, if the
     # network puts one there: a shadow or an unscanned corner is not the outside.
     unknown = (outside <= config.max_outside_fraction) & ~inside
+    # ...and so may a cell that walls looking into it enclose: a single scanner position sees a room's far
+    # half only as walls and furniture, with no floor or ceiling, yet its walls still face it.
+    enclosed = np.zeros(len(polygons), dtype=bool)
     overlap = np.zeros((len(polygons), len(rooms)), dtype=np.float64)
     if rooms and polygons:
         tree = shapely.STRtree(polygons)
@@ -59,7 +66,16 @@ def describe_cells(
     if rooms:
         best = overlap.argmax(axis=1)
         covered = overlap[np.arange(len(polygons)), best] >= config.assign_coverage * area
-        usable |= unknown & covered & ~in_wall
+        candidates = np.flatnonzero(covered & ~inside & ~unknown & ~in_wall)
+        if len(candidates):
+            segments = [seg for line in lines for seg in line.scanned()]
+            facing = [line.normal for line in lines for _ in line.scanned()]
+            offsets = [line.offset for line in lines for _ in line.scanned()]
+            tree = shapely.STRtree(segments)
+            for c in candidates:
+                point = np.asarray(polygons[c].representative_point().coords[0])
+                enclosed[c] = _enclosure(point, segments, facing, offsets, tree) >= config.enclosed_fraction
+        usable |= (unknown | enclosed) & covered & ~in_wall
         owner[covered & usable] = best[covered & usable]
     adjacency = _adjacency(polygons, walls)
     _grow(owner, usable, adjacency)
@@ -84,6 +100,24 @@ def _grow(owner: np.ndarray, usable: np.ndarray, adjacency: list[Adjacency]) -> 
             return
         for cell, rooms in claims.items():
             owner[cell] = max(rooms, key=rooms.get)
+
+
+def _enclosure(point: np.ndarray, segments: list, facing: list[np.ndarray], offsets: list[float], tree) -> float:
+    """The fraction of rays from ``point`` whose first scanned face looks back at it (a point in a room
+    sees the fronts of its walls all round; a point outside sees the backs of the building's walls)."""
+    fronts = 0
+    for angle in np.linspace(0.0, 2 * np.pi, _RAYS, endpoint=False):
+        ray = LineString([point, point + _RAY_LENGTH_M * np.array([np.cos(angle), np.sin(angle)])])
+        nearest, front = np.inf, False
+        for index in tree.query(ray, predicate="intersects"):
+            hit = shapely.get_coordinates(ray.intersection(segments[index]))
+            if len(hit) == 0:
+                continue
+            distance = float(np.min(np.linalg.norm(hit - point, axis=1)))
+            if distance < nearest:
+                nearest, front = distance, facing[index] @ point + offsets[index] > 0
+        fronts += front
+    return fronts / _RAYS
 
 
 def _behind_a_face(cell: Polygon, lines: list[WallLine], config: FitConfig) -> bool:

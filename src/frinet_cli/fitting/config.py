@@ -25,6 +25,7 @@ class FitConfig:
     # Cells
     min_footprint_fraction: float = 0.5  # a cell inside the building
     max_outside_fraction: float = 0.15  # a cell not inside, but with no more of it seen outside, is unknown
+    enclosed_fraction: float = 0.5  # a cell this much enclosed by faces looking into it is inside too
     wall_cell_width_m: float = 0.3  # a cell thinner than this (2 area / perimeter) right behind a face is
     # the wall's own thickness, not a room
     assign_coverage: float = 0.3  # a cell belongs to the network room covering this much of it
