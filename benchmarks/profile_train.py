@@ -217,7 +217,8 @@ def main() -> None:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({
         "benchmark": "profile_train", "preset": args.preset, "batch": batch, "threads": args.threads,
-        "step_options": options.describe(), "data": str(args.data), "code": args.src or "this tree", "load_average_1min": os.getloadavg()[0],
+        "step_options": options.describe(), "data": str(args.data), "code": args.src or "this tree",
+        "load_average_1min": os.getloadavg()[0],
         "machine": {"platform": platform.platform(), "torch": torch.__version__},
         "milliseconds": rows,
     }, indent=1) + "\n", encoding="utf-8")
