@@ -345,11 +345,14 @@ def _run_predictor(
         except (RuntimeError, ValueError) as exc:  # a model error on one scene: recorded, never swallowed
             raise InputError(f"inference failed ({exc.__class__.__name__}: {exc})", density) from exc
         polygons = result.pixel_polygons
-        if fit != "none":
+        if fit != "none" and getattr(result, "floorplan", None) is None:
+            notes[gt.scene_id] = "the predictor gives pixel polygons only: nothing to fit"
+        elif fit != "none":
             plan = result.floorplan if fit == "evidence" else replace(result.floorplan, rooms=[])
             fitted = fit_floorplan(plan, _scene_evidence(density, height, split, plan.transform, evidence), fit_config)
             notes[gt.scene_id] = "; ".join(fitted.warnings) or None
-            polygons = [fitted.floorplan.transform.world_to_pixel(room.coords) for room in fitted.floorplan.rooms]
+            if fitted.floorplan.transform is not None:
+                polygons = [fitted.floorplan.transform.world_to_pixel(r.coords) for r in fitted.floorplan.rooms]
         seconds = time.perf_counter() - start
         polygons = [np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in polygons]
         path = None
