@@ -11,6 +11,8 @@ pixel precision, where the point cloud gives millimetres.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from scipy import ndimage
 from scipy.spatial import cKDTree
@@ -24,6 +26,8 @@ _MIN_RUN_PX = 8.0
 _MIN_PIXELS = 10
 _MAX_LINES = 120
 _MAX_ATTEMPTS = 400
+_MAX_WALL_PIXELS = 8000  # the densest are kept: a noisy image must not make the search quadratic
+_TIME_LIMIT_S = 1.0
 _PAIRS = 256
 _PAIR_RADIUS_PX = 30.0
 _FREE_PROBE_PX = (1.5, 2.5, 3.5)
@@ -42,6 +46,9 @@ def image_evidence(
     # An image holds no floor/ceiling distinction: the free space is the building less its walls.
     free = footprint & ~ndimage.binary_dilation(wall)
     rows, cols = np.nonzero(wall)
+    if len(rows) > _MAX_WALL_PIXELS:
+        keep = np.argsort(-density[rows, cols], kind="stable")[:_MAX_WALL_PIXELS]
+        rows, cols = rows[keep], cols[keep]
     pixels = np.stack([cols, rows], axis=1).astype(np.float64)
     faces = []
     for normal, offset, start, end, count, band in _wall_lines(pixels, np.random.default_rng(seed)):
@@ -54,8 +61,9 @@ def _wall_lines(pixels: np.ndarray, rng: np.random.Generator):
     """(normal, offset, t_start, t_end, pixels, (lowest, highest residual)) per wall line, in pixels."""
     remaining = pixels
     found = 0
+    deadline = time.perf_counter() + _TIME_LIMIT_S
     for _ in range(_MAX_ATTEMPTS):
-        if len(remaining) < _MIN_PIXELS or found == _MAX_LINES:
+        if len(remaining) < _MIN_PIXELS or found == _MAX_LINES or time.perf_counter() > deadline:
             return
         tree = cKDTree(remaining)
         first = rng.integers(0, len(remaining), _PAIRS)
