@@ -43,6 +43,11 @@ def evaluate(
     report: Path | None = typer.Option(
         None, "--report", help="Write per-scene PNG overlays and an index.html sorted worst first to this folder."
     ),
+    fit: str = typer.Option(
+        "evidence", "--fit",
+        help="With --checkpoint: evidence fits the rooms to each scene's walls (the scan's evidence saved "
+        "beside the images, else the walls the images show); none scores FRI-Net alone; cells the walls alone.",
+    ),
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
 ) -> None:
@@ -71,6 +76,10 @@ def evaluate(
     from frinet_cli.evaluation.inputs import check_data_root
     from frinet_cli.evaluation.runner import evaluate_checkpoint, evaluate_predictions
 
+    from frinet_cli.fitting import FIT_MODES
+
+    if fit not in FIT_MODES:
+        raise UsageError(f"--fit must be one of {', '.join(FIT_MODES)}, got {fit!r}")
     if predictions is not None and checkpoint is not None:
         raise UsageError("give exactly one of --predictions DIR or --checkpoint CKPT")
     bundled = predictions is None and checkpoint is None
@@ -115,7 +124,7 @@ def evaluate(
             result = evaluate_predictions(dataset.value, data_root, predictions, split, on_scene)
         else:
             result = evaluate_checkpoint(
-                checkpoint, dataset.value, data_root, split, device, images, save_predictions, on_scene
+                checkpoint, dataset.value, data_root, split, device, images, save_predictions, on_scene, fit=fit
             )
     finally:
         bar.stop()
