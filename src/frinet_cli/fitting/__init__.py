@@ -51,7 +51,7 @@ def fit_floorplan(plan: Floorplan, evidence: SceneEvidence | None, config: FitCo
         return _fallback(plan, "no scene evidence for this input (an image without walls to fit to)")
     if plan.transform is None:
         return _fallback(plan, "the plan has no image transform to relate it to the evidence")
-    faces = sorted(_full_height(evidence.faces, config), key=lambda f: -f.length)
+    faces = sorted(_full_height(evidence.faces, [r.polygon for r in plan.rooms], config), key=lambda f: -f.length)
     warnings = []
     if len(faces) > config.max_faces:
         warnings.append(f"{len(faces)} wall faces: fitting to the longest {config.max_faces}")
@@ -88,14 +88,23 @@ def fit_floorplan(plan: Floorplan, evidence: SceneEvidence | None, config: FitCo
     return FitResult(fitted, warnings, stats)
 
 
-def _full_height(faces, config: FitConfig):
-    """The faces that reach up to the ceiling, as walls do; a wardrobe's or a shelf's front stops short of
-    it and would otherwise split its room. Faces without heights (found in an image) all count."""
+def _full_height(faces, network: list[Polygon], config: FitConfig):
+    """The faces that can be walls. A face well inside a network room whose top stays below the walls'
+    tops is a wardrobe's or a shelf's front, and would otherwise split its room; a low face near a room's
+    outline is kept (a wall whose upper part the scanner did not see). Faces without heights (found in
+    an image) all count."""
     tops = [f.z_max for f in faces if f.z_max > f.z_min]
-    if not tops:
+    if not tops or not network:
         return list(faces)
     ceiling = float(np.percentile(tops, 90))
-    return [f for f in faces if f.z_max <= f.z_min or f.z_max >= ceiling - config.wall_top_margin_m]
+    cores = shapely.unary_union([room.buffer(-config.furniture_inset_m) for room in network])
+
+    def furniture(face) -> bool:
+        if face.z_max <= face.z_min or face.z_max >= ceiling - config.wall_top_margin_m:
+            return False
+        return cores.contains(shapely.LineString([face.start, face.end]))
+
+    return [f for f in faces if not furniture(f)]
 
 
 def _frame(evidence: SceneEvidence, plan: Floorplan, segments) -> Polygon:

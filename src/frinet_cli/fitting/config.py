@@ -10,7 +10,8 @@ from frinet_cli.errors import ConfigError
 @dataclass(frozen=True)
 class FitConfig:
     # Wall faces -> lines of the arrangement
-    wall_top_margin_m: float = 0.35  # a face whose top stays this far below the walls' tops is furniture
+    wall_top_margin_m: float = 0.35  # a face whose top stays this far below the walls' tops...
+    furniture_inset_m: float = 0.25  # ...and that lies this far inside a network room is furniture
     merge_angle_deg: float = 2.0  # faces this parallel...
     merge_offset_m: float = 0.03  # ...and this close, facing the same way, are one wall line
     extend_m: float = 0.6  # each face is extended this far at both ends: closes corners and door-sized gaps

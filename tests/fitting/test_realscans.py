@@ -1,0 +1,23 @@
+"""The real laser scans in ../shared/realscans (read there when present, never copied into the project)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+REALSCANS = Path(__file__).resolve().parents[3] / "shared" / "realscans"
+SCANS = sorted(REALSCANS.glob("pcl_room_scan*.pcd")) if REALSCANS.is_dir() else []
+
+
+@pytest.mark.skipif(not SCANS, reason="the real scans are not beside the project")
+@pytest.mark.parametrize("scan", SCANS, ids=lambda p: p.name)
+def test_each_real_scan_gives_one_room_on_its_walls(scan, tmp_path):
+    from frinet_cli.inference.pipeline import PredictOptions, predict_file
+
+    result = predict_file(scan, [tmp_path / "plan.geojson"], None, PredictOptions(device="cpu"))
+    rooms = result.prediction.floorplan.rooms
+    assert len(rooms) == 1 and not result.warnings
+    room = rooms[0]
+    assert room.source == "both" and room.support >= 0.3  # three walls seen; the open side is the network's
+    assert 18.0 <= room.area_m2 <= 40.0  # the room is about 5 x 4.6 m, open on one side to a larger space
