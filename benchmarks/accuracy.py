@@ -22,19 +22,24 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import tempfile
 import json
 import time
 from pathlib import Path
 
+from shapely import Polygon
+from shapely.ops import unary_union
+
 from frinet_cli.atomic import write_text
+from frinet_cli.evaluation.predictions import read_prediction
 from frinet_cli.evaluation.runner import evaluate_predictor
 from frinet_cli.evaluation.summary import summarize
 from frinet_cli.inference import Predictor, bundled_checkpoint
-from frinet_cli.synth.ground_truth import read_ground_truth
+from frinet_cli.synth.ground_truth import TAGS, read_ground_truth
 
 RESULTS = Path(__file__).resolve().parent / "results" / "accuracy.json"
 OPENINGS_RESULTS = Path(__file__).resolve().parent / "results" / "openings.json"
-SUBSETS = ("manhattan", "diagonal_walls", "rotated", "heavy_clutter", "single_room", "exterior_clutter")
+SUBSETS = TAGS  # generator 1's five scene kinds, then generator 2's capture switches
 METHOD_NAMES = {"none": "FRI-Net alone", "evidence": "fitted", "cells": "cells alone"}
 PAPER_STRUCTURED3D = {"room": (99.5, 98.7, 99.1), "corner": (90.8, 84.9, 87.8), "angle": (89.6, 84.3, 86.9)}
 
@@ -59,17 +64,20 @@ def main() -> None:
         raise SystemExit("no --checkpoint and no bundled model")
 
     tags = {}
-    results, table, errors_cm, seconds = {}, {}, {}, {}
+    results, table, errors_cm, seconds, outside = {}, {}, {}, {}, {}
     predictor = _OncePerImage(Predictor.from_checkpoint(checkpoint, device=args.device))
     for mode in args.fit:
         start = time.perf_counter()
-        result = evaluate_predictor(predictor, "synthetic", args.data, split=args.split, fit=mode)
-        seconds[mode] = time.perf_counter() - start
+        with tempfile.TemporaryDirectory() as saved:
+            result = evaluate_predictor(predictor, "synthetic", args.data, split=args.split, fit=mode,
+                                        save_predictions=saved)
+            seconds[mode] = time.perf_counter() - start
+            for record in result.scenes:
+                if record.scene_id not in tags:
+                    gt_path = args.data / "gt" / args.split / f"{record.scene_id:05d}.json"
+                    tags[record.scene_id] = read_ground_truth(gt_path)["tags"] if gt_path.is_file() else {}
+            outside[mode] = _rooms_outside(result, tags)
         results[mode] = result
-        for record in result.scenes:
-            if record.scene_id not in tags:
-                gt_path = args.data / "gt" / args.split / f"{record.scene_id:05d}.json"
-                tags[record.scene_id] = read_ground_truth(gt_path)["tags"] if gt_path.is_file() else {}
         table[mode] = _subset_table(result, tags)
         errors_cm[mode] = result.corner_error_cm()
 
@@ -86,13 +94,17 @@ def main() -> None:
         e = errors_cm[mode]
         if e and e["n"]:
             print(f"{METHOD_NAMES[mode]}: corner error of matched corners: median {e['median']:.1f} cm, p90 {e['p90']:.1f} cm")
+    for mode in args.fit:
+        counts = outside[mode]
+        print(f"{METHOD_NAMES[mode]}: rooms outside the building: {counts['all']} in all scenes, "
+              f"{counts['exterior_clutter']} in the {counts['exterior_clutter_scenes']} exterior-clutter scenes")
     fallbacks = sum(1 for r in results.get("evidence", next(iter(results.values()))).scenes if r.fit_note)
     print(f"scenes where fitting fell back to the network's rooms: {fallbacks}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     write_text(args.out, json.dumps({
         "benchmark": "accuracy", "checkpoint": str(checkpoint), "data": str(args.data), "split": args.split,
         "seconds": seconds, "methods": {m: METHOD_NAMES[m] for m in args.fit}, "subsets": table,
-        "corner_error_cm": errors_cm, "fit_fallbacks": fallbacks,
+        "corner_error_cm": errors_cm, "fit_fallbacks": fallbacks, "rooms_outside_building": outside,
         "missing": {m: [r.scene_id for r in res.missing] for m, res in results.items()},
         "failed": {m: [r.scene_id for r in res.failed] for m, res in results.items()},
         "paper_structured3d_reference": PAPER_STRUCTURED3D,
@@ -143,6 +155,21 @@ class _OncePerImage:
         if key not in self.cache:
             self.cache[key] = self.predictor.predict_image(image, transform)
         return self.cache[key]
+
+
+def _rooms_outside(result, tags: dict) -> dict:
+    """Predicted rooms lying mostly (over half their area) outside the building: the ground truth's rooms
+    grown by 8 pixels (a wall's thickness and then some)."""
+    counts = {"all": 0, "exterior_clutter": 0, "exterior_clutter_scenes": 0}
+    for record in result.scored:
+        building = unary_union([Polygon(p) for p in record.gt.polygons if len(p) >= 3]).buffer(8.0)
+        rooms = [Polygon(p) for p in read_prediction(record.prediction_path) if len(p) >= 3]
+        n = sum(1 for room in rooms if room.is_valid and room.difference(building).area > 0.5 * room.area)
+        counts["all"] += n
+        if tags.get(record.scene_id, {}).get("exterior_clutter"):
+            counts["exterior_clutter"] += n
+            counts["exterior_clutter_scenes"] += 1
+    return counts
 
 
 def _subset_table(result, tags: dict) -> dict:

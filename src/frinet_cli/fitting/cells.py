@@ -62,6 +62,7 @@ def describe_cells(
             for c in tree.query(room, predicate="intersects"):
                 overlap[c, r] = polygons[c].intersection(room).area
     owner = np.full(len(polygons), -1, dtype=np.int64)
+    adjacency = _adjacency(polygons, walls)
     usable = inside & ~in_wall
     if rooms:
         best = overlap.argmax(axis=1)
@@ -75,11 +76,29 @@ def describe_cells(
             for c in candidates:
                 point = np.asarray(polygons[c].representative_point().coords[0])
                 enclosed[c] = _enclosure(point, segments, facing, offsets, tree) >= config.enclosed_fraction
-        usable |= (unknown | enclosed) & covered & ~in_wall
+        usable |= _reachable(usable, (unknown | enclosed) & covered & ~in_wall, adjacency)
         owner[covered & usable] = best[covered & usable]
-    adjacency = _adjacency(polygons, walls)
     _grow(owner, usable, adjacency)
     return Cells(polygons, area, footprint, free, usable, overlap, owner, adjacency)
+
+
+def _reachable(seeds: np.ndarray, allowed: np.ndarray, adjacency: list[Adjacency]) -> np.ndarray:
+    """The ``allowed`` cells that a walk from the ``seeds`` reaches without crossing a wall: a shadow in a
+    room adjoins the room's seen floor, while the unseen space outside the building lies behind walls."""
+    reached = np.zeros(len(seeds), dtype=bool)
+    frontier = set(np.flatnonzero(seeds).tolist())
+    neighbours: dict[int, list[int]] = {}
+    for adj in adjacency:
+        if adj.wall < 0.5 * adj.length:
+            neighbours.setdefault(adj.a, []).append(adj.b)
+            neighbours.setdefault(adj.b, []).append(adj.a)
+    while frontier:
+        cell = frontier.pop()
+        for other in neighbours.get(cell, []):
+            if allowed[other] and not reached[other]:
+                reached[other] = True
+                frontier.add(other)
+    return reached
 
 
 def _grow(owner: np.ndarray, usable: np.ndarray, adjacency: list[Adjacency]) -> None:
