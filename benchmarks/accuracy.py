@@ -51,8 +51,13 @@ def main() -> None:
     parser.add_argument("--split", default="test")
     parser.add_argument("--device", default="auto")
     parser.add_argument("--out", type=Path, default=RESULTS)
-    parser.add_argument("--fit", nargs="+", default=list(METHOD_NAMES), choices=list(METHOD_NAMES),
-                        help="which outputs to score: none (FRI-Net alone), evidence (fitted), cells (walls alone)")
+    parser.add_argument(
+        "--fit",
+        nargs="+",
+        default=list(METHOD_NAMES),
+        choices=list(METHOD_NAMES),
+        help="which outputs to score: none (FRI-Net alone), evidence (fitted), cells (walls alone)",
+    )
     parser.add_argument("--openings-only", action="store_true", help="only the doors and windows table")
     parser.add_argument("--no-openings", action="store_true", help="leave out the doors and windows table")
     args = parser.parse_args()
@@ -69,8 +74,9 @@ def main() -> None:
     for mode in args.fit:
         start = time.perf_counter()
         with tempfile.TemporaryDirectory() as saved:
-            result = evaluate_predictor(predictor, "synthetic", args.data, split=args.split, fit=mode,
-                                        save_predictions=saved)
+            result = evaluate_predictor(
+                predictor, "synthetic", args.data, split=args.split, fit=mode, save_predictions=saved
+            )
             seconds[mode] = time.perf_counter() - start
             for record in result.scenes:
                 if record.scene_id not in tags:
@@ -93,22 +99,40 @@ def main() -> None:
     for mode in args.fit:
         e = errors_cm[mode]
         if e and e["n"]:
-            print(f"{METHOD_NAMES[mode]}: corner error of matched corners: median {e['median']:.1f} cm, p90 {e['p90']:.1f} cm")
+            print(
+                f"{METHOD_NAMES[mode]}: corner error of matched corners: "
+                f"median {e['median']:.1f} cm, p90 {e['p90']:.1f} cm"
+            )
     for mode in args.fit:
         counts = outside[mode]
-        print(f"{METHOD_NAMES[mode]}: rooms outside the building: {counts['all']} in all scenes, "
-              f"{counts['exterior_clutter']} in the {counts['exterior_clutter_scenes']} exterior-clutter scenes")
+        print(
+            f"{METHOD_NAMES[mode]}: rooms outside the building: {counts['all']} in all scenes, "
+            f"{counts['exterior_clutter']} in the {counts['exterior_clutter_scenes']} exterior-clutter scenes"
+        )
     fallbacks = sum(1 for r in results.get("evidence", next(iter(results.values()))).scenes if r.fit_note)
     print(f"scenes where fitting fell back to the network's rooms: {fallbacks}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    write_text(args.out, json.dumps({
-        "benchmark": "accuracy", "checkpoint": str(checkpoint), "data": str(args.data), "split": args.split,
-        "seconds": seconds, "methods": {m: METHOD_NAMES[m] for m in args.fit}, "subsets": table,
-        "corner_error_cm": errors_cm, "fit_fallbacks": fallbacks, "rooms_outside_building": outside,
-        "missing": {m: [r.scene_id for r in res.missing] for m, res in results.items()},
-        "failed": {m: [r.scene_id for r in res.failed] for m, res in results.items()},
-        "paper_structured3d_reference": PAPER_STRUCTURED3D,
-    }, indent=1))
+    write_text(
+        args.out,
+        json.dumps(
+            {
+                "benchmark": "accuracy",
+                "checkpoint": str(checkpoint),
+                "data": str(args.data),
+                "split": args.split,
+                "seconds": seconds,
+                "methods": {m: METHOD_NAMES[m] for m in args.fit},
+                "subsets": table,
+                "corner_error_cm": errors_cm,
+                "fit_fallbacks": fallbacks,
+                "rooms_outside_building": outside,
+                "missing": {m: [r.scene_id for r in res.missing] for m, res in results.items()},
+                "failed": {m: [r.scene_id for r in res.failed] for m, res in results.items()},
+                "paper_structured3d_reference": PAPER_STRUCTURED3D,
+            },
+            indent=1,
+        ),
+    )
     if not args.no_openings:
         _openings_table(args.data, args.split)
 
@@ -123,22 +147,35 @@ def _openings_table(data: Path, split: str) -> None:
         print(f"no scans with opening ground truth in {data}/scans/{split}")
         return
     print(f"doors and windows measured in the {summary['scenes']} scans of {data} ({split}), P / R / F1 in %")
-    print(f"{'kind':<8}{'GT':>6}{'pred':>6}  {'metric rule':>18}  {'RoomFormer rule':>18}  "
-          f"{'width err':>10}  {'centre err':>10}")
+    print(
+        f"{'kind':<8}{'GT':>6}{'pred':>6}  {'metric rule':>18}  {'RoomFormer rule':>18}  "
+        f"{'width err':>10}  {'centre err':>10}"
+    )
     for kind in ("door", "window"):
         row, metric, roomformer = summary[kind], summary[kind]["metric"], summary[kind]["roomformer"]
         cells = ["/".join(f"{100 * r[k]:.1f}" for k in ("precision", "recall", "f1")) for r in (metric, roomformer)]
         errors = [metric[k] for k in ("median_width_error_m", "median_centre_error_m")]
         errors_text = [f"{100 * e:.1f} cm" if e is not None else "-" for e in errors]
-        print(f"{kind:<8}{row['gt']:>6}{row['pred']:>6}  {cells[0]:>18}  {cells[1]:>18}  "
-              f"{errors_text[0]:>10}  {errors_text[1]:>10}")
+        print(
+            f"{kind:<8}{row['gt']:>6}{row['pred']:>6}  {cells[0]:>18}  {cells[1]:>18}  "
+            f"{errors_text[0]:>10}  {errors_text[1]:>10}"
+        )
     for name, rule in summary["rules"].items():
         print(f"{name} rule: {rule}")
     OPENINGS_RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    write_text(OPENINGS_RESULTS, json.dumps({
-        "benchmark": "openings", "data": str(data), "split": split, "seconds": time.perf_counter() - start,
-        **summary,
-    }, indent=1))
+    write_text(
+        OPENINGS_RESULTS,
+        json.dumps(
+            {
+                "benchmark": "openings",
+                "data": str(data),
+                "split": split,
+                "seconds": time.perf_counter() - start,
+                **summary,
+            },
+            indent=1,
+        ),
+    )
 
 
 class _OncePerImage:
@@ -181,9 +218,13 @@ def _subset_table(result, tags: dict) -> dict:
         if not records:
             continue
         summary = summarize([r.metrics for r in records])
-        table[name] = {"scenes": len(records), **{k: [round(100 * v, 1) for v in (p.precision, p.recall, p.f1)]
-                                                 for k, p in (("room", summary.room), ("corner", summary.corner),
-                                                              ("angle", summary.angle))}}
+        table[name] = {
+            "scenes": len(records),
+            **{
+                k: [round(100 * v, 1) for v in (p.precision, p.recall, p.f1)]
+                for k, p in (("room", summary.room), ("corner", summary.corner), ("angle", summary.angle))
+            },
+        }
     return table
 
 

@@ -109,27 +109,55 @@ def main() -> None:
                     times["total"] = time.perf_counter() - start
                     samples.append(times)
                 median = {stage: statistics.median(s[stage] for s in samples) for stage in STAGES}
-                rows.append({"preset": preset_name, "points": n, "runs": args.runs, "median_s": median,
-                             "rooms": len(result.prediction.floorplan.rooms)})
+                rows.append(
+                    {
+                        "preset": preset_name,
+                        "points": n,
+                        "runs": args.runs,
+                        "median_s": median,
+                        "rooms": len(result.prediction.floorplan.rooms),
+                    }
+                )
             image = np.zeros((predictor.input_channels, 256, 256), np.float32)
             dense = dense_decoder_seconds(predictor, image, max(1, args.runs // 2))
             model_only = statistics.median(r["median_s"]["model"] for r in rows if r["preset"] == preset_name)
-            rows.append({"preset": preset_name, "points": 0, "dense_grid_decoder_s": dense,
-                         "model_plus_dense_s": model_only + dense})
+            rows.append(
+                {
+                    "preset": preset_name,
+                    "points": 0,
+                    "dense_grid_decoder_s": dense,
+                    "model_plus_dense_s": model_only + dense,
+                }
+            )
 
     header = f"{'preset':<7}{'points':>9}" + "".join(f"{s:>12}" for s in STAGES)
-    print(f"predict latency on {args.device} ({platform.processor() or platform.machine()}), median of {args.runs} runs, seconds")
+    print(
+        f"predict latency on {args.device} ({platform.processor() or platform.machine()}), "
+        f"median of {args.runs} runs, seconds"
+    )
     print(header)
     for row in rows:
         if "median_s" in row:
             print(f"{row['preset']:<7}{row['points']:>9}" + "".join(f"{row['median_s'][s]:>12.3f}" for s in STAGES))
     for row in rows:
         if "dense_grid_decoder_s" in row:
-            print(f"{row['preset']}: the official dense 256^2 occupancy would add {row['dense_grid_decoder_s']:.2f} s "
-                  f"to the model's pass (model + dense = {row['model_plus_dense_s']:.2f} s)")
+            print(
+                f"{row['preset']}: the official dense 256^2 occupancy would add {row['dense_grid_decoder_s']:.2f} s "
+                f"to the model's pass (model + dense = {row['model_plus_dense_s']:.2f} s)"
+            )
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps({"benchmark": "predict_latency", "device": args.device, "torch": torch.__version__,
-                                   "threads": torch.get_num_threads(), "rows": rows}, indent=1))
+    RESULTS.write_text(
+        json.dumps(
+            {
+                "benchmark": "predict_latency",
+                "device": args.device,
+                "torch": torch.__version__,
+                "threads": torch.get_num_threads(),
+                "rows": rows,
+            },
+            indent=1,
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -40,7 +40,9 @@ def test_rectangle():
     lines, sel = room_from_convexes([[10, 20], [100, 20], [100, 80], [10, 80]])
     room = polygonize_room(lines, sel, SIZE)
     assert room.convexes == 1
-    assert shapely.equals_exact(room.pixel.normalize(), Polygon([[10, 20], [100, 20], [100, 80], [10, 80]]).normalize(), 1e-9)
+    assert shapely.equals_exact(
+        room.pixel.normalize(), Polygon([[10, 20], [100, 20], [100, 80], [10, 80]]).normalize(), 1e-9
+    )
 
 
 def test_boundary_level_moves_every_edge_out_by_level_over_slope():
@@ -49,14 +51,21 @@ def test_boundary_level_moves_every_edge_out_by_level_over_slope():
     lines = lines / np.linalg.norm(lines[:, :2], axis=1, keepdims=True) * slope
     room = polygonize_room(lines, sel, SIZE, level=0.5)
     grow = 0.5 / slope * SIZE  # 4 px
-    expected = Polygon([[10 - grow, 20 - grow], [100 + grow, 20 - grow], [100 + grow, 80 + grow], [10 - grow, 80 + grow]])
+    expected = Polygon(
+        [[10 - grow, 20 - grow], [100 + grow, 20 - grow], [100 + grow, 80 + grow], [10 - grow, 80 + grow]]
+    )
     assert shapely.equals_exact(room.pixel.normalize(), expected.normalize(), 1e-9)
-    assert shapely.equals_exact(polygonize_room(lines, sel, SIZE).pixel.normalize(),
-                                Polygon([[10, 20], [100, 20], [100, 80], [10, 80]]).normalize(), 1e-9)
+    assert shapely.equals_exact(
+        polygonize_room(lines, sel, SIZE).pixel.normalize(),
+        Polygon([[10, 20], [100, 20], [100, 80], [10, 80]]).normalize(),
+        1e-9,
+    )
 
 
 def test_l_shape_from_two_convexes():
-    lines, sel = room_from_convexes([[10, 10], [100, 10], [100, 50], [10, 50]], [[10, 10], [40, 10], [40, 120], [10, 120]])
+    lines, sel = room_from_convexes(
+        [[10, 10], [100, 10], [100, 50], [10, 50]], [[10, 10], [40, 10], [40, 120], [10, 120]]
+    )
     room = polygonize_room(lines, sel, SIZE)
     expected = Polygon([[10, 10], [100, 10], [100, 50], [40, 50], [40, 120], [10, 120]])
     assert room.convexes == 2
@@ -96,14 +105,18 @@ def test_degenerate_inputs_give_no_polygon():
 
 
 def test_non_finite_line_drops_only_its_convex():
-    lines, sel = room_from_convexes([[10, 10], [50, 10], [50, 50], [10, 50]], [[100, 100], [150, 100], [150, 150], [100, 150]])
+    lines, sel = room_from_convexes(
+        [[10, 10], [50, 10], [50, 50], [10, 50]], [[100, 100], [150, 100], [150, 150], [100, 150]]
+    )
     lines[0, 0] = np.nan
     room = polygonize_room(lines, sel, SIZE)
     assert room.pixel.area == pytest.approx(50 * 50)
 
 
 def test_two_disjoint_convexes_keep_the_largest_part():
-    lines, sel = room_from_convexes([[10, 10], [30, 10], [30, 30], [10, 30]], [[100, 100], [200, 100], [200, 200], [100, 200]])
+    lines, sel = room_from_convexes(
+        [[10, 10], [30, 10], [30, 30], [10, 30]], [[100, 100], [200, 100], [200, 200], [100, 200]]
+    )
     room = polygonize_room(lines, sel, SIZE)
     assert room.dropped_parts == 1 and room.pixel.area == pytest.approx(100 * 100)
 

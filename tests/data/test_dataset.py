@@ -89,12 +89,16 @@ def test_augmentation_moves_image_polygons_and_queries_together(tmp_path):
         sample = augmented[1]
         base = plain[1]
         # the occupancy was computed before moving: it must equal the moved polygon at the moved queries
-        np.testing.assert_array_equal(sample["occupancy"].numpy(), occupancy(sample["polygons"], sample["query"].numpy()))
+        np.testing.assert_array_equal(
+            sample["occupancy"].numpy(), occupancy(sample["polygons"], sample["query"].numpy())
+        )
         np.testing.assert_array_equal(sample["occupancy"].numpy(), base["occupancy"].numpy())
         # and the image pixel under each moved query is the original pixel under the original query
         q0 = base["query"].numpy().astype(int)
         q1 = sample["query"].numpy().round().astype(int)
-        np.testing.assert_array_equal(sample["image"][0].numpy()[q1[:, 1], q1[:, 0]], base["image"][0].numpy()[q0[:, 1], q0[:, 0]])
+        np.testing.assert_array_equal(
+            sample["image"][0].numpy()[q1[:, 1], q1[:, 0]], base["image"][0].numpy()[q0[:, 1], q0[:, 0]]
+        )
         seen_moves.add(tuple(sample["query"][0].tolist()))
     assert len(seen_moves) > 1  # epochs draw different augmentations
 

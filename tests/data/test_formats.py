@@ -122,7 +122,9 @@ def test_malformed_annotation_3d_names_the_file(tmp_path, edit, reason):
 
 
 def test_structured3d_splits():
-    assert [structured3d_split(i) for i in (0, 2999, 3000, 3249, 3250, 3499)] == ["train"] * 2 + ["val"] * 2 + ["test"] * 2
+    assert [structured3d_split(i) for i in (0, 2999, 3000, 3249, 3250, 3499)] == ["train"] * 2 + ["val"] * 2 + [
+        "test"
+    ] * 2
 
 
 def test_scenecad_fixture_and_ids():

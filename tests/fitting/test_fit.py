@@ -29,7 +29,9 @@ def faces_of(rect: tuple[float, float, float, float], skip: tuple[str, ...] = ()
     return [WallFace(a, b, n, 0.0, 2.5, 200) for name, (a, b, n) in sides.items() if name not in skip]
 
 
-def evidence_for(rooms: list[Polygon], faces: list[WallFace], transform: ImageTransform, extra_free=()) -> SceneEvidence:
+def evidence_for(
+    rooms: list[Polygon], faces: list[WallFace], transform: ImageTransform, extra_free=()
+) -> SceneEvidence:
     """Footprint: the rooms and their walls; free space: the rooms (plus ``extra_free`` areas seen beyond)."""
     ys, xs = np.mgrid[0 : transform.height, 0 : transform.width]
     world = transform.pixel_to_world(np.stack([xs.ravel(), ys.ravel()], axis=1))

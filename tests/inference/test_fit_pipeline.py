@@ -38,7 +38,9 @@ def test_fit_none_is_frinets_own_output(rectangle_checkpoint, image, transform, 
     plain = predictor.predict_image(image, transform).floorplan
     evidence, _ = _walls_around(plain.rooms[0].polygon, transform)
     source = _npz(tmp_path, image, transform, evidence)
-    result = predict_file(source, [tmp_path / "plan.geojson"], None, PredictOptions(device="cpu", fit="none"), predictor)
+    result = predict_file(
+        source, [tmp_path / "plan.geojson"], None, PredictOptions(device="cpu", fit="none"), predictor
+    )
     rooms = read_geojson(tmp_path / "plan.geojson").rooms
     assert len(rooms) == len(plain.rooms) == 1
     np.testing.assert_allclose(rooms[0].coords, plain.rooms[0].coords, atol=1e-9)

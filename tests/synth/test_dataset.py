@@ -47,7 +47,8 @@ def test_layout_on_disk(dataset):
     for scene_id, split in scene_plan(config):
         name = f"{scene_id:05d}"
         for path in (f"scans/{split}/{name}.ply", f"gt/{split}/{name}.json", f"{split}/{name}.png",
-                     f"height/{split}/{name}.png", f"transforms/{split}/{name}.json", f"preview/{split}/{name}.png"):  # fmt: skip
+                     f"height/{split}/{name}.png", f"transforms/{split}/{name}.json",
+                     f"preview/{split}/{name}.png"):  # fmt: skip
             assert (root / path).is_file(), path
         gt = json.loads((root / "gt" / split / f"{name}.json").read_text())
         assert gt["scene_id"] == scene_id and gt["units"] == "m" and set(gt["tags"]) >= {"manhattan", "rotated"}

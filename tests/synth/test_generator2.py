@@ -26,12 +26,30 @@ from frinet_cli.synth.scene import MissingWalls, _missing_walls
 # this project's machine they must not.
 V1_CONFIG = SynthConfig(count=6, seed=11, split_counts=(4, 1, 1), images=False, points=5000, units="mixed")
 V1_HASHES = {
-    0: ("5e71bdb75e2cc90ba935e20d73824572bd2643964de1f4160ad3a11c465b6ce0", "d0b67492eb8f95134ce8f03eed410ef85656b70b5c583509b71c3ca79df18ce7"),
-    1: ("8caf936fda5c65bbd5a1d08eeb5beed2aaf18b67609f485f635a0af5f0b43979", "6b3ff0476612d28f3f6d05daba0cc972f053b41fde6d18663c1d2f90d7b87730"),
-    2: ("07918fd5eed758090b0ad4ed535d45a5fb9974fa570085e0de859e53837af273", "26266e15fedfb435dfc4aae9f23d89498cec7d68bbc862051f088b42e7633fa8"),
-    3: ("b0489896bb73437e7e0338c0197076a953889c518a62679738eafa7b03a060e8", "b91b7ec348ebcc8dca95afde5b4cd170d02f1ddce999cee3e1e7d083adaae1ee"),
-    4: ("79285541e749f3274c62de84c2be7a99e9c5d58b019eb1e41dd88fb7bf517c2b", "d5cebbd2498b096977b8f519a4d3f22ac35a02847c2b755995d1d8a0a9a3ed67"),
-    5: ("ce37f0266dbbc500ac3b77475f50a171abaf974e9ee921b60a6b57576fbab675", "04843d75d287fd65e67541606fdb07dc33d13613eda7caa9a7329d1ca42c6d32"),
+    0: (
+        "5e71bdb75e2cc90ba935e20d73824572bd2643964de1f4160ad3a11c465b6ce0",
+        "d0b67492eb8f95134ce8f03eed410ef85656b70b5c583509b71c3ca79df18ce7",
+    ),
+    1: (
+        "8caf936fda5c65bbd5a1d08eeb5beed2aaf18b67609f485f635a0af5f0b43979",
+        "6b3ff0476612d28f3f6d05daba0cc972f053b41fde6d18663c1d2f90d7b87730",
+    ),
+    2: (
+        "07918fd5eed758090b0ad4ed535d45a5fb9974fa570085e0de859e53837af273",
+        "26266e15fedfb435dfc4aae9f23d89498cec7d68bbc862051f088b42e7633fa8",
+    ),
+    3: (
+        "b0489896bb73437e7e0338c0197076a953889c518a62679738eafa7b03a060e8",
+        "b91b7ec348ebcc8dca95afde5b4cd170d02f1ddce999cee3e1e7d083adaae1ee",
+    ),
+    4: (
+        "79285541e749f3274c62de84c2be7a99e9c5d58b019eb1e41dd88fb7bf517c2b",
+        "d5cebbd2498b096977b8f519a4d3f22ac35a02847c2b755995d1d8a0a9a3ed67",
+    ),
+    5: (
+        "ce37f0266dbbc500ac3b77475f50a171abaf974e9ee921b60a6b57576fbab675",
+        "04843d75d287fd65e67541606fdb07dc33d13613eda7caa9a7329d1ca42c6d32",
+    ),
 }  # fmt: skip
 POINTS = 20_000
 
@@ -41,7 +59,9 @@ def only(switch: str, **settings) -> RealismConfig:
     fields = {}
     for name in SWITCHES:
         spec = getattr(RealismConfig(), name)
-        fields[name] = dataclasses.replace(spec, **({"probability": float(name == switch)} | (settings if name == switch else {})))
+        fields[name] = dataclasses.replace(
+            spec, **({"probability": float(name == switch)} | (settings if name == switch else {}))
+        )
     return RealismConfig(**fields)
 
 
@@ -98,7 +118,9 @@ def test_switches_are_drawn_with_their_probabilities():
 
 
 def test_exterior_clutter_lies_outside_the_flat_and_is_never_a_room():
-    settings = dict(entrance_probability=1.0, walked_out_probability=1.0, balcony_probability=1.0, outdoors_probability=1.0)
+    settings = dict(
+        entrance_probability=1.0, walked_out_probability=1.0, balcony_probability=1.0, outdoors_probability=1.0
+    )
     layout, scan, gt = scene(only("exterior_clutter", **settings))
     off = only("exterior_clutter", probability=0.0)
     plain_layout, _, plain_gt = scene(off)
@@ -146,7 +168,7 @@ def test_single_viewpoint_is_one_station_in_one_room_with_density_falling_off():
 
 def test_barely_visited_rooms_have_few_points():
     layout, scan, gt = scene(only("barely_visited", rooms=(1, 1)), scene_id=1)
-    (room_id, mode), = gt["scan"]["capture"]["barely_visited"].items()
+    ((room_id, mode),) = gt["scan"]["capture"]["barely_visited"].items()
     polygons = rooms_of(gt)
     solid = scan.points[np.isin(scan.kind, (sf.FLOOR, sf.CEILING, sf.FURNITURE))]
 
@@ -226,7 +248,9 @@ def test_missing_wall_segments_leave_both_faces_of_the_wall():
 def test_command_line_generator_option(tmp_path):
     runner = CliRunner()
     out = tmp_path / "v2"
-    result = runner.invoke(app, ["synth", str(out), "--count", "1", "--points", "5000", "--no-images", "--generator", "2"])
+    result = runner.invoke(
+        app, ["synth", str(out), "--count", "1", "--points", "5000", "--no-images", "--generator", "2"]
+    )
     assert result.exit_code == 0, result.output
     assert json.loads((out / "dataset.json").read_text())["generator_version"] == "2"
     result = subprocess.run(

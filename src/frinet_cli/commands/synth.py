@@ -21,35 +21,62 @@ class Units(str, Enum):
 
 def synth(
     out_dir: Path = typer.Argument(..., help="Dataset folder (created; an interrupted run in it is resumed)."),
-    count: int | None = typer.Option(None, "--count", "-n", help="Number of scenes. Required unless --split-counts is given."),
+    count: int | None = typer.Option(
+        None, "--count", "-n", help="Number of scenes. Required unless --split-counts is given."
+    ),
     seed: int = typer.Option(0, "--seed", "-s", help="Dataset seed; scene i depends only on (seed, i)."),
     split_counts: str | None = typer.Option(
         None, "--split-counts", help="TRAIN,VAL,TEST scene counts, e.g. 3000,250,250. Default: Structured3D's ratios."
     ),
-    points: int = typer.Option(200_000, "--points", help="Points per scan. 150000 is a fast setting for large datasets."),
-    units: Units = typer.Option(Units.m, "--units", help="Units of the PLY files; 'mixed' writes a fifth of the scans in mm."),
+    points: int = typer.Option(
+        200_000, "--points", help="Points per scan. 150000 is a fast setting for large datasets."
+    ),
+    units: Units = typer.Option(
+        Units.m, "--units", help="Units of the PLY files; 'mixed' writes a fifth of the scans in mm."
+    ),
     size: int = typer.Option(256, "--size", help="Image size in pixels (square)."),
     workers: int = typer.Option(1, "--workers", "-j", help="Parallel worker processes."),
     no_images: bool = typer.Option(
-        False, "--no-images", help="Only scans and world ground truth: skip the preprocess, images and COCO annotations."
+        False,
+        "--no-images",
+        help="Only scans and world ground truth: skip the preprocess, images and COCO annotations.",
     ),
-    preview: bool = typer.Option(False, "--preview", help="Also write preview/<split>/<id>.png: density with the GT drawn."),
+    preview: bool = typer.Option(
+        False, "--preview", help="Also write preview/<split>/<id>.png: density with the GT drawn."
+    ),
     only_splits: str | None = typer.Option(
-        None, "--only-splits", help="Write only these splits, e.g. 'test' or 'val,test'; scene ids stay those of the full set."
+        None,
+        "--only-splits",
+        help="Write only these splits, e.g. 'test' or 'val,test'; scene ids stay those of the full set.",
     ),
     generator: int = typer.Option(
-        1, "--generator", help="Generator version: 1 (the original scenes, reproduced exactly) or 2 (adds real-capture effects)."
+        1,
+        "--generator",
+        help="Generator version: 1 (the original scenes, reproduced exactly) or 2 (adds real-capture effects).",
     ),
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
 ) -> None:
     """Generate synthetic apartment scans with exact ground truth, in the Structured3D/COCO layout.
 
-    Each scene is a flat of 1-12 rooms (rectangles, L/T/U shapes, corridors, about a quarter with walls at 45 degrees or other angles) scanned from a few stations per room: both faces of interior walls, floors, ceilings, openings, furniture, noise, occlusion holes and outliers.
+    Each scene is a flat of 1-12 rooms (rectangles, L/T/U shapes, corridors, about a quarter with walls at 45
+    degrees or other angles) scanned from a few stations per room: both faces of interior walls, floors,
+    ceilings, openings, furniture, noise, occlusion holes and outliers.
 
-    --generator 2 adds what real captures have, each drawn per scene with its own probability and recorded as a tag of the scene's ground truth: exterior_clutter (a landing or building corridor outside the entrance, a neighbour's balcony, ground, facades and trees seen through windows and the open entrance; never a room), barely_visited (rooms with few points or only their walls), aimed_high (a phone LiDAR held high: dense ceiling, sparse floor, 5 m range), single_viewpoint (one laser station in one room, long shadows), large_room and narrow_room (one hall that fills the frame, one long corridor), wide_sizes (rooms of 5-28 m² on average), registration_drift (a room's points off by centimetres and a degree) and missing_walls (whole wall stretches gone from both faces). Generator 1 stays the default and gives the same scenes, byte for byte, as before.
+    --generator 2 adds what real captures have, each drawn per scene with its own probability and recorded as
+    a tag of the scene's ground truth: exterior_clutter (a landing or building corridor outside the entrance,
+    a neighbour's balcony, ground, facades and trees seen through windows and the open entrance; never a
+    room), barely_visited (rooms with few points or only their walls), aimed_high (a phone LiDAR held high:
+    dense ceiling, sparse floor, 5 m range), single_viewpoint (one laser station in one room, long shadows),
+    large_room and narrow_room (one hall that fills the frame, one long corridor), wide_sizes (rooms of 5-28
+    m² on average), registration_drift (a room's points off by centimetres and a degree) and missing_walls
+    (whole wall stretches gone from both faces). Generator 1 stays the default and gives the same scenes, byte
+    for byte, as before.
 
-    The folder gets scans/<split>/<id>.ply and gt/<split>/<id>.json (metres, the scan's frame) and, unless --no-images, the preprocessed <split>/<id>.png and height/<split>/<id>.png, transforms/<split>/<id>.json and annotations/<split>.json in pixels, which 'frinet train' reads like Structured3D. Finished scenes are skipped, so an interrupted run resumes with the same command. Examples:
+    The folder gets scans/<split>/<id>.ply and gt/<split>/<id>.json (metres, the scan's frame) and, unless
+    --no-images, the preprocessed <split>/<id>.png and height/<split>/<id>.png, transforms/<split>/<id>.json
+    and annotations/<split>.json in pixels, which 'frinet train' reads like Structured3D. Finished scenes are
+    skipped, so an interrupted run resumes with the same command. Examples:
 
         frinet synth data/synth --count 50 --seed 1 --preview
 
@@ -93,7 +120,10 @@ def synth(
             if not report.skipped:
                 seconds.append(report.seconds)
                 steps = ", ".join(f"{k} {v:.2f}s" for k, v in report.timings.items())
-                detail(f"scene {report.scene_id:05d} ({report.split}): {report.rooms} rooms, {report.points} points, {steps}")
+                detail(
+                    f"scene {report.scene_id:05d} ({report.split}): {report.rooms} rooms, "
+                    f"{report.points} points, {steps}"
+                )
             bar.update(task, advance=1, status=f"{report.split}/{report.scene_id:05d}")
 
         generate_dataset(out_dir, config, workers=workers, on_scene=on_scene)

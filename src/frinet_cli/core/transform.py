@@ -129,7 +129,9 @@ class ImageTransform:
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise FormatError(f"image transform is not JSON ({exc.msg} at line {exc.lineno} column {exc.colno})") from None
+            raise FormatError(
+                f"image transform is not JSON ({exc.msg} at line {exc.lineno} column {exc.colno})"
+            ) from None
         if not isinstance(data, dict):
             raise FormatError("image transform must be a JSON object")
         return cls.from_dict(data)

@@ -43,5 +43,7 @@ def read_scenecad(path: str | Path) -> list[CocoImage]:
         if len(image.rooms) != 1:
             raise FormatError(f"image {image.image_id} has {len(image.rooms)} rooms; SceneCAD has exactly one", path)
         if image.categories[0] != 0:
-            raise FormatError(f"image {image.image_id}: SceneCAD's only category is 0 (room), got {image.categories[0]}", path)
+            raise FormatError(
+                f"image {image.image_id}: SceneCAD's only category is 0 (room), got {image.categories[0]}", path
+            )
     return images

@@ -72,9 +72,13 @@ class SceneRecord:
                 "angle": f1_score(m.angle_precision, m.angle_recall),
             }
             out["counts"] = {
-                "gt_rooms": m.n_gt, "pred_rooms": m.n_pred, "room_tp": m.room_tp,
-                "gt_corners": m.n_gt_corners, "pred_corners": m.n_pred_corners,
-                "corner_tp": m.corner_tp, "angle_tp": m.angle_tp,
+                "gt_rooms": m.n_gt,
+                "pred_rooms": m.n_pred,
+                "room_tp": m.room_tp,
+                "gt_corners": m.n_gt_corners,
+                "pred_corners": m.n_pred_corners,
+                "corner_tp": m.corner_tp,
+                "angle_tp": m.angle_tp,
                 "gt_rooms_dropped_small": m.gt_dropped_small,
                 "overlapping_predictions": int(sum(m.pred_overlapping)),
             }
@@ -147,13 +151,22 @@ class EvaluationResult:
             "split": self.split,
             "source": self.source,
             "protocol": protocol,
-            "official": {"description": "mean over scored scenes (missing and failed scenes left out)",
-                         **self.official.to_dict()},
-            "all_scenes": {"description": "mean over all scenes, missing and failed scenes counted as 0",
-                           **self.all_scenes.to_dict()},
-            "counts": {"scenes": len(self.scenes), "scored": len(self.scored), "missing": len(self.missing),
-                       "failed": len(self.failed), "excluded": len(self.excluded),
-                       "gt_rooms_dropped_small": self.gt_rooms_dropped},
+            "official": {
+                "description": "mean over scored scenes (missing and failed scenes left out)",
+                **self.official.to_dict(),
+            },
+            "all_scenes": {
+                "description": "mean over all scenes, missing and failed scenes counted as 0",
+                **self.all_scenes.to_dict(),
+            },
+            "counts": {
+                "scenes": len(self.scenes),
+                "scored": len(self.scored),
+                "missing": len(self.missing),
+                "failed": len(self.failed),
+                "excluded": len(self.excluded),
+                "gt_rooms_dropped_small": self.gt_rooms_dropped,
+            },
             "missing": [s.scene_id for s in self.missing],
             "failed": [{"scene_id": s.scene_id, "reason": s.reason} for s in self.failed],
             "excluded": self.excluded,
@@ -171,8 +184,13 @@ def _stats(values: np.ndarray) -> dict:
     values = np.asarray(values, dtype=np.float64)
     if values.size == 0:
         return {"n": 0, "mean": None, "median": None, "p90": None, "max": None}
-    return {"n": int(values.size), "mean": float(values.mean()), "median": float(np.median(values)),
-            "p90": float(np.percentile(values, 90)), "max": float(values.max())}
+    return {
+        "n": int(values.size),
+        "mean": float(values.mean()),
+        "median": float(np.median(values)),
+        "p90": float(np.percentile(values, 90)),
+        "max": float(values.max()),
+    }
 
 
 def corner_errors_cm(offsets_px: np.ndarray, transform: ImageTransform) -> np.ndarray:
@@ -213,8 +231,15 @@ def _score_scene(source, protocol: Protocol, predict: Predict, scene_id: int) ->
     except InputError as exc:
         return SceneRecord(scene_id, FAILED, reason=str(exc), gt=gt, prediction_path=path, inference_seconds=seconds)
     errors = corner_errors_cm(metrics.corner_offsets_px, gt.transform) if gt.transform is not None else None
-    return SceneRecord(scene_id, SCORED, metrics=metrics, gt=gt, prediction_path=path,
-                       corner_errors_cm=errors, inference_seconds=seconds)
+    return SceneRecord(
+        scene_id,
+        SCORED,
+        metrics=metrics,
+        gt=gt,
+        prediction_path=path,
+        corner_errors_cm=errors,
+        inference_seconds=seconds,
+    )
 
 
 def open_groundtruth(protocol: Protocol, data_root: str | Path | None, split: str):
@@ -250,7 +275,9 @@ def evaluate_predictions(
         sample = ", ".join(f"{i:05d}.json" for i in wanted[:3])
         raise InputError(
             f"no prediction file for any of the {len(wanted)} scenes of split {split!r} "
-            f"(expected names like {sample}; found {len(files)} prediction files)", predictions)
+            f"(expected names like {sample}; found {len(files)} prediction files)",
+            predictions,
+        )
 
     def predict(gt: GroundTruthScene):
         path = files.get(gt.scene_id)
@@ -261,7 +288,11 @@ def evaluate_predictions(
     records = _score_split(source, protocol, predict, on_scene)
     scored_ids = {r.scene_id for r in records}
     return EvaluationResult(
-        dataset=dataset, split=split, protocol=protocol, source=str(predictions), scenes=records,
+        dataset=dataset,
+        split=split,
+        protocol=protocol,
+        source=str(predictions),
+        scenes=records,
         excluded=sorted(set(source.scene_ids) & protocol.excluded_scenes),
         openings=_openings(source, split, records),
         absent_groundtruth=list(source.absent_ids),
@@ -291,7 +322,9 @@ def evaluate_predictor(
     ``evidence="image"`` fits to the walls the images show even where the scan's evidence is saved.
     """
     protocol, split, source = _open(dataset, data_root, split)
-    return _run_predictor(predictor, protocol, split, source, images, save_predictions, on_scene, "predictor", fit, fit_config, evidence)
+    return _run_predictor(
+        predictor, protocol, split, source, images, save_predictions, on_scene, "predictor", fit, fit_config, evidence
+    )
 
 
 def evaluate_checkpoint(
@@ -315,12 +348,31 @@ def evaluate_checkpoint(
 
     predictor = Predictor.from_checkpoint(checkpoint, device=device)
     return _run_predictor(
-        predictor, protocol, split, source, images, save_predictions, on_scene, str(checkpoint), fit, fit_config, evidence
+        predictor,
+        protocol,
+        split,
+        source,
+        images,
+        save_predictions,
+        on_scene,
+        str(checkpoint),
+        fit,
+        fit_config,
+        evidence,
     )
 
 
 def _run_predictor(
-    predictor, protocol, split, source, images, save_predictions, on_scene, name, fit: str, fit_config: FitConfig,
+    predictor,
+    protocol,
+    split,
+    source,
+    images,
+    save_predictions,
+    on_scene,
+    name,
+    fit: str,
+    fit_config: FitConfig,
     evidence: str = "auto",
 ) -> EvaluationResult:
     if fit not in FIT_MODES:
@@ -365,7 +417,11 @@ def _run_predictor(
     for record in records:
         record.fit_note = notes.get(record.scene_id)
     return EvaluationResult(
-        dataset=protocol.name, split=split, protocol=protocol, source=name, scenes=records,
+        dataset=protocol.name,
+        split=split,
+        protocol=protocol,
+        source=name,
+        scenes=records,
         excluded=sorted(set(source.scene_ids) & protocol.excluded_scenes),
         openings=_openings(source, split, records),
         absent_groundtruth=list(source.absent_ids),

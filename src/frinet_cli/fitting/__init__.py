@@ -110,7 +110,9 @@ def _full_height(faces, network: list[Polygon], config: FitConfig):
 def _frame(evidence: SceneEvidence, plan: Floorplan, segments) -> Polygon:
     """A box around everything, a metre out, so that polygonize closes every cell."""
     h, w = evidence.footprint.shape
-    corners = plan.transform.pixel_to_world(np.array([[-0.5, -0.5], [w - 0.5, -0.5], [w - 0.5, h - 0.5], [-0.5, h - 0.5]]))
+    corners = plan.transform.pixel_to_world(
+        np.array([[-0.5, -0.5], [w - 0.5, -0.5], [w - 0.5, h - 0.5], [-0.5, h - 0.5]])
+    )
     bounds = np.array([corners.min(axis=0), corners.max(axis=0)])
     if segments:
         seg_bounds = np.array(shapely.MultiLineString([list(s.coords) for s in segments]).bounds).reshape(2, 2)
@@ -122,7 +124,8 @@ def _rooms(chosen, network_rooms: list[Room]) -> list[Room]:
     """Rooms in the network's order (then the scan's, largest first), with provenance; any overlap left by
     the outline simplification goes to the room already placed."""
     ordered = sorted(
-        chosen, key=lambda h: (h.network_room is None, h.network_room if h.network_room is not None else -h.polygon.area)
+        chosen,
+        key=lambda h: (h.network_room is None, h.network_room if h.network_room is not None else -h.polygon.area),
     )
     rooms: list[Room] = []
     taken = None

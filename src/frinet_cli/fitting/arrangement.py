@@ -6,7 +6,8 @@ collinear and no corner gets a millimetre jog. Each line keeps the extents of it
 ``extend_m`` at both ends: far enough to meet the wall that closes a corner and to bridge a door-sized
 gap, not so far as to cut through a room. The network's room edges join the arrangement too; those that no
 wall face supports (an open kitchen, a wall the scanner never saw) are extended like wall lines, so a
-room boundary there follows the network. Shapely nodes the segments (``unary_union``) and ``polygonize`` returns the cells.
+room boundary there follows the network. Shapely nodes the segments (``unary_union``) and ``polygonize``
+returns the cells.
 """
 
 from __future__ import annotations

@@ -99,7 +99,9 @@ def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConf
     seen = best is not None and agreement[best] >= config.assign_coverage * polygon.area
     if support < (config.min_support if seen else config.scan_room_min_support):
         return
-    if not seen and (polygon.area < config.scan_room_min_area_m2 or 2 * polygon.area / length < config.scan_room_min_width_m):
+    if not seen and (
+        polygon.area < config.scan_room_min_area_m2 or 2 * polygon.area / length < config.scan_room_min_width_m
+    ):
         return  # a strip behind furniture or between two wall faces is no room the network missed
     inner = sum(a.wall for a in cells.adjacency if a.a in part and a.b in part)
     weight = (

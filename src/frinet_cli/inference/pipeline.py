@@ -62,14 +62,14 @@ def predict_file(
 
     clock = time.perf_counter()
     stages: dict[str, float] = {}
-    model_input = load_input(source, options.preprocess_config(), options.metres_per_pixel, options.height_image, stages)
+    model_input = load_input(
+        source, options.preprocess_config(), options.metres_per_pixel, options.height_image, stages
+    )
     timings.update({f"preprocess:{k}": v for k, v in stages.items()} or {"read": time.perf_counter() - clock})
 
     image = model_input.channels(predictor.input_channels, predictor.uses_height)
     prediction = predictor.predict_image(image, model_input.transform)
-    prediction.floorplan.provenance.update(
-        {"input": str(source), "input_meta": model_input.meta}
-    )
+    prediction.floorplan.provenance.update({"input": str(source), "input_meta": model_input.meta})
     warnings = fit_prediction(prediction, _evidence_of(model_input), options) if options.fit != "none" else []
     if options.openings and model_input.evidence is not None:
         prediction.floorplan.openings = attach_openings(model_input.evidence.openings, prediction.floorplan.rooms)

@@ -53,7 +53,9 @@ def scene_evidence(
         faces.extend(_faces_of_plane(plane, inliers, surfaces, max_gap))
     free = _mask(floor_xy, transform)
     ceiling = _mask(ceiling_xy, transform)
-    walls = _mask(wall_xyz[plane_of >= 0, :2], transform) | _mask(_face_samples(faces, _RING_CLOSURE_M, transform), transform)
+    walls = _mask(wall_xyz[plane_of >= 0, :2], transform) | _mask(
+        _face_samples(faces, _RING_CLOSURE_M, transform), transform
+    )
     radius = max(1, int(round(footprint_closing_m / transform.metres_per_pixel)))
     # Walls close the rings, so that the floor hidden under a bed or a wardrobe against a wall, or in a
     # scanner's shadow, is a hole of the floor mask, filled like any other. The faces are drawn as

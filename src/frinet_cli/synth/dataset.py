@@ -223,10 +223,14 @@ def write_scene(root: str | Path, split: str, scene_id: int, config: SynthConfig
     timings["write_scan"] = time.perf_counter() - tick
     if config.images:
         _write_images(paths, scene_id, gt, file_points, scan, config, timings)
-    return SceneReport(scene_id, split, False, len(scan.points), len(layout.rooms), time.perf_counter() - start, timings)
+    return SceneReport(
+        scene_id, split, False, len(scan.points), len(layout.rooms), time.perf_counter() - start, timings
+    )
 
 
-def _write_images(paths: ScenePaths, scene_id: int, gt: dict, file_points, scan: Scan, config: SynthConfig, timings) -> None:
+def _write_images(
+    paths: ScenePaths, scene_id: int, gt: dict, file_points, scan: Scan, config: SynthConfig, timings
+) -> None:
     from frinet_cli.pointcloud.preprocess import preprocess
 
     tick = time.perf_counter()
@@ -242,7 +246,9 @@ def _write_images(paths: ScenePaths, scene_id: int, gt: dict, file_points, scan:
         write_evidence(paths.evidence, result.evidence)
     if config.preview:
         image = coco_image(scene_id, gt, result.transform)
-        picture = preview_image(result.density, result.height, image.rooms, image.categories, image.doors, image.windows)
+        picture = preview_image(
+            result.density, result.height, image.rooms, image.categories, image.doors, image.windows
+        )
         _save_png(paths.preview, picture)
     write_text(paths.transform, result.transform.to_json())  # last: marks the scene as complete
     timings["write_images"] = time.perf_counter() - tick
@@ -303,7 +309,11 @@ def prepare_root(root: str | Path, config: SynthConfig) -> int:
             )
     elif root.is_dir() and any(root.iterdir()):
         raise OutputError("output folder is not empty and holds no frinet dataset (no dataset.json)", root)
-    folders = ["scans", "gt"] + (["", "height", "transforms", "evidence"] if config.images else []) + (["preview"] if config.preview else [])
+    folders = (
+        ["scans", "gt"]
+        + (["", "height", "transforms", "evidence"] if config.images else [])
+        + (["preview"] if config.preview else [])
+    )
     for folder in folders:
         for split in SPLITS:
             (root / folder / split).mkdir(parents=True, exist_ok=True)

@@ -103,7 +103,9 @@ def build_exterior(rng: np.random.Generator, layout: Layout, config: ExteriorCon
                 spheres.append(tree)
         if spheres:
             pieces.append("trees")
-    sphere_colour = np.array([[60 + 40 * rng.random(), 90 + 60 * rng.random(), 40 + 30 * rng.random()] for _ in spheres])
+    sphere_colour = np.array(
+        [[60 + 40 * rng.random(), 90 + 60 * rng.random(), 40 + 30 * rng.random()] for _ in spheres]
+    )
     return ExteriorScene(
         out.pack(),
         np.array(spheres, float).reshape(-1, 4),
@@ -170,7 +172,9 @@ def exterior_points(
     end = origin[hit] + direction[hit] * t[hit, None]
     # The flat's inside is not part of this scene: a ray that passes back into it (through another
     # opening, or from the landing through the door) would be stopped by what is there, so it is dropped.
-    inside = shapely.intersects(shapely.linestrings(np.stack([origin[hit, :2], end[:, :2]], axis=1)), layout.footprint.buffer(-0.02))
+    inside = shapely.intersects(
+        shapely.linestrings(np.stack([origin[hit, :2], end[:, :2]], axis=1)), layout.footprint.buffer(-0.02)
+    )
     return end[~inside]
 
 
@@ -228,8 +232,11 @@ def _aperture(opening: Opening, footprint: Polygon):
         normal = -normal
     start = opening.start + normal * opening.thickness / 2
     corner = np.array([start[0], start[1], opening.bottom])
-    return corner, np.array([along[0], along[1], 0.0]), np.array([0.0, 0.0, opening.top - opening.bottom]), np.array(
-        [normal[0], normal[1], 0.0]
+    return (
+        corner,
+        np.array([along[0], along[1], 0.0]),
+        np.array([0.0, 0.0, opening.top - opening.bottom]),
+        np.array([normal[0], normal[1], 0.0]),
     )
 
 
@@ -340,8 +347,11 @@ def _tree(rng, footprint, windows: list[Opening], ground_z: float) -> tuple | No
     window = windows[int(rng.integers(len(windows)))]
     corner, u3, _, n3 = _aperture(window, footprint)
     radius = rng.uniform(1.2, 3.2)
-    centre = corner[:2] + u3[:2] / 2 + n3[:2] * rng.uniform(radius + 1.5, radius + 10.0) + rng.uniform(-4, 4) * np.array(
-        [-n3[1], n3[0]]
+    centre = (
+        corner[:2]
+        + u3[:2] / 2
+        + n3[:2] * rng.uniform(radius + 1.5, radius + 10.0)
+        + rng.uniform(-4, 4) * np.array([-n3[1], n3[0]])
     )
     if footprint.distance(Point(centre)) < radius + 1.0:
         return None

@@ -210,7 +210,9 @@ class _RoomPlacer:
         for su in (-1, 1):
             for sv in (-1, 1):
                 c = box.centre + u * su * (box.half[0] - 0.05) + v * sv * (box.half[1] - 0.05)
-                self.boxes.append(Box(c, np.array([0.025, 0.025]), box.yaw, 0.0, box.z1 - 0.04, box.room, box.colour, False))
+                self.boxes.append(
+                    Box(c, np.array([0.025, 0.025]), box.yaw, 0.0, box.z1 - 0.04, box.room, box.colour, False)
+                )
 
     def _upper_cabinets(self, counter: Box) -> None:
         u, v = counter.axes
@@ -218,7 +220,9 @@ class _RoomPlacer:
         centre = counter.centre - v * (counter.half[1] - depth / 2)
         z0 = self.rng.uniform(1.45, 1.6)
         z1 = min(z0 + self.rng.uniform(0.6, 0.8), self.room.ceiling - 0.02)
-        self.boxes.append(Box(centre, np.array([counter.half[0], depth / 2]), counter.yaw, z0, z1, counter.room, counter.colour))
+        self.boxes.append(
+            Box(centre, np.array([counter.half[0], depth / 2]), counter.yaw, z0, z1, counter.room, counter.colour)
+        )
 
 
 def _door_zones(layout: Layout) -> dict[int, list[Polygon]]:

@@ -77,7 +77,9 @@ class Layout:
         return max(r.ceiling for r in self.rooms)
 
 
-def generate_layout(seed: int | np.random.SeedSequence | np.random.Generator, config: LayoutConfig = LayoutConfig()) -> Layout:
+def generate_layout(
+    seed: int | np.random.SeedSequence | np.random.Generator, config: LayoutConfig = LayoutConfig()
+) -> Layout:
     """One flat, fully determined by ``seed``."""
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     weights = _ROOM_COUNT_WEIGHTS[config.min_rooms - 1 : config.max_rooms]
@@ -288,4 +290,3 @@ def _longest_side(polygon: Polygon) -> float:
 
 def _bounds_touch(a, b, eps: float = 0.01) -> bool:
     return a[0] <= b[2] + eps and b[0] <= a[2] + eps and a[1] <= b[3] + eps and b[1] <= a[3] + eps
-

@@ -167,7 +167,9 @@ def place_doors(
         segment = max(facade[room], key=lambda s: s.length)
         interval = place_on(rng, segment, rng.uniform(0.85, 1.0), near_end=rng.random() < 0.5)
         if interval is not None:
-            doors.append(make_opening(segment, interval, "door", 0.0, min(rng.uniform(2.0, 2.2), ceiling - 0.1), (room, -1)))
+            doors.append(
+                make_opening(segment, interval, "door", 0.0, min(rng.uniform(2.0, 2.2), ceiling - 0.1), (room, -1))
+            )
     return doors
 
 

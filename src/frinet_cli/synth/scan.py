@@ -81,7 +81,10 @@ class Scan:
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         xy = np.asarray(xy, dtype=np.float64)
         return np.stack(
-            [c * xy[..., 0] - s * xy[..., 1] + self.translation[0], s * xy[..., 0] + c * xy[..., 1] + self.translation[1]],
+            [
+                c * xy[..., 0] - s * xy[..., 1] + self.translation[0],
+                s * xy[..., 0] + c * xy[..., 1] + self.translation[1],
+            ],
             axis=-1,
         )
 
@@ -109,7 +112,11 @@ def synthesize_scan(
         one = int(rng.integers(len(scanners)))  # a single room: any of its stations
         scanners, scanner_room = scanners[[one]], scanner_room[[one]]
     style = Style(rng, layout)
-    missing = MissingWalls(config.missing_wall_probability) if capture is None else capture.missing_walls(config.missing_wall_probability)
+    missing = (
+        MissingWalls(config.missing_wall_probability)
+        if capture is None
+        else capture.missing_walls(config.missing_wall_probability)
+    )
     rects = scene_rectangles(rng, layout, boxes, style, missing)
     floor_density = rng.uniform(*config.floor_density)
     ceiling_density = 0.0 if rng.random() < config.ceiling_missing_probability else rng.uniform(*config.ceiling_density)
@@ -123,7 +130,9 @@ def synthesize_scan(
     registration = rng.normal(0.0, config.registration_noise, (len(scanners), 3)) * [1, 1, 0.3]
     sampler = _Sampler(layout, rects, flats, table, scanners, scanner_room, boxes)
     saturation = rng.uniform(*config.saturation_distance)
-    effects = None if capture is None else _CaptureEffects(rng, capture, layout, table, sampler, boxes, saturation, n_surface)
+    effects = (
+        None if capture is None else _CaptureEffects(rng, capture, layout, table, sampler, boxes, saturation, n_surface)
+    )
     if effects is not None:
         n_surface = max(n_surface - len(effects.exterior), 0)
     kept, station = sampler.visible(rng, n_surface, saturation, config.holes)
@@ -310,7 +319,11 @@ class _CaptureEffects:
         return {
             "barely_visited": {str(room): mode for room, mode in self.barely_visited.items()},
             "registration_drift": [
-                {"room": room, "offset_m": [round(float(v), 4) for v in offset], "rotation_deg": round(math.degrees(angle), 3)}
+                {
+                    "room": room,
+                    "offset_m": [round(float(v), 4) for v in offset],
+                    "rotation_deg": round(math.degrees(angle), 3),
+                }
                 for room, offset, angle, _ in self.drifts
             ],
             "exterior": {"pieces": self.pieces, "points": int(len(self.exterior))},
@@ -319,7 +332,13 @@ class _CaptureEffects:
 
 
 def _visibility(
-    samples: sf.Samples, table: sf.SurfaceTable, scanners, scanner_room, boxes: list[Box], layout: Layout, max_range=None
+    samples: sf.Samples,
+    table: sf.SurfaceTable,
+    scanners,
+    scanner_room,
+    boxes: list[Box],
+    layout: Layout,
+    max_range=None,
 ):
     """Sampling weight of every candidate, and the index of the station that sees it best."""
     weight = np.zeros(len(samples))

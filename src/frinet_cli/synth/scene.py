@@ -186,7 +186,11 @@ def _other_faces(layout: Layout, room_id: int, k: int, s0: float, s1: float, z0:
                 continue
             v = (d - c) / length
             behind = float(np.dot(c - a, inward))
-            if float(np.dot(u, v)) > -0.999 or not -0.4 < behind < -0.05 or abs(float(np.dot(d - a, inward)) - behind) > 1e-3:
+            if (
+                float(np.dot(u, v)) > -0.999
+                or not -0.4 < behind < -0.05
+                or abs(float(np.dot(d - a, inward)) - behind) > 1e-3
+            ):
                 continue
             t0, t1 = sorted(float(np.dot(p - c, v)) for p in ends)
             t0, t1 = max(t0, 0.0), min(t1, length)
@@ -200,7 +204,9 @@ def scene_flats(layout: Layout, style: Style, floor_density: float, ceiling_dens
     for room in layout.rooms:
         flats.append(sf.Flat(room.polygon, 0.0, True, room.id, sf.FLOOR, style.floor[room.id], floor_density))
         if ceiling_density > 0:
-            flats.append(sf.Flat(room.polygon, room.ceiling, False, room.id, sf.CEILING, style.ceiling, ceiling_density))
+            flats.append(
+                sf.Flat(room.polygon, room.ceiling, False, room.id, sf.CEILING, style.ceiling, ceiling_density)
+            )
     for door in layout.doors:  # the threshold under a door belongs to the floor as well
         room = next(r for r in door.rooms if r >= 0)
         threshold = LineString(door.segment).buffer(door.thickness / 2, cap_style="flat")
@@ -211,6 +217,7 @@ def scene_flats(layout: Layout, style: Style, floor_density: float, ceiling_dens
 def _edge_lengths(polygon) -> np.ndarray:
     e = polygon_edges(polygon)
     return np.hypot(e[:, 2] - e[:, 0], e[:, 3] - e[:, 1])
+
 
 def _midpoint(a, b) -> Point:
     return Point((a + b) / 2)

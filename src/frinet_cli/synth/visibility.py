@@ -96,7 +96,9 @@ def _blocked_by_boxes(scanner: np.ndarray, xyz: np.ndarray, boxes: list[Box], ac
     return blocked
 
 
-def blocked_by_walls(scanner: np.ndarray, xyz: np.ndarray, edges: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
+def blocked_by_walls(
+    scanner: np.ndarray, xyz: np.ndarray, edges: np.ndarray, active: np.ndarray | None = None
+) -> np.ndarray:
     """2-D test of the segment scanner -> point against the room's own wall faces."""
     blocked = np.zeros(len(xyz), bool)
     idx = np.arange(len(xyz)) if active is None else np.nonzero(active)[0]
