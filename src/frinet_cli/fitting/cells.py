@@ -67,7 +67,7 @@ def describe_cells(
     if rooms:
         best = overlap.argmax(axis=1)
         covered = overlap[np.arange(len(polygons)), best] >= config.assign_coverage * area
-        candidates = np.flatnonzero(covered & ~inside & ~unknown & ~in_wall)
+        candidates = np.flatnonzero(covered & ~inside & ~in_wall)
         if len(candidates):
             segments = [seg for line in lines for seg in line.scanned()]
             facing = [line.normal for line in lines for _ in line.scanned()]
@@ -75,7 +75,10 @@ def describe_cells(
             tree = shapely.STRtree(segments)
             for c in candidates:
                 point = np.asarray(polygons[c].representative_point().coords[0])
-                enclosed[c] = _enclosure(point, segments, facing, offsets, tree) >= config.enclosed_fraction
+                fronts, backs = _enclosure(point, segments, facing, offsets, tree)
+                enclosed[c] = fronts >= config.enclosed_fraction
+                # an unseen cell behind the building's walls (the walls turn their backs on it) is outside
+                unknown[c] &= fronts >= backs
         usable |= _reachable(usable, (unknown | enclosed) & covered & ~in_wall, adjacency)
         owner[covered & usable] = best[covered & usable]
     _grow(owner, usable, adjacency)
@@ -121,22 +124,24 @@ def _grow(owner: np.ndarray, usable: np.ndarray, adjacency: list[Adjacency]) -> 
             owner[cell] = max(rooms, key=rooms.get)
 
 
-def _enclosure(point: np.ndarray, segments: list, facing: list[np.ndarray], offsets: list[float], tree) -> float:
-    """The fraction of rays from ``point`` whose first scanned face looks back at it (a point in a room
-    sees the fronts of its walls all round; a point outside sees the backs of the building's walls)."""
-    fronts = 0
+def _enclosure(point: np.ndarray, segments: list, facing: list[np.ndarray], offsets: list[float], tree):
+    """The fractions of rays from ``point`` whose first scanned face looks back at it, and that meet a
+    face's back first (a point in a room sees the fronts of its walls all round; a point outside sees the
+    backs of the building's walls)."""
+    fronts = backs = 0
     for angle in np.linspace(0.0, 2 * np.pi, _RAYS, endpoint=False):
         ray = LineString([point, point + _RAY_LENGTH_M * np.array([np.cos(angle), np.sin(angle)])])
-        nearest, front = np.inf, False
+        nearest, front, hit_any = np.inf, False, False
         for index in tree.query(ray, predicate="intersects"):
             hit = shapely.get_coordinates(ray.intersection(segments[index]))
             if len(hit) == 0:
                 continue
             distance = float(np.min(np.linalg.norm(hit - point, axis=1)))
             if distance < nearest:
-                nearest, front = distance, facing[index] @ point + offsets[index] > 0
+                nearest, front, hit_any = distance, facing[index] @ point + offsets[index] > 0, True
         fronts += front
-    return fronts / _RAYS
+        backs += hit_any and not front
+    return fronts / _RAYS, backs / _RAYS
 
 
 def _behind_a_face(cell: Polygon, lines: list[WallLine], config: FitConfig) -> bool:
