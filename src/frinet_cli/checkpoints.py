@@ -108,11 +108,18 @@ def model_from_payload(payload: dict, path: str | Path, device: str | torch.devi
     state = payload["model"]
     if not isinstance(state, dict):
         raise ConfigError("checkpoint model entry is not a state dict", path)
+    expected = model.state_dict()
+    missing = sorted(set(expected) - set(state))
+    unexpected = sorted(set(state) - set(expected))
+    misshapen = sorted(k for k in set(expected) & set(state) if tuple(expected[k].shape) != tuple(state[k].shape))
+    if missing or unexpected or misshapen:
+        kinds = (("missing tensors", missing), ("unknown tensors", unexpected), ("tensors of another shape", misshapen))
+        problems = [f"{len(names)} {what} (first: {names[0]})" for what, names in kinds if names]
+        raise ConfigError(f"weights do not fit the checkpoint's architecture: {'; '.join(problems)}", path)
     try:
         model.load_state_dict(state, strict=True)
-    except RuntimeError as exc:
-        reason = " ".join(str(exc).split())[:120]
-        raise ConfigError(f"weights do not fit the checkpoint's architecture: {reason}", path) from None
+    except RuntimeError:
+        raise ConfigError("weights do not fit the checkpoint's architecture", path) from None
     return model.to(device), config
 
 
