@@ -110,43 +110,46 @@ def _storey_levels(z: np.ndarray, weights: np.ndarray, bin_size: float, min_cont
     """(floor, ceiling) from the heaviest pair of level peaks a storey apart, or None."""
     if len(z) == 0:
         return None
-    bins = np.floor(z / bin_size).astype(np.int64)
-    first = bins.min()
-    mass = np.bincount(bins - first, weights=weights)
-    occupied = mass[mass > 0]
-    padded = np.concatenate([[0.0], mass, [0.0]])
-    is_peak = (mass >= padded[:-2]) & (mass > padded[2:]) & (mass >= min_contrast * np.median(occupied))
+    levels = _Levels(z, weights, bin_size)
+    padded = np.concatenate([[0.0], levels.mass, [0.0]])
+    is_peak = (levels.mass >= padded[:-2]) & (levels.mass > padded[2:]) & levels.strong(min_contrast)
     peaks = np.flatnonzero(is_peak)
-    peaks = peaks[np.argsort(-mass[peaks])][:8]
+    peaks = peaks[np.argsort(-levels.mass[peaks])][:8]
     best = None
     for i, low in enumerate(peaks):
         for high in peaks[i + 1 :]:
             a, b = sorted((int(low), int(high)))
-            if _STOREY[0] <= (b - a) * bin_size <= _STOREY[1] and (best is None or mass[a] + mass[b] > best[0]):
-                best = (mass[a] + mass[b], a, b)
-    if best is None:
-        return None
-
-    def refined(peak: int) -> float:
-        near = np.abs(bins - first - peak) <= 1
-        return float(np.average(z[near], weights=weights[near]))
-
-    return refined(best[1]), refined(best[2])
+            weight = levels.mass[a] + levels.mass[b]
+            if _STOREY[0] <= (b - a) * bin_size <= _STOREY[1] and (best is None or weight > best[0]):
+                best = (weight, a, b)
+    return None if best is None else (levels.refined(best[1]), levels.refined(best[2]))
 
 
 def _strongest_level(z: np.ndarray, weights: np.ndarray, bin_size: float, min_contrast: float) -> float | None:
     if len(z) == 0:
         return None
-    bins = np.floor(z / bin_size).astype(np.int64)
-    first = bins.min()
-    mass = np.bincount(bins - first, weights=weights)
-    occupied = mass[mass > 0]
-    peak = int(np.argmax(mass))
-    if mass[peak] < min_contrast * np.median(occupied):
-        return None
-    # Weighted mean over the peak bin and its neighbours: sub-bin precision, robust to bin edges.
-    near = np.abs(bins - first - peak) <= 1
-    return float(np.average(z[near], weights=weights[near]))
+    levels = _Levels(z, weights, bin_size)
+    peak = int(np.argmax(levels.mass))
+    return levels.refined(peak) if levels.strong(min_contrast)[peak] else None
+
+
+class _Levels:
+    """The weighted histogram of heights that floors and ceilings pile up in."""
+
+    def __init__(self, z: np.ndarray, weights: np.ndarray, bin_size: float):
+        self.z, self.weights = z, weights
+        self.bins = np.floor(z / bin_size).astype(np.int64)
+        self.first = self.bins.min()
+        self.mass = np.bincount(self.bins - self.first, weights=weights)
+
+    def strong(self, min_contrast: float) -> np.ndarray:
+        """Bins at least ``min_contrast`` times the median occupied bin."""
+        return self.mass >= min_contrast * np.median(self.mass[self.mass > 0])
+
+    def refined(self, peak: int) -> float:
+        """Weighted mean over the peak bin and its neighbours: sub-bin precision, robust to bin edges."""
+        near = np.abs(self.bins - self.first - peak) <= 1
+        return float(np.average(self.z[near], weights=self.weights[near]))
 
 
 def _voxel_keys(
