@@ -348,31 +348,13 @@ def evaluate_checkpoint(
 
     predictor = Predictor.from_checkpoint(checkpoint, device=device)
     return _run_predictor(
-        predictor,
-        protocol,
-        split,
-        source,
-        images,
-        save_predictions,
-        on_scene,
-        str(checkpoint),
-        fit,
-        fit_config,
+        predictor, protocol, split, source, images, save_predictions, on_scene, str(checkpoint), fit, fit_config,
         evidence,
-    )
+    )  # fmt: skip
 
 
 def _run_predictor(
-    predictor,
-    protocol,
-    split,
-    source,
-    images,
-    save_predictions,
-    on_scene,
-    name,
-    fit: str,
-    fit_config: FitConfig,
+    predictor, protocol, split, source, images, save_predictions, on_scene, name, fit: str, fit_config: FitConfig,
     evidence: str = "auto",
 ) -> EvaluationResult:
     if fit not in FIT_MODES:
