@@ -33,7 +33,6 @@ class WallLine:
     normal: np.ndarray
     offset: float
     intervals: list[tuple[float, float]]
-    weight: float
 
     @property
     def direction(self) -> np.ndarray:
@@ -88,7 +87,7 @@ def _fitted_line(faces: list[WallFace]) -> WallLine:
     offset = -float(((ends @ normal).mean(axis=1) * weights).sum() / weights.sum())
     direction = np.array([-normal[1], normal[0]])
     intervals = [tuple(sorted((float(e[0] @ direction), float(e[1] @ direction)))) for e in ends]
-    return WallLine(normal, offset, intervals, float(weights.sum()))
+    return WallLine(normal, offset, intervals)
 
 
 def edge_supported(a: np.ndarray, b: np.ndarray, inward: np.ndarray, lines: list[WallLine], config: FitConfig) -> bool:

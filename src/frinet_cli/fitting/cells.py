@@ -1,4 +1,4 @@
-"""What each cell of the arrangement is: how much of it lies in the building and in seen free space,
+"""What each cell of the arrangement is: how much of it lies in the building or was seen outside it,
 which network room covers it, and which of its boundaries are scanned wall."""
 
 from __future__ import annotations
@@ -32,7 +32,6 @@ class Cells:
     polygons: list[Polygon]
     area: np.ndarray  # m^2
     footprint: np.ndarray  # fraction inside the building
-    free: np.ndarray  # fraction on seen floor
     usable: np.ndarray  # bool: may belong to a room
     overlap: np.ndarray  # (cells, network rooms) m^2
     owner: np.ndarray  # network room each cell is assigned to, -1 for none
@@ -45,7 +44,7 @@ def describe_cells(
 ) -> Cells:  # fmt: skip
     """``walls``: the scanned face segments, slightly buffered (a boundary on it is a wall)."""
     area = np.array([p.area for p in polygons], dtype=np.float64)
-    footprint, free, outside = _mask_fractions(polygons, transform, evidence)
+    footprint, outside = _mask_fractions(polygons, transform, evidence)
     thin = 2 * area / np.maximum([p.length for p in polygons], 1e-9) < config.wall_cell_width_m
     in_wall = np.array([t and _behind_a_face(p, lines, config) for t, p in zip(thin, polygons)], dtype=bool)
     inside = footprint >= config.min_footprint_fraction
@@ -82,7 +81,7 @@ def describe_cells(
         usable |= _reachable(usable, (unknown | enclosed) & covered & ~in_wall, adjacency)
         owner[covered & usable] = best[covered & usable]
     _grow(owner, usable, adjacency)
-    return Cells(polygons, area, footprint, free, usable, overlap, owner, adjacency)
+    return Cells(polygons, area, footprint, usable, overlap, owner, adjacency)
 
 
 def _reachable(seeds: np.ndarray, allowed: np.ndarray, adjacency: list[Adjacency]) -> np.ndarray:
@@ -179,10 +178,9 @@ def _adjacency(polygons: list[Polygon], walls: shapely.Geometry) -> list[Adjacen
 
 
 def _mask_fractions(polygons: list[Polygon], transform: ImageTransform, evidence: SceneEvidence):
-    """Fraction of each cell's pixel centres in the footprint, in free space, and seen outside the
+    """Fraction of each cell's pixel centres in the footprint, and seen outside the
     footprint (the cell itself where it is smaller than a pixel: its centroid's pixel)."""
     footprint = np.zeros(len(polygons))
-    free = np.zeros(len(polygons))
     outside = np.ones(len(polygons))
     seen_outside = evidence.seen & ~evidence.footprint if evidence.seen is not None else ~evidence.footprint
     height, width = evidence.footprint.shape
@@ -203,6 +201,5 @@ def _mask_fractions(polygons: list[Polygon], transform: ImageTransform, evidence
             cols = np.clip(np.rint([point.x]), 0, width - 1).astype(int)
             rows = np.clip(np.rint([point.y]), 0, height - 1).astype(int)
         footprint[index] = evidence.footprint[rows, cols].mean()
-        free[index] = evidence.free[rows, cols].mean()
         outside[index] = seen_outside[rows, cols].mean()
-    return footprint, free, outside
+    return footprint, outside

@@ -40,7 +40,6 @@ class Hypothesis:
     network_room: int | None  # the network room it agrees with best (None: the network saw nothing here)
     support: float  # fraction of the outline on scanned walls
     weight: float
-    from_network: bool  # proposed by a network room (as opposed to the walls alone)
 
 
 def hypotheses(cells: Cells, walls: shapely.Geometry, config: FitConfig) -> list[Hypothesis]:
@@ -52,10 +51,10 @@ def hypotheses(cells: Cells, walls: shapely.Geometry, config: FitConfig) -> list
             # a part that holds little of the network room is a stray strip (behind furniture, across a
             # wall), not a room of its own; the walls' hypotheses may still claim it
             if cells.overlap[list(part), room].sum() >= config.min_part_of_room * room_area:
-                _add(by_cells, part, cells, walls, config, from_network=True)
+                _add(by_cells, part, cells, walls, config)
     usable = set(np.flatnonzero(cells.usable).tolist())
     for part in _components(usable, cells, lambda adj: adj.wall < 0.5 * adj.length):
-        _add(by_cells, part, cells, walls, config, from_network=False)
+        _add(by_cells, part, cells, walls, config)
     return [h for h in by_cells.values() if h.weight > 0]
 
 
@@ -81,9 +80,8 @@ def select(candidates: list[Hypothesis], n_cells: int, time_limit: float) -> lis
     return [h for h, x in zip(candidates, result.x) if x > 0.5]
 
 
-def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConfig, from_network: bool) -> None:
-    if part in store:
-        store[part].from_network |= from_network
+def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConfig) -> None:
+    if part in store:  # the network and the walls propose the same room
         return
     polygon = outline(cells, part, config)
     if polygon is None or polygon.area < config.min_room_area_m2:
@@ -111,7 +109,7 @@ def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConf
         - config.open_edge_cost * (length - on_wall)
         - config.corner_cost * (len(polygon.exterior.coords) - 1)
     )
-    store[part] = Hypothesis(part, polygon, best if seen else None, support, weight, from_network)
+    store[part] = Hypothesis(part, polygon, best if seen else None, support, weight)
 
 
 def outline(cells: Cells, part: frozenset[int], config: FitConfig) -> Polygon | None:
