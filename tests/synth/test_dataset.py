@@ -185,3 +185,31 @@ def test_a_millimetre_scan_divided_by_1000_is_in_the_gt_frame(dataset):
     rooms = np.concatenate([np.asarray(r["polygon"]) for r in gt["rooms"]])
     inside = (xy >= rooms.min(axis=0) - 0.5) & (xy <= rooms.max(axis=0) + 0.5)
     assert inside.all(axis=1).mean() > 0.95  # all but outliers and things seen through windows
+
+
+def test_writing_one_split_keeps_the_annotations_of_the_others(tmp_path):
+    root = tmp_path / "ds"
+    test_only = SynthConfig(count=3, seed=3, split_counts=(1, 1, 1), only_splits=("test",), **SMALL)
+    generate_dataset(root, test_only)
+    assert len(read_coco(root / "annotations" / "test.json")) == 1
+    generate_dataset(root, SynthConfig(count=3, seed=3, split_counts=(1, 1, 1), only_splits=("val",), **SMALL))
+    # The val-only run annotates its own split without emptying the test split written before it.
+    assert len(read_coco(root / "annotations" / "test.json")) == 1
+    assert len(read_coco(root / "annotations" / "val.json")) == 1
+    assert len(read_coco(root / "annotations" / "train.json")) == 0
+
+
+def test_a_dataset_from_before_a_new_setting_resumes_at_that_settings_default(tmp_path):
+    import dataclasses
+
+    root = tmp_path / "ds"
+    config = SynthConfig(count=1, seed=4, **SMALL)
+    generate_dataset(root, config)
+    manifest = json.loads((root / "dataset.json").read_text())
+    del manifest["settings"]["layout"]["single_room_area"]  # as written before the field existed
+    (root / "dataset.json").write_text(json.dumps(manifest))
+    assert [r.skipped for r in generate_dataset(root, config)] == [True]
+    changed = dataclasses.replace(config, layout=dataclasses.replace(config.layout, single_room_area=(5.0, 9.0)))
+    (root / "dataset.json").write_text(json.dumps(manifest))
+    with pytest.raises(ConfigError, match="layout"):
+        generate_dataset(root, changed)

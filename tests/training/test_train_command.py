@@ -98,3 +98,26 @@ def test_random_queries_train_on_fresh_points_and_validate_on_the_grid(dataset):
     first, again = train_set[0]["query"], train_set[0]["query"]
     assert first.shape == (preset.train.grid_size**2, 2) and not torch.equal(first, again)
     assert torch.equal(val_set[0]["query"], val_set[0]["query"])  # the fixed grid
+
+
+def test_a_new_run_starts_from_a_checkpoint_on_two_folders_validating_on_the_first(dataset, tmp_path):
+    first = tmp_path / "first"
+    base = ["--preset", "cpu", "--batch-size", "2", "--workers", "0", "--epochs", "1", "--time-budget-min", "0"]
+    result = frinet("train", "--data", dataset, "--out", first, *base)
+    assert result.returncode == 0, result.stderr
+    started, _, _ = load_checkpoint(first / "best.pt")
+    second_data = tmp_path / "more"
+    write_split(second_data, "train", 2)  # no val split: validation stays on the first folder's
+    out = tmp_path / "continued"
+    result = frinet("train", "--data", dataset, "--data", second_data, "--out", out, "--init", first / "best.pt",
+                    "--phases", "2", *base, "--epochs", "0")
+    assert result.returncode == 0, result.stderr
+    assert "on 6 images (2 for validation)" in " ".join(result.stderr.split())
+    continued, _, _ = load_checkpoint(out / "phase2.pt")
+    # Zero epochs: the new run's weights are exactly the checkpoint's (random init would differ).
+    assert all(torch.equal(a, b) for a, b in zip(started.state_dict().values(), continued.state_dict().values()))
+    clash = frinet("train", "--data", dataset, "--out", out, "--init", first / "best.pt", "--resume")
+    assert clash.returncode == 2 and "--init" in clash.stderr
+    axis_again = frinet("train", "--data", dataset, "--out", tmp_path / "axis", "--init", first / "best.pt",
+                        "--phases", "0", *base)
+    assert axis_again.returncode != 0 and "Traceback" not in axis_again.stderr

@@ -35,9 +35,10 @@ def _float_list(text: str | None, option: str) -> list[float] | None:
 
 def train(
     ctx: typer.Context,
-    data: Path = typer.Option(
+    data: list[Path] = typer.Option(
         ..., "--data", "-d",
-        help="Dataset folder in the COCO layout (train/, val/, annotations/), e.g. from 'frinet synth'.",
+        help="Dataset folder in the COCO layout (train/, val/, annotations/), e.g. from 'frinet synth'. "
+        "Repeat to train on several folders together; validation uses the first folder's val split.",
     ),
     preset: str = typer.Option(
         "cpu", "--preset", "-p",
@@ -86,6 +87,11 @@ def train(
         None, "--backbone-weights",
         help="A torchvision ResNet state dict to start the backbone from (nothing is downloaded).",
     ),
+    init: Path | None = typer.Option(
+        None, "--init",
+        help="Start a new run from this checkpoint's weights (e.g. the bundled model) instead of random ones; "
+        "the run takes the checkpoint's model config and the preset's training schedule.",
+    ),
     seed: int | None = typer.Option(None, "--seed", help="Random seed (default: the preset's)."),
     query: str | None = typer.Option(
         None, "--query",
@@ -120,13 +126,19 @@ def train(
     from frinet_cli.training.trainer import Trainer, TrainOptions
 
     # Everything given is checked before a dataset is read or a model built.
-    readable_file(readable_folder(data, "dataset folder") / "annotations" / "train.json", "training annotations")
+    for folder in data:
+        readable_file(readable_folder(folder, "dataset folder") / "annotations" / "train.json",
+                      "training annotations")
     check_output_folder(out)
     if backbone_weights is not None:
         readable_file(backbone_weights, "backbone weights")  # torchvision's older files are not zip archives
     phase_list, minutes = _int_list(phases, "--phases"), _float_list(phase_minutes, "--phase-minutes")
     config = get_preset(preset)
     last = out / "last.pt"
+    if init is not None:
+        if resume and last.exists():
+            raise UsageError("--init starts a new run; --resume continues the one in --out: give one of them")
+        config = dataclasses.replace(config, model=run_config(torch_archive(init)).model)
     if resume and last.exists():
         # Continue with the run's own config; options given now override it explicitly.
         config = run_config(torch_archive(last))
@@ -142,7 +154,7 @@ def train(
     run = init_distributed(device)
     try:
         options = TrainOptions(out=out, phases=phase_list, resume=resume, phase_minutes=minutes,
-                               backbone_weights=backbone_weights)
+                               backbone_weights=backbone_weights, init_from=init)
         train_set, val_set, collate = training_datasets(data, config)
         if run.is_main:
             info(f"training preset '{config.name}' on {len(train_set)} images "

@@ -270,11 +270,15 @@ def coco_image(scene_id: int, gt: dict, transform: ImageTransform) -> CocoImage:
 
 
 def write_annotations(root: str | Path, config: SynthConfig) -> dict[str, int]:
-    """``annotations/<split>.json`` for every split, from the ground truth and transforms on disk."""
+    """``annotations/<split>.json`` for every split, from the ground truth and transforms on disk.
+
+    Every scene of the full plan that is on disk counts, so a run limited by ``only_splits`` keeps the
+    annotations of the splits an earlier run wrote, and an interrupted split is annotated as far as it got.
+    """
     root = Path(root)
     written = {}
     by_split: dict[str, list[int]] = {s: [] for s in SPLITS}
-    for scene_id, split in scene_plan(config):
+    for scene_id, split in scene_plan(replace(config, only_splits=None)):
         by_split[split].append(scene_id)
     for split, ids in by_split.items():
         images = []
@@ -300,8 +304,9 @@ def prepare_root(root: str | Path, config: SynthConfig) -> int:
             old = json.loads(manifest.read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise ConfigError(f"cannot read the existing dataset description ({exc})", manifest) from None
-        if old.get("settings") != config.settings():
-            diff = sorted(k for k in config.settings() if (old.get("settings") or {}).get(k) != config.settings()[k])
+        stored = _with_later_defaults(old.get("settings") or {}, config)
+        if stored != config.settings():
+            diff = sorted(k for k in config.settings() if stored.get(k) != config.settings()[k])
             raise ConfigError(
                 f"this folder holds a dataset made with other settings ({', '.join(diff)}); "
                 "use the same options to resume it, or another folder",
@@ -321,6 +326,20 @@ def prepare_root(root: str | Path, config: SynthConfig) -> int:
         (root / "annotations").mkdir(exist_ok=True)
     write_manifest(root, config, complete=False)
     return sum(scene_done(root, split, i, config) for i, split in scene_plan(config))
+
+
+def _with_later_defaults(stored: dict, config: SynthConfig) -> dict:
+    """A manifest's settings with the fields that later versions added filled in at their defaults.
+
+    A new field's default keeps the old behaviour (generator 1's scenes stay byte for byte), so a dataset
+    written before the field existed resumes under a config that leaves it at its default.
+    """
+    defaults = SynthConfig(count=config.count, generator=config.generator).settings()
+    filled = dict(stored)
+    for key, value in defaults.items():
+        if isinstance(value, dict) and isinstance(stored.get(key), dict):
+            filled[key] = {name: stored[key].get(name, default) for name, default in value.items()} | stored[key]
+    return filled
 
 
 def write_manifest(root: Path, config: SynthConfig, complete: bool, extra: dict | None = None) -> Path:

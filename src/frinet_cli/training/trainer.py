@@ -75,6 +75,7 @@ class TrainOptions:
     resume: bool = False
     phase_minutes: list[float] | None = None  # explicit per-phase budgets, overriding the run budget
     backbone_weights: Path | None = None
+    init_from: Path | None = None             # a checkpoint whose weights a new run starts from
 
 
 class Reporter:
@@ -196,9 +197,19 @@ class Trainer:
     # ------------------------------------------------------------------ setup / checkpoints
     def _fresh_model(self) -> FRINet:
         seed_everything(self.config.train.seed)
+        if self.options.init_from is not None:
+            return self._initial_model(self.options.init_from)
         model = FRINet(self.config.model)
         if self.options.backbone_weights is not None:
             load_backbone_weights(model.backbone, self.options.backbone_weights)
+        return model
+
+    def _initial_model(self, path: Path) -> FRINet:
+        """A new run continuing from trained weights (e.g. the bundled model) with a fresh optimizer."""
+        model, stored = model_from_payload(read_checkpoint(path), path)
+        if stored.model != self.config.model:
+            raise ConfigError("--init needs a checkpoint of the same model config as the run "
+                              f"(it holds a '{stored.name}' model)", path)
         return model
 
     def _save_last(self, model, optimizer, scaler, state: TrainState) -> None:
