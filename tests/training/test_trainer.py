@@ -52,6 +52,9 @@ def test_resume_after_kills_reproduces_the_uninterrupted_run(tmp_path, toy):
                     KillAt(kill)).run()
     state = Trainer(config, train_set, val_set, toy.collate, TrainOptions(out=out, resume=True), CPU).run()
     assert state.phases_done == [0, 1, 2] and state.step == 12
+    # CPU time adds up over the three sessions: the records never go back, and the run used some.
+    cpu = [r["cpu_s"] for r in read_records(out / "metrics.jsonl")]
+    assert cpu == sorted(cpu) and 0 < state.cpu_s
     expected, resumed = train_losses(tmp_path / "a"), train_losses(out)
     assert [s for s, _ in resumed] == list(range(1, 13))
     assert resumed == expected

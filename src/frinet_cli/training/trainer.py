@@ -61,6 +61,7 @@ class TrainState:
     phase_step: int = 0
     phase_elapsed_s: float = 0.0
     wall_s: float = 0.0       # training wall-clock over all sessions of this run
+    cpu_s: float = 0.0        # CPU time of the trainer and its finished loader processes, all sessions
     lr_dropped: bool = False
     best_value: float | None = None
     best_phase: int = -1
@@ -114,17 +115,29 @@ def _restore_rng(state: dict, device: torch.device) -> None:
     random.setstate((version, tuple(internal), gauss))
 
 
+def cpu_seconds() -> float:
+    """This process's CPU time (every thread) plus that of its children that have ended: the loader
+    workers end with each epoch, so their share is counted one epoch late."""
+    try:
+        import resource  # POSIX only
+    except ImportError:
+        return time.process_time()
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
+
+
 class PhaseClock:
     """Training time of this session added to what the state had when the phase (re)started."""
 
     def __init__(self, state: TrainState):
-        self.start = time.perf_counter()
-        self.phase_elapsed_s, self.wall_s = state.phase_elapsed_s, state.wall_s
+        self.start, self.cpu_start = time.perf_counter(), cpu_seconds()
+        self.phase_elapsed_s, self.wall_s, self.cpu_s = state.phase_elapsed_s, state.wall_s, state.cpu_s
 
     def tick(self, state: TrainState) -> None:
         spent = time.perf_counter() - self.start
         state.phase_elapsed_s = self.phase_elapsed_s + spent
         state.wall_s = self.wall_s + spent
+        state.cpu_s = self.cpu_s + cpu_seconds() - self.cpu_start
 
 
 class Throughput:
@@ -334,7 +347,7 @@ class Trainer:
             losses = mean_across_ranks(losses, self.ctx)
             self._record({"type": "train", "phase": run.index, "epoch": state.epoch, "step": state.step,
                           "lr": run.optimizer.param_groups[0]["lr"], "images_per_s": rate,
-                          "wall_s": state.wall_s} | losses)
+                          "wall_s": state.wall_s, "cpu_s": state.cpu_s} | losses)
             run.throughput.reset()
         if state.step % tc.checkpoint_every == 0:
             self._save_last(run.model, run.optimizer, run.scaler, state)
@@ -398,7 +411,7 @@ class Trainer:
                             extra={"phase": state.phase_index, "epoch": state.epoch, "step": state.step,
                                    "metrics": metrics})
         self._record({"type": "val", "phase": state.phase_index, "epoch": state.epoch, "step": state.step,
-                      "wall_s": state.wall_s, "best": improved} | metrics)
+                      "wall_s": state.wall_s, "cpu_s": state.cpu_s, "best": improved} | metrics)
         self.reporter.validation(metrics)
 
     def _record(self, record: dict) -> None:
