@@ -209,15 +209,27 @@ class _FaceScan:
         labels, _ = ndimage.label(empty)
         gaps = []
         for component, (su, sz) in enumerate(ndimage.find_objects(labels), start=1):
-            if (labels[su, sz] == component).mean() < _MIN_FILL or sz.stop >= self.rows:
-                continue  # not a rectangle; or open to the ceiling: missing coverage (glass, a mirror)
-            # the empty test shrank the gap by a cell or more on each side: the edges are measured anyway
-            u0, u1 = (su.start - 1) * _CELL, (su.stop + 1) * _CELL
-            b, t = _FLOOR_CLEARANCE + (sz.start - 1) * _CELL, _FLOOR_CLEARANCE + (sz.stop + 1) * _CELL
-            gap = self._opening(u0, u1, b, t, reaches_floor=sz.start == 0)
+            mask = labels[su, sz] == component
+            gap = None
+            # not a rectangle; or open to the ceiling: missing coverage (glass, a mirror)
+            if mask.mean() >= _MIN_FILL and sz.stop < self.rows:
+                gap = self._cells_opening(su.start, su.stop, sz.start, sz.stop)
+            if gap is None:
+                # An opening beside an unseen stretch of wall (a shadow next to a window, a patch
+                # the scan missed) is one component with it: the opening is its largest rectangle.
+                i0, i1, j0, j1 = _largest_rectangle(mask)
+                if (i1 - i0, j1 - j0) != mask.shape and sz.start + j1 < self.rows:
+                    gap = self._cells_opening(su.start + i0, su.start + i1, sz.start + j0, sz.start + j1)
             if gap is not None:
                 gaps.append(gap)
         return gaps
+
+    def _cells_opening(self, i0: int, i1: int, j0: int, j1: int) -> _Gap | None:
+        """The opening, if any, in the empty cells [i0, i1) along and [j0, j1) up."""
+        # the empty test shrank the gap by a cell or more on each side: the edges are measured anyway
+        u0, u1 = (i0 - 1) * _CELL, (i1 + 1) * _CELL
+        b, t = _FLOOR_CLEARANCE + (j0 - 1) * _CELL, _FLOOR_CLEARANCE + (j1 + 1) * _CELL
+        return self._opening(u0, u1, b, t, reaches_floor=j0 == 0)
 
     def _opening(self, u0, u1, b, t, reaches_floor: bool) -> _Gap | None:
         measured = self._measured(u0, u1, b, t, reaches_floor)
@@ -230,18 +242,18 @@ class _FaceScan:
             return None
         if self._solid_behind(u0, u1, b, t):
             return None
-        kind = "window"
-        if reaches_floor:
-            if t < _DOOR_MIN_HEAD:
-                return None  # a low gap at the floor: the wall behind low furniture, not a door
-            if self._floor_beyond(u0, u1):
-                kind = "door"
-            else:
-                b = _FLOOR_CLEARANCE  # no floor through it: a window whose lower wall the scan missed
+        if reaches_floor and t < _DOOR_MIN_HEAD:
+            return None  # a low gap at the floor: the wall behind low furniture, not a door
         depth = self._reveal_depth(u0, u1, b, t, reaches_floor)
-        if depth is None and kind == "window":
+        # Seen through: a door shows the floor beyond it or its reveals, a window its reveals. A gap from
+        # the floor with reveals but no floor beyond is a door too (the entrance, or a next room the
+        # scanner saw at too shallow an angle), not a window whose lower wall the scan missed: windows
+        # have a sill, and under it the wall is either seen or hidden by furniture, not empty.
+        if reaches_floor and (depth is not None or self._floor_beyond(u0, u1)):
+            return _Gap(self.index, "door", u0, u1, b, t, depth)
+        if reaches_floor or depth is None:
             return None  # nothing seen through it: a shadow, or a patch the scan missed
-        return _Gap(self.index, kind, u0, u1, b, t, depth)
+        return _Gap(self.index, "window", u0, u1, b, t, depth)
 
     def _measured(self, u0, u1, b, t, reaches_floor: bool):
         """The gap's edges measured on the points across each rough edge (see :func:`_edge`)."""
@@ -333,6 +345,26 @@ class _FaceScan:
         """The floor seen through a door: points at floor level behind the face plane, inside the gap."""
         floor = self.behind.inside(u0 + _RIM, u1 - _RIM, -1.0, _FLOOR_CLEARANCE)
         return int(floor.sum()) >= _MIN_REVEAL_POINTS
+
+
+def _largest_rectangle(mask: np.ndarray) -> tuple[int, int, int, int]:
+    """The largest all-true rectangle of ``mask`` as (i0, i1, j0, j1), half-open (the histogram method
+    along the first axis)."""
+    best, best_area = (0, 0, 0, 0), 0
+    heights = np.zeros(mask.shape[1], dtype=np.int64)
+    for i in range(mask.shape[0]):
+        heights = np.where(mask[i], heights + 1, 0)
+        stack: list[int] = []
+        for j in range(len(heights) + 1):
+            h = heights[j] if j < len(heights) else 0
+            while stack and heights[stack[-1]] >= h:
+                top = stack.pop()
+                left = stack[-1] + 1 if stack else 0
+                area = int(heights[top]) * (j - left)
+                if area > best_area:
+                    best_area, best = area, (i + 1 - int(heights[top]), i + 1, left, j)
+            stack.append(j)
+    return best
 
 
 def _local_density(counts: np.ndarray) -> np.ndarray:
