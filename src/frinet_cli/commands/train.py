@@ -92,6 +92,11 @@ def train(
         help="Start a new run from this checkpoint's weights (e.g. the bundled model) instead of random ones; "
         "the run takes the checkpoint's model config and the preset's training schedule.",
     ),
+    lr_scale: float | None = typer.Option(
+        None, "--lr-scale", min=0.001,
+        help="Multiply every learning-rate group of the preset, e.g. 0.25 to fine-tune an --init model "
+        "without knocking it out of what it learned.",
+    ),
     seed: int | None = typer.Option(None, "--seed", help="Random seed (default: the preset's)."),
     query: str | None = typer.Option(
         None, "--query",
@@ -139,6 +144,8 @@ def train(
         if resume and last.exists():
             raise UsageError("--init starts a new run; --resume continues the one in --out: give one of them")
         config = dataclasses.replace(config, model=run_config(torch_archive(init)).model)
+    if lr_scale is not None and resume and last.exists():
+        raise UsageError("--lr-scale sets a new run's learning rates; a resumed run keeps its own")
     if resume and last.exists():
         # Continue with the run's own config; options given now override it explicitly.
         config = run_config(torch_archive(last))
@@ -148,6 +155,9 @@ def train(
     overrides = {"time_budget_min": time_budget_min, "batch_size": batch_size, "num_workers": workers,
                  "seed": seed, "checkpoint_every": checkpoint_every, "log_every": log_every, "query": query}
     changes = {key: value for key, value in overrides.items() if value is not None}
+    if lr_scale is not None:
+        rates = config.train.lr
+        changes["lr"] = dataclasses.replace(rates, **{k: v * lr_scale for k, v in dataclasses.asdict(rates).items()})
     if epochs is not None:
         changes["phases"] = tuple(dataclasses.replace(p, epochs=epochs) for p in config.train.phases)
     config = dataclasses.replace(config, train=dataclasses.replace(config.train, **changes)).validate()
@@ -157,8 +167,10 @@ def train(
                                backbone_weights=backbone_weights, init_from=init)
         train_set, val_set, collate = training_datasets(data, config)
         if run.is_main:
+            limit = config.train.val_max_images
+            validating = 0 if val_set is None else min(len(val_set), limit) if limit else len(val_set)
             info(f"training preset '{config.name}' on {len(train_set)} images "
-                 f"({len(val_set) if val_set is not None else 0} for validation), device {run.device}"
+                 f"({validating} for validation), device {run.device}"
                  f"{f' x {run.world_size} processes' if run.distributed else ''}")
             if val_set is None:
                 warn("no validation split: best.pt follows nothing, keep the last phase's weights")
