@@ -11,8 +11,8 @@ wall makes no opening. A connected, roughly rectangular patch of empty cells is 
 1. **it is framed on the same plane**: wall points above it (the lintel) and beside it on both sides (the
    jambs) and, unless it reaches the floor, below it (the sill); beside and below it the wall may be
    hidden by furniture instead (a window over a desk). A gap that reaches the ceiling is missing
-   coverage (glass, a mirror, an unscanned stretch), and one from the floor that ends under
-   ``_DOOR_MIN_HEAD`` is the wall behind low furniture.
+   coverage (glass, a mirror, an unscanned stretch), and one that ends under ``_MIN_HEAD``
+   (doors and windows end above head height) is the wall behind low furniture.
 2. **the faces agree**: behind it, within a wall's thickness, there is no solid surface. Where the
    wall's other face was scanned from the other room, a shadow on this face shows that face through
    the gap, and the two faces disagree; a window pane or blind is far sparser than a wall.
@@ -62,7 +62,7 @@ _FRONT = (0.08, 0.6)  # metres in front of a face where furniture hides the wall
 _HIDDEN_POINTS = 2  # points in front within a 3-cell box that make a cell hidden rather than empty
 _MIN_REVEAL_POINTS = 5
 _RIM_CONTRAST = 3.0  # reveal points per area on the rim, at least this many times those behind the interior
-_DOOR_MIN_HEAD = 1.8  # metres: a gap from the floor that ends lower is under furniture, not a door
+_MIN_HEAD = 1.8  # metres: a door or a window ends higher; a gap that ends lower is the wall behind furniture
 _EDGE_WINDOW = 0.15  # metres each side of a rough edge over which points are counted
 _EDGE_BIN = 0.01  # metres
 _SAME_PLANE_COS = 0.995  # faces whose normals agree this well (6 degrees)...
@@ -242,8 +242,8 @@ class _FaceScan:
             return None
         if self._solid_behind(u0, u1, b, t):
             return None
-        if reaches_floor and t < _DOOR_MIN_HEAD:
-            return None  # a low gap at the floor: the wall behind low furniture, not a door
+        if t < _MIN_HEAD:
+            return None  # a low gap: the wall behind a sofa, a table or a bed, unseen under its top
         depth = self._reveal_depth(u0, u1, b, t, reaches_floor)
         # Seen through: a door shows the floor beyond it or its reveals, a window its reveals. A gap from
         # the floor with reveals but no floor beyond is a door too (the entrance, or a next room the
