@@ -242,7 +242,7 @@ class _FaceScan:
             return None
         if self._solid_behind(u0, u1, b, t):
             return None
-        if t < _MIN_HEAD:
+        if t < _MIN_HEAD and (reaches_floor or not self._lintel_hidden(u0, u1, t)):
             return None  # a low gap: the wall behind a sofa, a table or a bed, unseen under its top
         depth = self._reveal_depth(u0, u1, b, t, reaches_floor)
         # Seen through: a door shows the floor beyond it or its reveals, a window its reveals. A gap from
@@ -282,11 +282,13 @@ class _FaceScan:
 
     def _framed(self, u0, u1, b, t, reaches_floor: bool) -> bool:
         """Wall seen above, on both sides and (for a window) below the gap, on the same plane; beside and
-        below it, furniture in front may hide the wall instead (a window over a desk). A strip is seen when
+        below it, and above a window, furniture in front may hide the wall instead (a window over a desk,
+        a kitchen window behind wall cabinets). A strip is seen when
         most of its 10 cm pieces hold a wall point: the wall just under a ceiling, seen at a grazing angle,
         is sparse, but an open stretch up to the ceiling has no point at all."""
         z0 = max(b, _FLOOR_CLEARANCE)
-        strips = [(u0, u1, t, min(self.z_top, t + _FRAME), False)]  # the lintel must be seen
+        # the lintel must be seen, unless something hangs in front of it (a window behind wall cabinets)
+        strips = [(u0, u1, t, min(self.z_top, t + _FRAME), not reaches_floor)]
         strips += [(max(0.0, u0 - _FRAME), u0, z0, t, True), (u1, min(self.length, u1 + _FRAME), z0, t, True)]
         if not reaches_floor:
             strips.append((u0, u1, max(_FLOOR_CLEARANCE, b - _FRAME), b, True))
@@ -298,6 +300,10 @@ class _FaceScan:
             if not (may_hide and self._hidden_fraction(s_u0, s_u1, s_z0, s_z1) >= 0.5):
                 return False
         return True
+
+    def _lintel_hidden(self, u0, u1, t) -> bool:
+        """Furniture hangs in front of the wall above the gap: the head lies at or above its bottom."""
+        return self._hidden_fraction(u0, u1, t, min(self.z_top, t + _FRAME)) >= 0.5
 
     def _coverage(self, u0, u1, z0, z1) -> float:
         """The fraction of a strip's ``_PIECE`` pieces, along its longer side, that hold a wall point."""
