@@ -53,6 +53,9 @@ _EMPTY_INSIDE = 0.05  # of the points the wall would have: at most this many ins
 _MIN_FILL = 0.5  # of the gap's bounding box that must be empty cells (a gap is a rectangle)
 _FRAME = 0.25  # metres: the strips of wall around a gap that must be seen (lintel, jambs, sill)
 _FRAME_SEEN = 0.6  # of a frame strip's pieces that must hold a wall point
+# Under a window only some: a sofa, a bed or a radiator further into the room shadows most of that wall,
+# and a gap that went on down would reach the floor instead.
+_SILL_SEEN = 0.1
 _PIECE = 0.1  # metres
 _DEPTH = 0.45  # metres behind a face searched for reveals and solid surfaces (walls are thinner)
 _RIM = 0.06  # metres: how far from a gap's edge a reveal point may lie
@@ -284,18 +287,20 @@ class _FaceScan:
         """Wall seen above, on both sides and (for a window) below the gap, on the same plane; beside and
         below it, and above a window, furniture in front may hide the wall instead (a window over a desk,
         a kitchen window behind wall cabinets). A strip is seen when
-        most of its 10 cm pieces hold a wall point: the wall just under a ceiling, seen at a grazing angle,
-        is sparse, but an open stretch up to the ceiling has no point at all."""
+        most of its 10 cm pieces hold a wall point (under a window, some of them): the wall just under a
+        ceiling, seen at a grazing angle, is sparse, but an open stretch up to the ceiling has no point at
+        all."""
         z0 = max(b, _FLOOR_CLEARANCE)
         # the lintel must be seen, unless something hangs in front of it (a window behind wall cabinets)
-        strips = [(u0, u1, t, min(self.z_top, t + _FRAME), not reaches_floor)]
-        strips += [(max(0.0, u0 - _FRAME), u0, z0, t, True), (u1, min(self.length, u1 + _FRAME), z0, t, True)]
+        strips = [(u0, u1, t, min(self.z_top, t + _FRAME), not reaches_floor, _FRAME_SEEN)]
+        strips += [(max(0.0, u0 - _FRAME), u0, z0, t, True, _FRAME_SEEN)]
+        strips += [(u1, min(self.length, u1 + _FRAME), z0, t, True, _FRAME_SEEN)]
         if not reaches_floor:
-            strips.append((u0, u1, max(_FLOOR_CLEARANCE, b - _FRAME), b, True))
-        for s_u0, s_u1, s_z0, s_z1, may_hide in strips:
+            strips.append((u0, u1, max(_FLOOR_CLEARANCE, b - _FRAME), b, True, _SILL_SEEN))
+        for s_u0, s_u1, s_z0, s_z1, may_hide, seen in strips:
             if (s_u1 - s_u0) * (s_z1 - s_z0) < 0.25 * _CELL**2:
                 return False
-            if self._coverage(s_u0, s_u1, s_z0, s_z1) >= _FRAME_SEEN:
+            if self._coverage(s_u0, s_u1, s_z0, s_z1) >= seen:
                 continue
             if not (may_hide and self._hidden_fraction(s_u0, s_u1, s_z0, s_z1) >= 0.5):
                 return False
