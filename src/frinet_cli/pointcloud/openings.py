@@ -441,6 +441,7 @@ def _opening(group: list[_Gap], frames: list[_FaceFrame], typical_thickness: flo
     """The opening a group of gaps measures, on the wall's centre line: midway between the outermost face
     planes it was seen on, or, seen on one plane, half the reveal depth behind it. The planes are told
     apart by where they lie, not by their facing, which the preprocess can get wrong for one face."""
+    group = _front_gaps(group, frames)
     first = frames[group[0].face]
     ends, offsets = [], []
     for gap in group:
@@ -463,6 +464,25 @@ def _opening(group: list[_Gap], frames: list[_FaceFrame], typical_thickness: flo
     head = float(np.mean([g.head for g in (doors or group)]))
     faces = 2 if spread > _SAME_FACE_OFFSET else 1
     return Opening(kind, _pair(a), _pair(b), _pair(first.normal), float(thickness), sill, head, faces)
+
+
+def _front_gaps(group: list[_Gap], frames: list[_FaceFrame]) -> list[_Gap]:
+    """The gaps not on a plane that lies behind another facing the same way: such a plane is inside the
+    wall (a window's glass, a blind, dense enough to be a plane), and its gap measures the pane, not the
+    opening. A door has no pane: its planes are the wall's faces, whichever way the preprocess made them
+    face."""
+    if any(gap.kind == "door" for gap in group):
+        return group
+
+    def behind(gap: _Gap) -> bool:
+        frame = frames[gap.face]
+        return any(
+            frames[other.face].normal @ frame.normal >= _PARALLEL_COS
+            and (frames[other.face].origin - frame.origin) @ frame.normal > _SAME_FACE_OFFSET
+            for other in group
+        )
+
+    return [gap for gap in group if not behind(gap)] or group
 
 
 def _same_opening(a: _Gap, frame_a: _FaceFrame, b: _Gap, frame_b: _FaceFrame) -> bool:
