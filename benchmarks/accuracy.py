@@ -12,7 +12,7 @@ Doors and windows (issue 14) get their own table: every scan of the split goes t
 and its openings are scored against the GT under the metric rule and RoomFormer's window_door rule
 (:mod:`frinet_cli.evaluation.openings`). They come from the scan, not the network, so the table does not
 depend on the checkpoint; ``--openings-only`` prints it alone. It is written to
-``benchmarks/results/openings.json``.
+``benchmarks/results/openings.json`` (``--openings-out``: elsewhere, as for generator 2's split).
 
 Run: ``.venv/bin/python benchmarks/accuracy.py --data /path/to/synth --checkpoint CKPT`` (default:
 the bundled model). Prints a table and writes ``benchmarks/results/accuracy.json``.
@@ -60,9 +60,12 @@ def main() -> None:
     )
     parser.add_argument("--openings-only", action="store_true", help="only the doors and windows table")
     parser.add_argument("--no-openings", action="store_true", help="leave out the doors and windows table")
+    parser.add_argument(
+        "--openings-out", type=Path, default=OPENINGS_RESULTS, help="where the doors and windows table is written"
+    )
     args = parser.parse_args()
     if args.openings_only:
-        _openings_table(args.data, args.split)
+        _openings_table(args.data, args.split, args.openings_out)
         return
     checkpoint = args.checkpoint or bundled_checkpoint()
     if checkpoint is None:
@@ -134,10 +137,10 @@ def main() -> None:
         ),
     )
     if not args.no_openings:
-        _openings_table(args.data, args.split)
+        _openings_table(args.data, args.split, args.openings_out)
 
 
-def _openings_table(data: Path, split: str) -> None:
+def _openings_table(data: Path, split: str, out: Path) -> None:
     """Door and window P / R / F1 (metric rule and RoomFormer's), median width and centre errors."""
     from frinet_cli.evaluation.openings import score_scans_openings
 
@@ -162,9 +165,9 @@ def _openings_table(data: Path, split: str) -> None:
         )
     for name, rule in summary["rules"].items():
         print(f"{name} rule: {rule}")
-    OPENINGS_RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    out.parent.mkdir(parents=True, exist_ok=True)
     write_text(
-        OPENINGS_RESULTS,
+        out,
         json.dumps(
             {
                 "benchmark": "openings",
