@@ -102,7 +102,9 @@ def _full_height(faces, network: list[Polygon], config: FitConfig):
     def furniture(face) -> bool:
         if face.z_max <= face.z_min or face.z_max >= ceiling - config.wall_top_margin_m:
             return False
-        return cores.contains(shapely.LineString([face.start, face.end]))
+        segment = shapely.LineString([face.start, face.end])
+        # mostly inside: a shelf or a screen that runs across a room touches its walls at both ends
+        return segment.intersection(cores).length >= config.furniture_inside_fraction * segment.length
 
     return [f for f in faces if not furniture(f)]
 

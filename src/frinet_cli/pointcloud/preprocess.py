@@ -50,7 +50,7 @@ from frinet_cli.pointcloud.raster import density_image, height_image
 from frinet_cli.pointcloud.regions import grow_regions
 from frinet_cli.pointcloud.result import OUTPUT_SUFFIX, PreprocessResult, default_output_path
 from frinet_cli.pointcloud.units import UnitDecision, decide_units, robust_size, to_z_up
-from frinet_cli.pointcloud.walls import WallCriteria, find_walls, snap_to_planes
+from frinet_cli.pointcloud.walls import WallCriteria, find_walls, recover_fragmented_walls, snap_to_planes
 
 __all__ = [
     "OUTPUT_SUFFIX", "PreprocessConfig", "PreprocessResult", "default_output_path", "preprocess", "preprocess_file",
@@ -137,7 +137,11 @@ def _preprocess(
             _curvature_gate(curvature, config), 2.5 * config.analysis_voxel,
         )  # fmt: skip
     with timer("ransac"):
-        walls = find_walls(candidates, labels, _wall_criteria(config, levels))
+        criteria = _wall_criteria(config, levels)
+        walls = find_walls(candidates, labels, criteria)
+        # The images keep the regions' planes, the input the bundled model was trained on; the evidence
+        # also gets the walls that region growing broke into fragments.
+        evidence_walls = recover_fragmented_walls(candidates, normals, walls, criteria)
     if not walls.planes and not config.allow_no_walls:
         raise InputError(
             "no vertical structure (no wall planes) found: is this an interior scan with the right --up axis? "
@@ -163,8 +167,8 @@ def _preprocess(
     with timer("evidence"):
         ceiling_level = np.abs(fine[:, 2] - levels.ceiling_z) <= 0.75 * config.analysis_voxel
         evidence = scene_evidence(
-            candidates, walls.plane_of, walls.planes, fine[floor_level, :2], fine[ceiling_level, :2], fine[:, :2],
-            transform,
+            candidates, evidence_walls.plane_of, evidence_walls.planes, fine[floor_level, :2],
+            fine[ceiling_level, :2], fine[:, :2], transform,
         )
         evidence.openings = detect_openings(fine, evidence.faces, levels.floor_z, levels.ceiling_z)
     counts = {

@@ -137,3 +137,109 @@ def _fit_plane(o3d, points: np.ndarray, criteria: WallCriteria) -> tuple[np.ndar
     _, _, vt = np.linalg.svd(inlier_points - centroid, full_matrices=False)
     normal = vt[2]
     return normal, float(-normal @ centroid)
+
+
+_DIRECTION_TOLERANCE_DEG = 3.0  # a recovered plane runs this parallel to a wall the regions found
+_NORMAL_TOLERANCE_DEG = 10.0  # a point joins a direction's search when its normal is this close to it
+_RECOVERED_MIN_LENGTH = 2.0  # x min_length: a recovered piece is a wall's run, not a jamb or a corner
+_OFFSET_BIN_M = 0.01
+_DIRECTION_MIN_LENGTH_M = 1.5  # only walls this long give the directions searched
+
+
+def recover_fragmented_walls(points: np.ndarray, normals: np.ndarray, walls: Walls, criteria: WallCriteria,
+                             max_planes: int = 200) -> Walls:
+    """``walls`` plus the planes of walls that region growing broke into pieces too small to fit.
+
+    A thin wall seen at a slant, or one crowded by furniture, leaves many small regions (each under
+    ``min_points``) or none at all, so its plane is never fitted, although its points are all there. The
+    walls the regions did find give the flat's wall directions; along each, the leftover points whose
+    normals agree are projected on that direction's normal, and every dense offset is a plane candidate
+    that must pass the same tests as a region's plane (vertical, tall, long, enough points). Searching
+    only the known directions keeps scattered clutter from forming slanted planes across the flat.
+    """
+    if not walls.planes:
+        return walls
+    plane_of = walls.plane_of.copy()
+    planes = list(walls.planes)
+    left = plane_of < 0
+    horizontal = np.hypot(normals[:, 0], normals[:, 1])
+    for angle in _wall_directions(walls.planes):
+        direction = np.array([np.cos(angle), np.sin(angle)])
+        agree = np.abs(normals[:, :2] @ direction) >= np.cos(np.radians(_NORMAL_TOLERANCE_DEG)) * np.maximum(horizontal, 1e-9)
+        while len(planes) - len(walls.planes) < max_planes:
+            pool = np.flatnonzero(left & agree & (horizontal > 0.5))
+            found = _densest_offset(points[pool], direction, criteria)
+            if found is None:
+                break
+            _, close = found
+            members = pool[close]
+            left[members] = False  # claimed either way: a rejected offset is not searched again
+            recovered = _plane_from_members(points[members], direction, criteria)
+            if recovered is None:
+                continue
+            plane, keep = recovered
+            plane_of[members[keep]] = len(planes)
+            planes.append(WallPlane(-1, *plane))
+    return Walls(plane_of, planes, walls.regions)
+
+
+def _wall_directions(planes: list[WallPlane]) -> list[float]:
+    """The distinct horizontal normal directions (mod 180 degrees) of the walls at least
+    ``_DIRECTION_MIN_LENGTH_M`` long, heaviest first: a short plane fitted to a fragment may be tilted by
+    several degrees, and a direction of its own would make slanted walls from clutter."""
+    angles = np.mod([p.direction_angle for p in planes], np.pi)
+    weights = np.array([p.points for p in planes], dtype=np.float64)
+    long_enough = np.array([p.length >= _DIRECTION_MIN_LENGTH_M for p in planes])
+    tolerance = np.radians(_DIRECTION_TOLERANCE_DEG)
+    directions: list[float] = []
+    for i in np.argsort(-weights):
+        if not long_enough[i]:
+            continue
+        if all(min(abs(angles[i] - d), np.pi - abs(angles[i] - d)) > tolerance for d in directions):
+            # the weighted median of the long planes near this one, unwrapped around it
+            offsets = np.mod(angles - angles[i] + np.pi / 2, np.pi) - np.pi / 2
+            near = (np.abs(offsets) <= tolerance) & long_enough
+            order = np.argsort(offsets[near])
+            cumulative = np.cumsum(weights[near][order])
+            median = offsets[near][order][np.searchsorted(cumulative, 0.5 * cumulative[-1])]
+            directions.append(float(angles[i] + median))
+    return directions
+
+
+def _densest_offset(points: np.ndarray, direction: np.ndarray, criteria: WallCriteria):
+    """The offset along ``direction`` with the most points within ``ransac_distance``, and the points
+    within twice that (the noise tail, as for a region's plane); None when it has too few points."""
+    if len(points) < criteria.min_points:
+        return None
+    offsets = points[:, :2] @ direction
+    low = offsets.min()
+    bins = np.floor((offsets - low) / _OFFSET_BIN_M).astype(np.int64)
+    counts = np.bincount(bins)
+    half = max(1, int(round(criteria.ransac_distance / _OFFSET_BIN_M)))
+    window = np.convolve(counts, np.ones(2 * half + 1), mode="same")
+    best = int(window.argmax())
+    if window[best] < criteria.min_points:
+        return None
+    centre = low + (best + 0.5) * _OFFSET_BIN_M
+    return centre, np.abs(offsets - centre) <= 2 * criteria.ransac_distance
+
+
+def _plane_from_members(members: np.ndarray, direction: np.ndarray, criteria: WallCriteria, max_gap: float = 0.3):
+    """A vertical plane with normal ``direction`` through the members' wall pieces (least squares
+    offset), or None. A piece is a run along the plane without a gap over ``max_gap``; only pieces that
+    are walls on their own count (enough points, tall, long), so that furniture sides that merely line
+    up across the flat make no wall."""
+    along = members[:, :2] @ np.array([-direction[1], direction[0]])
+    order = np.argsort(along)
+    breaks = np.flatnonzero(np.diff(along[order]) > max_gap) + 1
+    keep = np.zeros(len(members), dtype=bool)
+    for piece in np.split(order, breaks):
+        if (len(piece) >= criteria.min_points and np.ptp(members[piece, 2]) >= criteria.min_height
+                and np.ptp(along[piece]) >= _RECOVERED_MIN_LENGTH * criteria.min_length):
+            keep[piece] = True
+    if not keep.any():
+        return None
+    wall = members[keep]
+    normal = (float(direction[0]), float(direction[1]), 0.0)
+    offset = -float(np.median(wall[:, :2] @ direction))
+    return (normal, offset, len(wall), float(np.ptp(wall[:, 2])), float(np.ptp(along[keep]))), keep

@@ -1,0 +1,53 @@
+"""Wall planes: a wall that region growing left in fragments is recovered along the flat's directions."""
+
+import numpy as np
+
+from frinet_cli.pointcloud.walls import WallCriteria, WallPlane, Walls, recover_fragmented_walls
+
+CRITERIA = WallCriteria(ransac_distance=0.04, ransac_iterations=200, max_tilt_deg=15.0, min_height=1.0,
+                        min_length=0.4, min_points=30, seed=0)
+
+
+def wall_points(rng, x0, x1, y, heights=(0.0, 2.6), step=0.05, noise=0.005):
+    """A wall face along x at offset y (normal +-y), sampled on a grid with a little noise."""
+    xs, zs = np.meshgrid(np.arange(x0, x1, step), np.arange(*heights, step))
+    points = np.stack([xs.ravel(), np.full(xs.size, y), zs.ravel()], 1)
+    return points + rng.normal(0, noise, points.shape)
+
+
+def test_a_fragmented_wall_is_recovered_and_clutter_is_not():
+    rng = np.random.default_rng(0)
+    found = wall_points(rng, 0.0, 5.0, 0.0)                    # the regions fitted this wall
+    fragmented = wall_points(rng, 0.5, 4.0, 3.0)               # this one they broke into pieces
+    # clutter that lines up: small boxes' sides at y = 1.5, each 0.25 m long and 0.5 m high
+    clutter = np.concatenate([wall_points(rng, x, x + 0.25, 1.5, heights=(0.0, 0.5)) for x in (0.5, 2.0, 3.5)])
+    points = np.concatenate([found, fragmented, clutter])
+    normals = np.tile([0.0, 1.0, 0.0], (len(points), 1))
+    plane_of = np.full(len(points), -1)
+    plane_of[: len(found)] = 0
+    walls = Walls(plane_of, [WallPlane(0, (0.0, 1.0, 0.0), 0.0, len(found), 2.6, 5.0)], regions=1)
+
+    recovered = recover_fragmented_walls(points, normals, walls, CRITERIA)
+
+    assert len(recovered.planes) == 2
+    plane = recovered.planes[1]
+    assert plane.region == -1 and abs(abs(plane.offset) - 3.0) < 0.01  # at y = 3 to a centimetre
+    assert abs(plane.length - 3.5) < 0.1
+    on_plane = recovered.plane_of == 1
+    assert on_plane[len(found) : len(found) + len(fragmented)].mean() > 0.95
+    assert not on_plane[len(found) + len(fragmented) :].any()  # the boxes' sides are no wall
+    assert (recovered.plane_of[: len(found)] == 0).all()  # the regions' planes are kept as they were
+
+
+def test_no_direction_from_short_planes_and_nothing_without_walls():
+    rng = np.random.default_rng(1)
+    slanted = wall_points(rng, 0.0, 3.0, 0.0)
+    angle = np.radians(8.0)
+    rotation = np.array([[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]])
+    slanted = slanted @ rotation.T
+    normals = np.tile(rotation @ [0.0, 1.0, 0.0], (len(slanted), 1))
+    # the only plane the regions found is 1 m long: too short to set a direction for the whole flat
+    short = Walls(np.full(len(slanted), -1), [WallPlane(0, (0.0, 1.0, 0.0), 0.0, 40, 2.6, 1.0)], regions=1)
+    assert len(recover_fragmented_walls(slanted, normals, short, CRITERIA).planes) == 1
+    empty = Walls(np.full(len(slanted), -1), [], regions=0)
+    assert recover_fragmented_walls(slanted, normals, empty, CRITERIA) is empty
