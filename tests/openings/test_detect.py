@@ -1,5 +1,7 @@
 """Opening detection on hand-built walls: a door and a window (known answer), a bookcase in front of a
-wall, a scan shadow, and a door between two rooms attached to both."""
+wall, a scan shadow, a door between two rooms attached to both, an entrance with nothing seen beyond it,
+a window beside an unseen patch, behind its own glass plane or behind wall cabinets, and the wall behind
+a sofa."""
 
 from __future__ import annotations
 
@@ -149,3 +151,73 @@ def test_a_window_attaches_to_its_room_and_the_outside():
     attached = {o.kind: o.rooms for o in attach_openings(openings, [room])}
     assert attached == {"door": (2, OUTSIDE), "window": (2, OUTSIDE)}
     assert attach_openings(openings, []) == []  # nothing in the plan to hold them
+
+
+def test_a_door_with_nothing_seen_beyond_it_is_a_door():
+    """An entrance: the scan saw its reveals but nothing outside, no floor beyond. It is still a door
+    (a window has a sill), of the door's width."""
+    scene = Scene(5)
+    scene.rect((0.0, 6.0), (0.0, 0.0), (0.0, CEILING), holes=[DOOR])
+    scene.floor((0.0, 6.0), (0.0, 3.0))
+    add_reveals(scene, *DOOR, THICKNESS)
+    (door,) = detect_openings(scene.points(), [face()], 0.0, CEILING)
+    assert door.kind == "door" and door.sill == 0.0
+    assert door.width == pytest.approx(0.9, abs=0.03)
+    np.testing.assert_allclose(door.centre, [1.45, -THICKNESS / 2], atol=0.03)
+
+
+def test_a_window_beside_an_unseen_patch_of_wall_keeps_its_own_edges():
+    """A patch of wall the scan missed touches the window's side: the gap they make together is not a
+    rectangle, the window in it is."""
+    scene = Scene(6)
+    patch = (WINDOW[1], WINDOW[1] + 0.6, 1.3, 1.7)
+    scene.rect((0.0, 6.0), (0.0, 0.0), (0.0, CEILING), holes=[WINDOW, patch])
+    scene.floor((0.0, 6.0), (0.0, 3.0))
+    add_reveals(scene, *WINDOW, THICKNESS)
+    (window,) = detect_openings(scene.points(), [face()], 0.0, CEILING)
+    assert window.kind == "window"
+    assert window.width == pytest.approx(1.2, abs=0.03)
+    np.testing.assert_allclose(window.centre, [4.1, -THICKNESS / 2], atol=0.03)
+
+
+def test_a_window_whose_glass_is_a_plane_is_measured_on_the_wall_face():
+    """The glass halfway through the wall, dense enough to be a plane of its own, with a gap where it
+    was not caught: that gap is the pane's, and the window keeps the face's width."""
+    scene = Scene(8)
+    scene.rect((0.0, 6.0), (0.0, 0.0), (0.0, CEILING), holes=[WINDOW])
+    scene.floor((0.0, 6.0), (0.0, 3.0))
+    add_reveals(scene, *WINDOW, THICKNESS)
+    glass_y = -THICKNESS / 2
+    scene.rect((WINDOW[0], WINDOW[1]), (glass_y, glass_y), (WINDOW[2], WINDOW[3]), holes=[(WINDOW[0], 4.2, 1.0, 2.0)])
+    glass = WallFace((WINDOW[0], glass_y), (WINDOW[1], glass_y), (0.0, 1.0), WINDOW[2], WINDOW[3], 300)
+    openings = detect_openings(scene.points(), [face(), glass], 0.0, CEILING)
+    assert [o.kind for o in openings] == ["window"]
+    assert openings[0].width == pytest.approx(1.2, abs=0.03)
+    np.testing.assert_allclose(openings[0].centre[0], 4.1, atol=0.03)
+
+
+def test_a_low_gap_above_the_floor_is_not_a_window():
+    """The wall behind a sofa's back, unseen below its top and framed by wall: it ends under head height,
+    so it is no window, whatever stands behind it."""
+    scene = Scene(8)
+    behind_sofa = (2.0, 4.0, 0.3, 0.9)
+    scene.rect((0.0, 6.0), (0.0, 0.0), (0.0, CEILING), holes=[behind_sofa])
+    scene.floor((0.0, 6.0), (0.0, 3.0))
+    add_reveals(scene, *behind_sofa, THICKNESS)
+    assert detect_openings(scene.points(), [face()], 0.0, CEILING) == []
+
+
+def test_a_window_behind_wall_cabinets_is_a_window_of_its_width():
+    """Kitchen wall cabinets hang in front of the window's upper part: the lintel is hidden, not missing,
+    so the window shows between the worktop's wall and the cabinets, at its full width."""
+    scene = Scene(9)
+    cabinets = (3.0, 5.2, 1.5, 2.3)
+    scene.rect((0.0, 6.0), (0.0, 0.0), (0.0, CEILING), holes=[WINDOW, cabinets])
+    scene.floor((0.0, 6.0), (0.0, 3.0))
+    add_reveals(scene, *WINDOW, THICKNESS)
+    scene.rect(cabinets[:2], (0.35, 0.35), cabinets[2:])  # their fronts and undersides, clear of the wall
+    scene.rect(cabinets[:2], (0.08, 0.35), (cabinets[2], cabinets[2]))
+    (window,) = detect_openings(scene.points(), [face()], 0.0, CEILING)
+    assert window.kind == "window"
+    assert window.width == pytest.approx(1.2, abs=0.03)
+    assert window.sill == pytest.approx(0.9, abs=0.04) and window.head >= cabinets[2] - 0.05
