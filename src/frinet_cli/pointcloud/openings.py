@@ -9,19 +9,21 @@ density varies tenfold along a wall), and **hidden** when points stand right in 
 wall makes no opening. A connected, roughly rectangular patch of empty cells is an **opening** when:
 
 1. **it is framed on the same plane**: wall points above it (the lintel) and beside it on both sides (the
-   jambs) and, unless it reaches the floor, below it (the sill); beside and below it the wall may be
-   hidden by furniture instead (a window over a desk). A gap that reaches the ceiling is missing
-   coverage (glass, a mirror, an unscanned stretch), and one that ends under ``_MIN_HEAD``
-   (doors and windows end above head height) is the wall behind low furniture.
+   jambs) and, unless it reaches the floor, below it (the sill, where some wall is enough); beside and
+   below it, and above a window, the wall may be hidden by furniture instead (a window over a desk, a
+   kitchen window behind wall cabinets). A gap that reaches the ceiling is missing coverage (glass, a
+   mirror, an unscanned stretch), and one that ends under ``_MIN_HEAD`` (doors and windows end above
+   head height) is the wall behind low furniture. An opening beside an unseen patch of wall makes one
+   gap with it that is not a rectangle: the opening is then the gap's largest rectangle of empty cells.
 2. **the faces agree**: behind it, within a wall's thickness, there is no solid surface. Where the
    wall's other face was scanned from the other room, a shadow on this face shows that face through
    the gap, and the two faces disagree; a window pane or blind is far sparser than a wall.
 3. **it was seen through, not shadowed**: a door shows the floor beyond the wall plane (the threshold,
-   the next room); a gap from the floor without it may still be a window whose lower wall the scan
-   missed. A window shows its reveals: the wall's thickness in its rim (jambs, lintel underside, sill
-   top, just behind the plane), crowded there rather than spread over the gap as a surface behind it
-   would be. A shadow (an occluder between the wall and the scanner) or a patch the scan missed has no
-   reveal: the wall there is solid, only unseen.
+   the next room) or its reveals (an entrance with nothing scanned outside); a gap from the floor is
+   never a window, which has a sill. A window shows its reveals: the wall's thickness in its rim (jambs,
+   lintel underside, sill top, just behind the plane), crowded there rather than spread over the gap as
+   a surface behind it would be. A shadow (an occluder between the wall and the scanner) or a patch the
+   scan missed has no reveal: the wall there is solid, only unseen.
 
 The edges are measured on the points just in front of the plane (behind it the reveals sit exactly on
 the edges): the change point of the point counts in 1 cm bins across each rough edge, which is unbiased
@@ -29,7 +31,9 @@ under scanner noise and is not moved by furniture hiding the wall further away. 
 faces of one wall (antiparallel planes a wall's thickness apart, overlapping) are one opening: their
 edges are averaged and it lies midway, on the wall's centre line, a door if either face saw the floor
 through it. Seen from one face only, it lies half the reveal depth (the scene's median reveal depth
-when it has none) behind the face. Sill and head are metres above the floor (a door's sill is 0).
+when it has none) behind the face; a plane inside the wall behind a face that looks the same way (a
+window's glass) measures the pane, so its gap is left out. Sill and head are metres above the floor (a
+door's sill is 0).
 """
 
 from __future__ import annotations
@@ -214,7 +218,8 @@ class _FaceScan:
         for component, (su, sz) in enumerate(ndimage.find_objects(labels), start=1):
             mask = labels[su, sz] == component
             gap = None
-            # not a rectangle; or open to the ceiling: missing coverage (glass, a mirror)
+            # as a whole, a gap that is no rectangle, or is open to the ceiling (missing coverage: glass,
+            # a mirror), is no opening
             if mask.mean() >= _MIN_FILL and sz.stop < self.rows:
                 gap = self._cells_opening(su.start, su.stop, sz.start, sz.stop)
             if gap is None:
@@ -286,10 +291,9 @@ class _FaceScan:
     def _framed(self, u0, u1, b, t, reaches_floor: bool) -> bool:
         """Wall seen above, on both sides and (for a window) below the gap, on the same plane; beside and
         below it, and above a window, furniture in front may hide the wall instead (a window over a desk,
-        a kitchen window behind wall cabinets). A strip is seen when
-        most of its 10 cm pieces hold a wall point (under a window, some of them): the wall just under a
-        ceiling, seen at a grazing angle, is sparse, but an open stretch up to the ceiling has no point at
-        all."""
+        a kitchen window behind wall cabinets). A strip is seen when most of its 10 cm pieces hold a wall
+        point (under a window, some of them): the wall just under a ceiling, seen at a grazing angle, is
+        sparse, but an open stretch up to the ceiling has no point at all."""
         z0 = max(b, _FLOOR_CLEARANCE)
         # the lintel must be seen, unless something hangs in front of it (a window behind wall cabinets)
         strips = [(u0, u1, t, min(self.z_top, t + _FRAME), not reaches_floor, _FRAME_SEEN)]
