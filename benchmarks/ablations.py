@@ -16,6 +16,9 @@ Variants (paper Tables 3 and 4):
   no-height   density alone as input (the paper's "w/o pre-processing")
   no-phasing  all lines from the start (the paper's "w/o training strategy")
   l-half / l-double, u-half / u-double   lines per family and convex primitives halved or doubled
+  input-256   the images at their full 256^2 instead of the preset's 128^2 (issue 12: which serves better
+              at equal time); run it beside ``default`` in two processes at once, so both share the
+              machine alike
 
 Resumable: finished variants are read back from the JSON, an interrupted one continues from its
 last checkpoint. Run:
@@ -46,6 +49,7 @@ PAPER_ROWS = {  # Structured3D, paper Tables 3-4 (precision / recall): for the d
     "l-double": "l 512: room 99.3/98.4, corner 90.7/85.2, angle 89.8/84.6",
     "u-half": "u 32: room 98.6/97.8, corner 89.5/84.1, angle 88.4/83.1",
     "u-double": "u 128: room 99.6/98.5, corner 91.1/85.1, angle 89.7/84.7",
+    "input-256": "the paper's input is 256^2 (the cpu preset's 128^2 is this project's choice)",
 }
 
 
@@ -67,6 +71,7 @@ VARIANTS = {
     "l-double": lambda p: _model(p, lines_per_family=p.model.lines_per_family * 2),
     "u-half": lambda p: _model(p, convexes=p.model.convexes // 2),
     "u-double": lambda p: _model(p, convexes=p.model.convexes * 2),
+    "input-256": lambda p: _model(p, image_size=256),
 }
 
 
