@@ -42,7 +42,7 @@ class FitConfig:
     # Objective (m^2 and m^2 per metre / per corner)
     network_weight: float = 2.0  # each m^2 of agreement with the network's best room
     inner_wall_cost: float = 2.0  # each metre of scanned wall inside a room
-    open_edge_cost: float = 0.5  # each metre of outline on no wall
+    open_edge_cost: float = 1.0  # each metre of outline on no wall
     corner_cost: float = 0.05
     # Output
     simplify_m: float = 0.15  # vertices of jogs smaller than this go
