@@ -45,7 +45,7 @@ class FitConfig:
     open_edge_cost: float = 1.0  # each metre of outline on no wall
     corner_cost: float = 0.05
     # Output
-    simplify_m: float = 0.15  # vertices of jogs smaller than this go
+    simplify_m: float = 0.25  # edges shorter than this go, their neighbours kept on their lines
     time_limit_s: float = 5.0  # past this the network's rooms are kept, with a warning
 
     def validate(self) -> FitConfig:

@@ -31,6 +31,7 @@ from shapely import Polygon
 
 from frinet_cli.fitting.cells import Cells
 from frinet_cli.fitting.config import FitConfig
+from frinet_cli.fitting.simplify import simplify_outline
 
 
 @dataclass
@@ -113,16 +114,15 @@ def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConf
 
 
 def outline(cells: Cells, part: frozenset[int], config: FitConfig) -> Polygon | None:
-    """The room the cells make: their union, holes filled, jogs under ``simplify_m`` removed. The
-    vertices that stay are intersections of arrangement lines, so corners are exact."""
+    """The room the cells make: their union, holes filled, edges under ``simplify_m`` removed along the
+    lines of their neighbours. The vertices that stay are intersections of arrangement lines, so corners
+    are exact."""
     union = shapely.unary_union([cells.polygons[c] for c in part])
     if union.geom_type == "MultiPolygon":
         union = max(union.geoms, key=lambda g: g.area)
     if union.geom_type != "Polygon" or union.is_empty:
         return None
-    filled = Polygon(union.exterior)
-    simple = filled.simplify(config.simplify_m, preserve_topology=True)
-    return simple if simple.geom_type == "Polygon" and simple.is_valid and not simple.is_empty else filled
+    return simplify_outline(Polygon(union.exterior), config.simplify_m)
 
 
 def _components(members: set[int], cells: Cells, joins) -> list[frozenset[int]]:

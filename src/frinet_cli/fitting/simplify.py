@@ -1,0 +1,111 @@
+"""Outline simplification that keeps every edge on its own line.
+
+Douglas-Peucker drops a vertex and joins its neighbours by a new, slanted edge: a 12 cm step where a
+room's boundary passes from one face of a wall to the next becomes a diagonal no wall has. Here an edge
+shorter than the tolerance goes by moving its neighbours instead:
+
+* a *jog* (the neighbours parallel, as in a step): the shorter neighbour is moved onto the longer one's
+  line, and its far end becomes the crossing of that line with the edge before it;
+* a *notch corner* (the neighbours not parallel, as in a chamfer): both ends become the crossing of the
+  two neighbours' lines.
+
+Every vertex that stays is therefore still a crossing of lines the outline already had, so the corners of
+a fitted room remain intersections of wall lines.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from shapely import Polygon
+
+_PARALLEL_SIN = np.sin(np.radians(5.0))
+_KINK_M = 0.03
+
+
+def simplify_outline(polygon: Polygon, tolerance: float) -> Polygon:
+    """``polygon`` without edges shorter than ``tolerance`` (a polygon that would turn invalid, or change
+    its area by more than a strip of ``tolerance`` along its outline, is left as it was)."""
+    ring = np.asarray(polygon.exterior.coords)[:-1]
+    ring = _without_collinear(ring)
+    for _ in range(len(ring)):
+        if len(ring) <= 4:
+            break
+        lengths = np.linalg.norm(np.roll(ring, -1, axis=0) - ring, axis=1)
+        shortest = int(np.argmin(lengths))
+        if lengths[shortest] >= tolerance:
+            break
+        changed = _drop_edge(ring, shortest, tolerance)
+        if changed is None:
+            break
+        ring = _without_collinear(changed)
+    result = Polygon(ring)
+    if not result.is_valid or abs(result.area - polygon.area) > tolerance * polygon.exterior.length:
+        return polygon
+    return result
+
+
+def _drop_edge(ring: np.ndarray, i: int, tolerance: float) -> np.ndarray | None:
+    """The ring without its edge i -> i+1, or None when the neighbours' lines do not allow it."""
+    n = len(ring)
+    p_prev, a, b, p_next = ring[(i - 1) % n], ring[i], ring[(i + 1) % n], ring[(i + 2) % n]
+    before, after = a - p_prev, p_next - b
+    if _cross(_unit(before), _unit(after)) ** 2 > _PARALLEL_SIN**2:
+        corner = _crossing(p_prev, before, b, after)
+        if corner is None or np.linalg.norm(corner - a) > 2 * tolerance:
+            return None
+        out = ring.copy()
+        out[i] = corner
+        return np.delete(out, (i + 1) % n, axis=0)
+    # A jog: the shorter neighbour moves onto the longer one's line.
+    if np.linalg.norm(before) >= np.linalg.norm(after):
+        # keep the edge before; the edge after slides onto its line: b and p_next go, and the edge after
+        # that one now starts where it crosses the kept line
+        p_after2 = ring[(i + 3) % n]
+        corner = _crossing(a, before, p_next, p_after2 - p_next)
+        if corner is None or np.linalg.norm(corner - p_next) > 2 * tolerance:
+            return None
+        out = ring.copy()
+        out[(i + 2) % n] = corner
+        return np.delete(out, [i % n, (i + 1) % n], axis=0)
+    p_before2 = ring[(i - 2) % n]
+    corner = _crossing(b, after, p_before2, p_prev - p_before2)
+    if corner is None or np.linalg.norm(corner - p_prev) > 2 * tolerance:
+        return None
+    out = ring.copy()
+    out[(i - 1) % n] = corner
+    return np.delete(out, [i % n, (i + 1) % n], axis=0)
+
+
+def _without_collinear(ring: np.ndarray, deviation: float = _KINK_M) -> np.ndarray:
+    """The ring without repeated vertices and without vertices within ``deviation`` of the straight line
+    between their neighbours (two wall lines a degree apart meet in such a kink, which no plan shows)."""
+    ring = list(ring)
+    k = 0
+    while k < len(ring) and len(ring) > 3:
+        a, v, b = np.asarray(ring[k - 1]), np.asarray(ring[k]), np.asarray(ring[(k + 1) % len(ring)])
+        chord = b - a
+        span = float(np.linalg.norm(chord))
+        off = abs(_cross(chord, v - a)) / span if span > 1e-9 else 0.0
+        inside = span > 1e-9 and 0.0 <= float(np.dot(v - a, chord)) <= span * span
+        if np.linalg.norm(v - a) < 1e-9 or (off <= deviation and inside):
+            del ring[k]
+            k = max(k - 1, 0)
+        else:
+            k += 1
+    return np.asarray(ring)
+
+
+def _crossing(p: np.ndarray, u: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray | None:
+    denominator = _cross(u, v)
+    if abs(denominator) < 1e-12:
+        return None
+    t = _cross(q - p, v) / denominator
+    return p + t * u
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> float:
+    return float(u[0] * v[1] - u[1] * v[0])
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / max(float(np.linalg.norm(v)), 1e-12)
