@@ -35,7 +35,7 @@ class FitConfig:
     # Hypotheses
     min_room_area_m2: float = 0.8
     min_room_width_m: float = 0.5  # 2 area / perimeter: about the width of a long room (a wall's thickness is less)
-    min_support: float = 0.25  # a room with less of its outline on walls is not a room
+    min_support: float = 0.1  # a room with less of its outline on walls is not a room
     scan_room_min_support: float = 0.6  # a room the network did not see must be this enclosed by walls...
     scan_room_min_area_m2: float = 2.0  # ...this large...
     scan_room_min_width_m: float = 0.7  # ...and this wide (2 area / perimeter)
