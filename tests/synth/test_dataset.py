@@ -213,3 +213,17 @@ def test_a_dataset_from_before_a_new_setting_resumes_at_that_settings_default(tm
     (root / "dataset.json").write_text(json.dumps(manifest))
     with pytest.raises(ConfigError, match="layout"):
         generate_dataset(root, changed)
+
+
+def test_annotate_only_writes_the_annotations_of_the_scenes_on_disk(tmp_path):
+    root = tmp_path / "ds"
+    args = ["synth", str(root), "--split-counts", "2,1,1", "--points", "20000", "--size", "128", "--seed", "5"]
+    runner = CliRunner()
+    assert runner.invoke(app, [*args, "--only-splits", "train"]).exit_code == 0
+    (root / "transforms" / "train" / "00001.json").unlink()  # as if the run had stopped after scene 0
+    (root / "annotations" / "train.json").unlink()
+    result = runner.invoke(app, [*args, "--annotate-only"])
+    assert result.exit_code == 0, result.output
+    assert [image.image_id for image in read_coco(root / "annotations" / "train.json")] == [0]
+    other = runner.invoke(app, [*args[:-1], "6", "--annotate-only"])  # another seed: not this dataset
+    assert other.exit_code != 0 and "other settings" in (other.output + str(other.exception))

@@ -54,6 +54,11 @@ def synth(
         "--generator",
         help="Generator version: 1 (the original scenes, reproduced exactly) or 2 (adds real-capture effects).",
     ),
+    annotate_only: bool = typer.Option(
+        False, "--annotate-only",
+        help="Generate nothing: write annotations/<split>.json for the scenes already on disk, e.g. to train on "
+        "the part an interrupted run finished (the same options as that run).",
+    ),
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
 ) -> None:
@@ -85,7 +90,7 @@ def synth(
         frinet synth data/v2 --generator 2 --split-counts 3000,250,250 --points 150000 --only-splits test
     """
     from frinet_cli.atomic import check_output_folder
-    from frinet_cli.synth.dataset import SynthConfig, generate_dataset, prepare_root, scene_plan
+    from frinet_cli.synth.dataset import SynthConfig, generate_dataset, prepare_root, scene_plan, write_annotations
 
     counts = _parse_split_counts(split_counts)
     if count is None and counts is None:
@@ -107,6 +112,15 @@ def synth(
         generator=generator,
     )
     check_output_folder(out_dir)
+    if annotate_only:
+        if no_images:
+            raise UsageError("--annotate-only needs the images: a --no-images dataset has no annotations")
+        if not (out_dir / "dataset.json").is_file():
+            raise UsageError(f"{out_dir} holds no frinet dataset to annotate")
+        prepare_root(out_dir, config)  # refuses a dataset made with other settings
+        written = write_annotations(out_dir, config)
+        info(f"annotated {out_dir}: " + ", ".join(f"{split} {n} scenes" for split, n in written.items()))
+        return
     done = prepare_root(out_dir, config)
     total = len(scene_plan(config))
     if done:
