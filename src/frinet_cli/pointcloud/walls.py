@@ -165,13 +165,12 @@ def recover_fragmented_walls(points: np.ndarray, normals: np.ndarray, walls: Wal
     horizontal = np.hypot(normals[:, 0], normals[:, 1])
     for angle in _wall_directions(walls.planes):
         direction = np.array([np.cos(angle), np.sin(angle)])
-        agree = np.abs(normals[:, :2] @ direction) >= np.cos(np.radians(_NORMAL_TOLERANCE_DEG)) * np.maximum(horizontal, 1e-9)
+        agree = np.abs(normals[:, :2] @ direction) >= np.cos(np.radians(_NORMAL_TOLERANCE_DEG)) * horizontal
         while len(planes) - len(walls.planes) < max_planes:
             pool = np.flatnonzero(left & agree & (horizontal > 0.5))
-            found = _densest_offset(points[pool], direction, criteria)
-            if found is None:
+            close = _densest_offset(points[pool], direction, criteria)
+            if close is None:
                 break
-            _, close = found
             members = pool[close]
             left[members] = False  # claimed either way: a rejected offset is not searched again
             recovered = _plane_from_members(points[members], direction, criteria)
@@ -207,8 +206,8 @@ def _wall_directions(planes: list[WallPlane]) -> list[float]:
 
 
 def _densest_offset(points: np.ndarray, direction: np.ndarray, criteria: WallCriteria):
-    """The offset along ``direction`` with the most points within ``ransac_distance``, and the points
-    within twice that (the noise tail, as for a region's plane); None when it has too few points."""
+    """The points within twice ``ransac_distance`` (the noise tail, as for a region's plane) of the offset
+    along ``direction`` that has the most points within ``ransac_distance``; None when it has too few."""
     if len(points) < criteria.min_points:
         return None
     offsets = points[:, :2] @ direction
@@ -221,7 +220,7 @@ def _densest_offset(points: np.ndarray, direction: np.ndarray, criteria: WallCri
     if window[best] < criteria.min_points:
         return None
     centre = low + (best + 0.5) * _OFFSET_BIN_M
-    return centre, np.abs(offsets - centre) <= 2 * criteria.ransac_distance
+    return np.abs(offsets - centre) <= 2 * criteria.ransac_distance
 
 
 def _plane_from_members(members: np.ndarray, direction: np.ndarray, criteria: WallCriteria, max_gap: float = 0.3):
