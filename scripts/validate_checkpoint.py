@@ -15,7 +15,8 @@ import torch
 from torch.utils.data import DataLoader, Subset
 
 from frinet_cli.checkpoints import load_checkpoint
-from frinet_cli.data import FloorplanDataset, collate_rooms
+from frinet_cli.data import collate_rooms
+from frinet_cli.training.datasets import validation_dataset
 from frinet_cli.training.validation import validate
 
 
@@ -28,9 +29,8 @@ def main() -> None:
                         help="first N images (default: the checkpoint's val_max_images, 0 = all)")
     args = parser.parse_args()
     model, config, _ = load_checkpoint(args.checkpoint)
-    m, t = config.model, config.train
-    val = FloorplanDataset(args.data, split=args.split, augment=False, query="grid", channels=m.in_channels,
-                           use_height=m.use_height, grid_size=t.grid_size, image_size=m.image_size, seed=t.seed)
+    t = config.train
+    val = validation_dataset(args.data, config, args.split)
     limit = t.val_max_images if args.images is None else args.images
     if limit and len(val) > limit:
         val = Subset(val, range(limit))
