@@ -165,6 +165,37 @@ def test_without_evidence_or_walls_the_network_rooms_come_back_with_a_warning():
     assert fit_floorplan(no_transform, one_wall).floorplan is no_transform
 
 
+L_ROOM = Polygon([(0, 0), (6, 0), (6, 3), (3, 3), (3, 1.5), (0, 1.5)])
+
+
+def test_a_room_whose_walls_were_not_scanned_comes_from_the_footprint():
+    """No closed cell and no network room: the footprint's outline is the room, not an empty plan."""
+    faces = [WallFace((0.0, 0.0), (3.0, 0.0), (0.0, 1.0), 0.0, 2.5, 200), WallFace((6.0, 0.5), (6.0, 2.0), (-1.0, 0.0), 0.0, 2.5, 200)]
+    evidence = evidence_for([L_ROOM], faces, TRANSFORM)
+    result = fit_floorplan(plan_of([], TRANSFORM), evidence)
+    rooms = result.floorplan.rooms
+    assert len(rooms) == 1 and rooms[0].source == "scan" and 0 < rooms[0].support < 0.5
+    building = L_ROOM.buffer(WALL, join_style="mitre")  # the footprint holds the walls' thickness
+    pixel = TRANSFORM.metres_per_pixel
+    assert L_ROOM.difference(rooms[0].polygon).area < 1e-9  # no less than the room...
+    assert rooms[0].polygon.difference(building.buffer(pixel, join_style="mitre")).area < 1e-9  # ...no more than its walls
+    assert len(rooms[0].polygon.exterior.coords) - 1 == 6  # the L's corners, no pixel staircase
+    xs, ys = np.asarray(rooms[0].polygon.exterior.coords).T
+    assert np.isclose(ys, 0.0).any() and np.isclose(xs, 6.0).any()  # on the two scanned faces, exactly
+    assert "footprint is the room" in result.warnings[-1]
+
+
+def test_when_the_walls_support_no_room_the_network_rooms_stay():
+    faces = faces_of(ROOM_A, skip=("left", "right"))
+    outside = evidence_for([box(*ROOM_A)], faces, TRANSFORM)
+    outside.footprint[:] = False  # nothing inside the building: every cell is outside
+    plan = plan_of([shrunk(ROOM_A)], TRANSFORM)
+    result = fit_floorplan(plan, outside)
+    assert result.floorplan is plan and "support none of the rooms" in result.warnings[-1]
+    empty = fit_floorplan(plan_of([], TRANSFORM), outside)
+    assert empty.floorplan.rooms == [] and "footprint holds none" in empty.warnings[-1]
+
+
 def test_a_pathological_arrangement_is_bounded_in_time():
     rng = np.random.default_rng(0)
     faces = []

@@ -28,12 +28,14 @@ from frinet_cli.core.floorplan import Floorplan, Room
 from frinet_cli.fitting.arrangement import cells_of, network_edges, reach_out, wall_lines
 from frinet_cli.fitting.cells import describe_cells
 from frinet_cli.fitting.config import FitConfig
+from frinet_cli.fitting.footprint import footprint_room
 from frinet_cli.fitting.selection import hypotheses, select
 
 __all__ = ["FitConfig", "FitResult", "fit_floorplan"]
 
 FIT_MODES = ("evidence", "none", "cells")  # fitted (default) | FRI-Net alone | the walls' rooms alone
 _WALL_TOLERANCE_M = 0.01
+_FOOTPRINT_WALL_M = 0.06  # a footprint edge this close to a wall face lies on it (the mask's pixel staircase)
 
 
 @dataclass
@@ -57,7 +59,7 @@ def fit_floorplan(plan: Floorplan, evidence: SceneEvidence | None, config: FitCo
         warnings.append(f"{len(faces)} wall faces: fitting to the longest {config.max_faces}")
         faces = faces[: config.max_faces]
     if len(faces) < 2:
-        return _fallback(plan, f"only {len(faces)} wall face(s) found")
+        return _fallback(plan, f"only {len(faces)} wall face(s) found", warnings, evidence, config)
 
     lines = wall_lines(faces, config)
     network = [room.polygon for room in plan.rooms]
@@ -66,20 +68,22 @@ def fit_floorplan(plan: Floorplan, evidence: SceneEvidence | None, config: FitCo
     segments += edges
     crossings = len(shapely.STRtree(segments).query(segments, predicate="crosses")[0]) // 2
     if crossings > config.max_crossings:
-        return _fallback(plan, f"{crossings} wall-line crossings (more than {config.max_crossings})", warnings)
+        return _fallback(plan, f"{crossings} wall-line crossings (more than {config.max_crossings})", warnings, evidence, config)
     walls = shapely.unary_union([s for line in lines for s in line.scanned()]).buffer(_WALL_TOLERANCE_M)
     frame = _frame(evidence, plan, segments)
     cells = cells_of(segments, frame)
     if time.perf_counter() - start > config.time_limit_s:
-        return _fallback(plan, f"the wall arrangement took over {config.time_limit_s:g} s", warnings)
+        return _fallback(plan, f"the wall arrangement took over {config.time_limit_s:g} s", warnings, evidence, config)
     described = describe_cells(cells, network, evidence, plan.transform, walls, lines, config)
     candidates = hypotheses(described, walls, config)
     left = config.time_limit_s - (time.perf_counter() - start)
     chosen = select(candidates, len(cells), max(left, 0.1)) if left > 0 else None
     if chosen is None:
-        return _fallback(plan, f"room selection did not finish within {config.time_limit_s:g} s", warnings)
+        return _fallback(plan, f"room selection did not finish within {config.time_limit_s:g} s", warnings, evidence, config)
 
     rooms = _rooms(chosen, plan.rooms)
+    if not rooms:
+        return _fallback(plan, "the scan's walls support none of the rooms", warnings, evidence, config)
     fitted = replace(plan, rooms=rooms, provenance={**plan.provenance, "fit": _provenance(config, evidence)})
     stats = {
         "wall_faces": len(faces), "wall_lines": len(lines), "cells": len(cells), "hypotheses": len(candidates),
@@ -150,9 +154,25 @@ def _rooms(chosen, network_rooms: list[Room]) -> list[Room]:
     return rooms
 
 
-def _fallback(plan: Floorplan, reason: str, warnings: list[str] | None = None) -> FitResult:
-    message = f"fitting skipped: {reason}; the network's rooms are kept"
-    return FitResult(plan, [*(warnings or []), message], {"fallback": reason})
+def _fallback(plan: Floorplan, reason: str, warnings: list[str] | None = None,
+              evidence: SceneEvidence | None = None, config: FitConfig = FitConfig()) -> FitResult:
+    """The network's rooms unchanged; where it has none, the footprint's largest part as one room, so that
+    a scan that plainly shows a room never gives an empty plan."""
+    warnings = list(warnings or [])
+    if plan.rooms or evidence is None or plan.transform is None:
+        message = f"fitting skipped: {reason}; the network's rooms are kept"
+        return FitResult(plan, [*warnings, message], {"fallback": reason})
+    polygon = footprint_room(evidence.footprint, plan.transform, evidence.faces, config.scan_room_min_area_m2,
+                             config.simplify_m)
+    if polygon is None:
+        message = f"fitting skipped: {reason}; the network found no room and the footprint holds none"
+        return FitResult(plan, [*warnings, message], {"fallback": reason})
+    walls = shapely.unary_union([shapely.LineString([f.start, f.end]) for f in evidence.faces])
+    support = polygon.exterior.intersection(walls.buffer(_FOOTPRINT_WALL_M)).length / polygon.exterior.length
+    room = Room(polygon, id=0, label="room 1", score=round(support, 4), source="scan", support=round(support, 4))
+    fitted = replace(plan, rooms=[room], provenance={**plan.provenance, "fit": _provenance(config, evidence)})
+    message = f"{reason}, and the network found no room: the scan's footprint is the room"
+    return FitResult(fitted, [*warnings, message], {"fallback": reason, "rooms": 1})
 
 
 def _provenance(config: FitConfig, evidence: SceneEvidence) -> dict:

@@ -1,0 +1,105 @@
+"""The building's footprint as a room, for scans whose walls enclose nothing.
+
+A single room whose walls were mostly not scanned (glass, a side never faced) gives the arrangement no
+closed cell, and a network that saw no room there leaves the plan empty. The footprint (floor and
+ceiling both seen) still outlines the room to a pixel: its largest connected part becomes the room.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from scipy import ndimage
+from shapely import Polygon, box
+from shapely.geometry.polygon import orient
+
+from frinet_cli.core.evidence import WallFace
+from frinet_cli.core.transform import ImageTransform
+from frinet_cli.fitting.simplify import simplify_outline
+
+
+_SPIKE_M = 0.25  # half the width of the thinnest part that stays: the mask runs out along the walls' lines
+
+
+def footprint_room(footprint: np.ndarray, transform: ImageTransform, faces: list[WallFace], min_area_m2: float,
+                   simplify_m: float) -> Polygon | None:
+    """The largest connected part of ``footprint`` (image pixels) as a polygon in world metres, without
+    the thin spikes the mask sends out along wall lines and without its staircase, each edge moved onto
+    the wall face that runs along it (the mask may hold the wall's thickness); None when that part is
+    smaller than ``min_area_m2``."""
+    radius = max(1, int(round(_SPIKE_M / transform.metres_per_pixel)))
+    # a square element keeps a rectangle's corners square (the image is turned to the walls' axes)
+    opened = ndimage.binary_opening(footprint, structure=np.ones((2 * radius + 1,) * 2, bool))
+    labels, count = ndimage.label(opened)
+    if count == 0:
+        return None
+    sizes = np.bincount(labels.ravel())[1:]
+    part = labels == 1 + int(np.argmax(sizes))
+    pixel = _pixel_outline(part)
+    if pixel is None:
+        return None
+    world = Polygon(transform.pixel_to_world(np.asarray(pixel.exterior.coords)))
+    if not world.is_valid or world.area < min_area_m2:
+        return None
+    # about a pixel's staircase: what the rasterised mask adds to a straight wall
+    smooth = world.simplify(1.5 * transform.metres_per_pixel, preserve_topology=True)
+    smooth = simplify_outline(Polygon(smooth.exterior), simplify_m)
+    snapped = _onto_faces(smooth, faces)
+    if snapped is not None and snapped.is_valid and abs(snapped.area - smooth.area) < 0.2 * smooth.area:
+        smooth = snapped
+    return smooth if smooth.is_valid and smooth.area >= min_area_m2 else None
+
+
+_SNAP_M = 0.35  # a face this close to an edge, and parallel to it, carries it...
+_SNAP_SIN = np.sin(np.radians(5.0))
+_SNAP_OVERLAP = 0.3  # ...when it runs along this fraction of the edge
+
+
+def _onto_faces(polygon: Polygon, faces: list[WallFace]) -> Polygon | None:
+    """Each edge of ``polygon`` on the line of the face that runs along it, corners re-cut as the
+    crossings of consecutive edge lines (edges without a face keep their own line)."""
+    ring = np.asarray(orient(polygon, 1.0).exterior.coords)[:-1]
+    lines = []  # (point, unit direction) per edge
+    for a, b in zip(ring, np.roll(ring, -1, axis=0)):
+        length = float(np.linalg.norm(b - a))
+        unit = (b - a) / length
+        best, best_overlap = (a, unit), 0.0
+        for face in faces:
+            start, end = np.asarray(face.start), np.asarray(face.end)
+            along = end - start
+            if np.linalg.norm(along) == 0 or abs(_cross(unit, along / np.linalg.norm(along))) > _SNAP_SIN:
+                continue
+            normal = np.array([-unit[1], unit[0]])
+            if abs((start - a) @ normal) > _SNAP_M:
+                continue
+            lo, hi = sorted(((start - a) @ unit, (end - a) @ unit))
+            overlap = max(0.0, min(hi, length) - max(lo, 0.0)) / length
+            if overlap >= _SNAP_OVERLAP and overlap > best_overlap:
+                best, best_overlap = (start, unit), overlap
+        lines.append(best)
+    corners = []
+    for (p, u), (q, v) in zip(np.roll(np.array(lines, dtype=object), 1, axis=0), lines):
+        cross = _cross(u, v)
+        if abs(cross) < 1e-9:
+            return None
+        t = _cross(q - p, v) / cross
+        corners.append(p + t * u)
+    return Polygon(np.array(corners, dtype=np.float64))
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> float:
+    return float(u[0] * v[1] - u[1] * v[0])
+
+
+def _pixel_outline(mask: np.ndarray) -> Polygon | None:
+    """The outer boundary of a connected mask, holes filled: the union of its pixels' squares (pixel
+    centres at integer coordinates), one rectangle per run of a row."""
+    rows = []
+    for y in np.flatnonzero(mask.any(axis=1)):
+        row = np.concatenate([[0], mask[y].astype(np.int8), [0]])
+        edges = np.flatnonzero(np.diff(row))
+        rows.extend(box(a - 0.5, y - 0.5, b - 0.5, y + 0.5) for a, b in zip(edges[::2], edges[1::2]))
+    union = shapely.union_all(rows)
+    if union.geom_type == "MultiPolygon":
+        union = max(union.geoms, key=lambda g: g.area)
+    return Polygon(union.exterior) if union.geom_type == "Polygon" and not union.is_empty else None
