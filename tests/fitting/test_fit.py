@@ -196,6 +196,23 @@ def test_when_the_walls_support_no_room_the_network_rooms_stay():
     assert empty.floorplan.rooms == [] and "footprint holds none" in empty.warnings[-1]
 
 
+def test_a_wall_missing_from_both_faces_is_found_in_the_floor_it_hides():
+    """No face of the wall between A and B was scanned, and the network drew one room over both: the
+    unseen strip under the wall splits them on its two edges."""
+    room_a, room_b = (0.0, 0.0, 4.0, 5.0), (4.0 + WALL, 0.0, 8.0, 5.0)  # a 5 m wall between them
+    transform = ImageTransform.fit((-0.5, -0.5), (8.5, 5.5), size=128)
+    faces = faces_of(room_a, skip=("right",)) + faces_of(room_b, skip=("left",))
+    evidence = evidence_for([box(*room_a), box(*room_b)], faces, transform)
+    merged = box(0.2, 0.2, 7.8, 4.8)
+    rooms = fit_floorplan(plan_of([merged], transform), evidence).floorplan.rooms
+    assert len(rooms) == 2
+    pixel = transform.metres_per_pixel
+    a, b = sorted(rooms, key=lambda r: r.polygon.centroid.x)
+    assert abs(a.polygon.bounds[2] - room_a[2]) <= pixel and abs(b.polygon.bounds[0] - room_b[0]) <= pixel
+    off = fit_floorplan(plan_of([merged], transform), evidence, FitConfig(floor_gap_min_m=0)).floorplan.rooms
+    assert len(off) == 1
+
+
 def test_a_pathological_arrangement_is_bounded_in_time():
     rng = np.random.default_rng(0)
     faces = []

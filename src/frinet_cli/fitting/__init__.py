@@ -29,12 +29,14 @@ from frinet_cli.fitting.arrangement import cells_of, network_edges, reach_out, w
 from frinet_cli.fitting.cells import describe_cells
 from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.footprint import footprint_room
+from frinet_cli.fitting.gaps import floor_gap_faces
 from frinet_cli.fitting.selection import hypotheses, select
 
 __all__ = ["FitConfig", "FitResult", "fit_floorplan"]
 
 FIT_MODES = ("evidence", "none", "cells")  # fitted (default) | FRI-Net alone | the walls' rooms alone
 _WALL_TOLERANCE_M = 0.01
+_GAP_SCANNED_M = 0.35  # a floor strip with a scanned face this close along half its length is that wall
 _FOOTPRINT_WALL_M = 0.06  # a footprint edge this close to a wall face lies on it (the mask's pixel staircase)
 
 
@@ -53,7 +55,8 @@ def fit_floorplan(plan: Floorplan, evidence: SceneEvidence | None, config: FitCo
         return _fallback(plan, "no scene evidence for this input (an image without walls to fit to)")
     if plan.transform is None:
         return _fallback(plan, "the plan has no image transform to relate it to the evidence")
-    faces = sorted(_full_height(evidence.faces, [r.polygon for r in plan.rooms], config), key=lambda f: -f.length)
+    faces = _full_height(evidence.faces, [r.polygon for r in plan.rooms], config)
+    faces = sorted(faces + _unscanned_walls(evidence, plan.transform, faces, config), key=lambda f: -f.length)
     warnings = []
     if len(faces) > config.max_faces:
         warnings.append(f"{len(faces)} wall faces: fitting to the longest {config.max_faces}")
@@ -111,6 +114,26 @@ def _full_height(faces, network: list[Polygon], config: FitConfig):
         return segment.intersection(cores).length >= config.furniture_inside_fraction * segment.length
 
     return [f for f in faces if not furniture(f)]
+
+
+def _unscanned_walls(evidence: SceneEvidence, transform, faces, config: FitConfig) -> list:
+    """The faces of walls that the scan missed but whose strip crosses the seen floor, where no scanned
+    face runs along them already."""
+    if config.floor_gap_min_m <= 0:
+        return []
+    found = floor_gap_faces(evidence.free, evidence.footprint, transform, config.floor_gap_min_m)
+    if not found or not faces:
+        return found
+    scanned = [shapely.LineString([f.start, f.end]) for f in faces]
+    tree = shapely.STRtree(scanned)
+    kept = []
+    for face in found:
+        segment = shapely.LineString([face.start, face.end])
+        band = segment.buffer(_GAP_SCANNED_M, cap_style="flat")
+        covered = shapely.unary_union([scanned[i] for i in tree.query(band, predicate="intersects")])
+        if covered.is_empty or band.intersection(covered).length < 0.5 * segment.length:
+            kept.append(face)
+    return kept
 
 
 def _frame(evidence: SceneEvidence, plan: Floorplan, segments) -> Polygon:
