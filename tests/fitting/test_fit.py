@@ -203,6 +203,7 @@ def test_a_wall_missing_from_both_faces_is_found_in_the_floor_it_hides():
     transform = ImageTransform.fit((-0.5, -0.5), (8.5, 5.5), size=128)
     faces = faces_of(room_a, skip=("right",)) + faces_of(room_b, skip=("left",))
     evidence = evidence_for([box(*room_a), box(*room_b)], faces, transform)
+    evidence.seen = evidence.free.copy()  # nothing at all was seen over the wall: no floor, no ceiling
     merged = box(0.2, 0.2, 7.8, 4.8)
     rooms = fit_floorplan(plan_of([merged], transform), evidence).floorplan.rooms
     assert len(rooms) == 2
@@ -211,6 +212,8 @@ def test_a_wall_missing_from_both_faces_is_found_in_the_floor_it_hides():
     assert abs(a.polygon.bounds[2] - room_a[2]) <= pixel and abs(b.polygon.bounds[0] - room_b[0]) <= pixel
     off = fit_floorplan(plan_of([merged], transform), evidence, FitConfig(floor_gap_min_m=0)).floorplan.rooms
     assert len(off) == 1
+    evidence.seen = evidence.footprint.copy()  # the ceiling seen over the strip: a shadow, not a wall
+    assert len(fit_floorplan(plan_of([merged], transform), evidence).floorplan.rooms) == 1
 
 
 def test_a_pathological_arrangement_is_bounded_in_time():

@@ -121,7 +121,7 @@ def _unscanned_walls(evidence: SceneEvidence, transform, faces, config: FitConfi
     face runs along them already."""
     if config.floor_gap_min_m <= 0:
         return []
-    found = floor_gap_faces(evidence.free, evidence.footprint, transform, config.floor_gap_min_m)
+    found = floor_gap_faces(evidence.free, evidence.footprint, evidence.seen, transform, config.floor_gap_min_m)
     if not found or not faces:
         return found
     scanned = [shapely.LineString([f.start, f.end]) for f in faces]

@@ -2,7 +2,9 @@
 
 A wall whose both faces are missing from a scan (glass, a side the scanner never faced) still shows:
 the floor on either side was scanned up to it, and under it there is no floor. Averaged along the wall,
-the free-space mask has a valley a wall's thickness wide there, with well seen floor on both sides.
+the free-space mask has a valley a wall's thickness wide there, with well seen floor on both sides, and
+nothing else was seen there either (no ceiling: the wall reached it). A scanner's shadow across the
+floor has its ceiling seen, and is no wall.
 Each such strip gives the two faces it implies, one looking into each room, in the image's axes (the
 preprocess turns the image to the walls' main directions).
 """
@@ -17,18 +19,23 @@ from frinet_cli.core.transform import ImageTransform
 
 _MAX_WIDTH_M = 0.4  # the thickest wall, and then some
 _VALLEY = 0.3  # at most this much of the floor seen along a strip...
-_FLOOR = 0.7  # ...and at least this much just beside it, on both sides
+_FLOOR = 0.7  # ...and at least this much just beside it, on both sides...
+_UNSEEN = 0.5  # ...and at most this much of anything (ceiling, clutter) seen over the strip
 
 
-def floor_gap_faces(free: np.ndarray, footprint: np.ndarray, transform: ImageTransform, min_length_m: float) -> list[WallFace]:
-    """The faces of the walls whose strips cross the seen floor, in world metres."""
+def floor_gap_faces(free: np.ndarray, footprint: np.ndarray, seen: np.ndarray | None, transform: ImageTransform,
+                    min_length_m: float) -> list[WallFace]:
+    """The faces of the walls whose strips cross the seen floor, in world metres (none without a
+    ``seen`` mask: a shadow could not be told from a wall)."""
+    if seen is None:
+        return []
     px = transform.metres_per_pixel
     max_width = max(1, int(np.ceil(_MAX_WIDTH_M / px)))
     window = max(2, int(np.ceil(min_length_m / 2 / px)))  # the average along a strip: half its least length
     faces = []
     for axis in (0, 1):  # 0: strips down the image's columns, 1: along its rows
-        grid, inside = (free, footprint) if axis == 0 else (free.T, footprint.T)
-        for lo, hi, start, end in _strips(grid, inside, max_width, window):
+        grid, inside, anything = (free, footprint, seen) if axis == 0 else (free.T, footprint.T, seen.T)
+        for lo, hi, start, end in _strips(grid, inside, anything, max_width, window):
             middle = (start + end) / 2
             for edge, step in ((lo - 0.5, -1.0), (hi + 0.5, 1.0)):  # pixel edges of the strip, outwards
                 pixel = np.array([[edge, start - 0.5], [edge, end + 0.5], [edge + step, middle]])
@@ -41,16 +48,17 @@ def floor_gap_faces(free: np.ndarray, footprint: np.ndarray, transform: ImageTra
     return faces
 
 
-def _strips(free: np.ndarray, inside: np.ndarray, max_width: int, window: int):
+def _strips(free: np.ndarray, inside: np.ndarray, seen: np.ndarray, max_width: int, window: int):
     """(lo, hi, start, end) in pixels of the strips that run down the columns."""
     height, _ = free.shape
-    seen = ndimage.uniform_filter1d(free.astype(np.float64), size=window, axis=0, mode="constant")
+    anything = ndimage.uniform_filter1d(seen.astype(np.float64), size=window, axis=0, mode="constant")
+    seen = ndimage.uniform_filter1d(free.astype(np.float64), size=window, axis=0, mode="constant")  # floor
     held = ndimage.uniform_filter1d(inside.astype(np.float64), size=window, axis=0, mode="constant")
     left, right = np.zeros_like(seen), np.zeros_like(seen)  # the best seen floor within a wall's width
     for k in range(1, max_width + 2):
         left[:, k:] = np.maximum(left[:, k:], seen[:, :-k])
         right[:, :-k] = np.maximum(right[:, :-k], seen[:, k:])
-    valley = (seen <= _VALLEY) & (left >= _FLOOR) & (right >= _FLOOR) & (held >= 0.9)
+    valley = (seen <= _VALLEY) & (anything <= _UNSEEN) & (left >= _FLOOR) & (right >= _FLOOR) & (held >= 0.9)
     labels, _ = ndimage.label(valley)
     for index, (rows, cols) in enumerate(ndimage.find_objects(labels), start=1):
         if rows.stop - rows.start < window or cols.stop - cols.start > max_width:
