@@ -17,7 +17,6 @@ from frinet_cli.core.evidence import WallFace
 from frinet_cli.core.transform import ImageTransform
 from frinet_cli.fitting.simplify import simplify_outline
 
-
 _SPIKE_M = 0.25  # half the width of the thinnest part that stays: the mask runs out along the walls' lines
 
 
@@ -27,7 +26,7 @@ def footprint_room(footprint: np.ndarray, transform: ImageTransform, faces: list
     the thin spikes the mask sends out along wall lines and without its staircase, each edge moved onto
     the wall face that runs along it (the mask may hold the wall's thickness); None when that part is
     smaller than ``min_area_m2``."""
-    radius = max(1, int(round(_SPIKE_M / transform.metres_per_pixel)))
+    radius = max(1, round(_SPIKE_M / transform.metres_per_pixel))
     # a square element keeps a rectangle's corners square (the image is turned to the walls' axes)
     opened = ndimage.binary_opening(footprint, structure=np.ones((2 * radius + 1,) * 2, bool))
     labels, count = ndimage.label(opened)

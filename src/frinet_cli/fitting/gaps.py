@@ -52,17 +52,18 @@ def _strips(free: np.ndarray, inside: np.ndarray, seen: np.ndarray, max_width: i
     """(lo, hi, start, end) in pixels of the strips that run down the columns."""
     height, _ = free.shape
     anything = ndimage.uniform_filter1d(seen.astype(np.float64), size=window, axis=0, mode="constant")
-    seen = ndimage.uniform_filter1d(free.astype(np.float64), size=window, axis=0, mode="constant")  # floor
+    floor = ndimage.uniform_filter1d(free.astype(np.float64), size=window, axis=0, mode="constant")
     held = ndimage.uniform_filter1d(inside.astype(np.float64), size=window, axis=0, mode="constant")
-    left, right = np.zeros_like(seen), np.zeros_like(seen)  # the best seen floor within a wall's width
+    left, right = np.zeros_like(floor), np.zeros_like(floor)  # the best seen floor within a wall's width
     for k in range(1, max_width + 2):
-        left[:, k:] = np.maximum(left[:, k:], seen[:, :-k])
-        right[:, :-k] = np.maximum(right[:, :-k], seen[:, k:])
-    valley = (seen <= _VALLEY) & (anything <= _UNSEEN) & (left >= _FLOOR) & (right >= _FLOOR) & (held >= 0.9)
+        left[:, k:] = np.maximum(left[:, k:], floor[:, :-k])
+        right[:, :-k] = np.maximum(right[:, :-k], floor[:, k:])
+    valley = (floor <= _VALLEY) & (anything <= _UNSEEN) & (left >= _FLOOR) & (right >= _FLOOR) & (held >= 0.9)
     labels, _ = ndimage.label(valley)
     for index, (rows, cols) in enumerate(ndimage.find_objects(labels), start=1):
         if rows.stop - rows.start < window or cols.stop - cols.start > max_width:
             continue  # a valley a window long is a strip of two windows: the average spans one
         columns = np.flatnonzero((labels[rows, cols] == index).any(axis=0))
         half = window // 2
-        yield cols.start + int(columns[0]), cols.start + int(columns[-1]), max(rows.start - half, 0), min(rows.stop - 1 + half, height - 1)
+        start, end = max(rows.start - half, 0), min(rows.stop - 1 + half, height - 1)
+        yield cols.start + int(columns[0]), cols.start + int(columns[-1]), start, end
