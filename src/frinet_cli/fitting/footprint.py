@@ -15,7 +15,7 @@ from shapely.geometry.polygon import orient
 
 from frinet_cli.core.evidence import WallFace
 from frinet_cli.core.transform import ImageTransform
-from frinet_cli.fitting.simplify import simplify_outline
+from frinet_cli.fitting.simplify import cross, crossing, simplify_outline
 
 _SPIKE_M = 0.25  # half the width of the thinnest part that stays: the mask runs out along the walls' lines
 
@@ -66,7 +66,7 @@ def _onto_faces(polygon: Polygon, faces: list[WallFace]) -> Polygon | None:
         for face in faces:
             start, end = np.asarray(face.start), np.asarray(face.end)
             along = end - start
-            if np.linalg.norm(along) == 0 or abs(_cross(unit, along / np.linalg.norm(along))) > _SNAP_SIN:
+            if np.linalg.norm(along) == 0 or abs(cross(unit, along / np.linalg.norm(along))) > _SNAP_SIN:
                 continue
             normal = np.array([-unit[1], unit[0]])
             if abs((start - a) @ normal) > _SNAP_M:
@@ -76,18 +76,10 @@ def _onto_faces(polygon: Polygon, faces: list[WallFace]) -> Polygon | None:
             if overlap >= _SNAP_OVERLAP and overlap > best_overlap:
                 best, best_overlap = (start, unit), overlap
         lines.append(best)
-    corners = []
-    for (p, u), (q, v) in zip(np.roll(np.array(lines, dtype=object), 1, axis=0), lines):
-        cross = _cross(u, v)
-        if abs(cross) < 1e-9:
-            return None
-        t = _cross(q - p, v) / cross
-        corners.append(p + t * u)
+    corners = [crossing(p, u, q, v) for (p, u), (q, v) in zip([lines[-1], *lines[:-1]], lines)]
+    if any(corner is None for corner in corners):
+        return None
     return Polygon(np.array(corners, dtype=np.float64))
-
-
-def _cross(u: np.ndarray, v: np.ndarray) -> float:
-    return float(u[0] * v[1] - u[1] * v[0])
 
 
 def _pixel_outline(mask: np.ndarray) -> Polygon | None:

@@ -49,8 +49,8 @@ def _drop_edge(ring: np.ndarray, i: int, tolerance: float) -> np.ndarray | None:
     n = len(ring)
     p_prev, a, b, p_next = ring[(i - 1) % n], ring[i], ring[(i + 1) % n], ring[(i + 2) % n]
     before, after = a - p_prev, p_next - b
-    if _cross(_unit(before), _unit(after)) ** 2 > _PARALLEL_SIN**2:
-        corner = _crossing(p_prev, before, b, after)
+    if cross(_unit(before), _unit(after)) ** 2 > _PARALLEL_SIN**2:
+        corner = crossing(p_prev, before, b, after)
         if corner is None or np.linalg.norm(corner - a) > 2 * tolerance:
             return None
         out = ring.copy()
@@ -61,14 +61,14 @@ def _drop_edge(ring: np.ndarray, i: int, tolerance: float) -> np.ndarray | None:
         # keep the edge before; the edge after slides onto its line: b and p_next go, and the edge after
         # that one now starts where it crosses the kept line
         p_after2 = ring[(i + 3) % n]
-        corner = _crossing(a, before, p_next, p_after2 - p_next)
+        corner = crossing(a, before, p_next, p_after2 - p_next)
         if corner is None or np.linalg.norm(corner - p_next) > 2 * tolerance:
             return None
         out = ring.copy()
         out[(i + 2) % n] = corner
         return np.delete(out, [i % n, (i + 1) % n], axis=0)
     p_before2 = ring[(i - 2) % n]
-    corner = _crossing(b, after, p_before2, p_prev - p_before2)
+    corner = crossing(b, after, p_before2, p_prev - p_before2)
     if corner is None or np.linalg.norm(corner - p_prev) > 2 * tolerance:
         return None
     out = ring.copy()
@@ -85,7 +85,7 @@ def _without_collinear(ring: np.ndarray, deviation: float = _KINK_M) -> np.ndarr
         a, v, b = np.asarray(ring[k - 1]), np.asarray(ring[k]), np.asarray(ring[(k + 1) % len(ring)])
         chord = b - a
         span = float(np.linalg.norm(chord))
-        off = abs(_cross(chord, v - a)) / span if span > 1e-9 else 0.0
+        off = abs(cross(chord, v - a)) / span if span > 1e-9 else 0.0
         inside = span > 1e-9 and 0.0 <= float(np.dot(v - a, chord)) <= span * span
         if np.linalg.norm(v - a) < 1e-9 or (off <= deviation and inside):
             del ring[k]
@@ -95,15 +95,17 @@ def _without_collinear(ring: np.ndarray, deviation: float = _KINK_M) -> np.ndarr
     return np.asarray(ring)
 
 
-def _crossing(p: np.ndarray, u: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray | None:
-    denominator = _cross(u, v)
+def crossing(p: np.ndarray, u: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray | None:
+    """Where the line through ``p`` along ``u`` meets the one through ``q`` along ``v``; None if parallel."""
+    denominator = cross(u, v)
     if abs(denominator) < 1e-12:
         return None
-    t = _cross(q - p, v) / denominator
+    t = cross(q - p, v) / denominator
     return p + t * u
 
 
-def _cross(u: np.ndarray, v: np.ndarray) -> float:
+def cross(u: np.ndarray, v: np.ndarray) -> float:
+    """The z of the 2-D cross product: the sine of the angle between unit vectors."""
     return float(u[0] * v[1] - u[1] * v[0])
 
 
