@@ -189,6 +189,11 @@ def main() -> None:
     parser.add_argument("--src", help="the src/ folder of another tree to profile (train_throughput.py --export REV)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
+    try:  # the trainer's allocator setting (a tree from before it had none)
+        from frinet_cli.memory import reuse_freed_memory
+        reuse_freed_memory()
+    except ImportError:
+        pass
     preset = get_preset(args.preset)
     preset = dataclasses.replace(preset, train=dataclasses.replace(preset.train, augment=True))
     device = torch.device("cpu")

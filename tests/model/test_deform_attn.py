@@ -66,3 +66,19 @@ def test_dense_sampling_matrix_gives_grid_samples_result_and_gradients():
         value.grad = locations.grad = weights.grad = None
     for reference, dense in zip(*grads):
         torch.testing.assert_close(dense, reference, atol=1e-10, rtol=1e-8)
+
+
+def test_dense_sampling_in_bfloat16_samples_the_same_tokens():
+    """Under autocast value and locations may come in bfloat16; token indices past 256 must stay exact."""
+    from frinet_cli.model.deform_attn import ms_deform_attn_dense
+
+    torch.manual_seed(2)
+    shapes = [(24, 24), (12, 12)]
+    n, heads, dh, lq, points = 1, 2, 4, 9, 2
+    value = torch.randn(n, sum(h * w for h, w in shapes), heads, dh)
+    locations = torch.rand(n, lq, heads, len(shapes), points, 2).bfloat16()
+    weights = torch.rand(n, lq, heads, len(shapes), points)
+    reference = ms_deform_attn(value, shapes, locations.float(), weights)
+    low_precision = ms_deform_attn_dense(value.bfloat16(), shapes, locations, weights)
+    assert low_precision.dtype == torch.bfloat16
+    torch.testing.assert_close(low_precision.float(), reference, atol=0.05, rtol=0.02)

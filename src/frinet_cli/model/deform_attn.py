@@ -43,31 +43,40 @@ DENSE_MAX_TOKENS = 1024  # up to this many tokens (all levels) the dense samplin
 
 def ms_deform_attn_dense(value: torch.Tensor, shapes: list[tuple[int, int]], locations: torch.Tensor,
                          weights: torch.Tensor) -> torch.Tensor:
-    """:func:`ms_deform_attn` as ``A @ value`` with A [N, heads, Lq, S] holding the bilinear weights."""
+    """:func:`ms_deform_attn` as ``A @ value`` with A [N, heads, Lq, S] holding the bilinear weights.
+
+    Bilinear weights are separable: each sampling point has two neighbours per axis, and its 4 corners
+    are the products of the per-axis terms. The per-axis work is done in a level-major layout
+    ([levels, (x, y), N * heads * Lq * points]), so every per-level size broadcasts over one long row.
+    """
     n, s, heads, dh = value.shape
     _, lq, _, levels, points, _ = locations.shape
-    widths = torch.tensor([w for _, w in shapes], device=value.device)[:, None]   # [levels, 1]
-    heights = torch.tensor([h for h, _ in shapes], device=value.device)[:, None]
-    starts = torch.tensor([0] + [h * w for h, w in shapes][:-1], device=value.device).cumsum(0)[:, None]
-    pixel_x = locations[..., 0] * widths - 0.5  # [N, Lq, heads, levels, points], pixel centres at integers
-    pixel_y = locations[..., 1] * heights - 0.5
-    x0, y0 = pixel_x.floor(), pixel_y.floor()
-    fx, fy = pixel_x - x0, pixel_y - y0  # the only differentiable part: the bilinear fractions
-    x0, y0 = x0.long(), y0.long()
-    indices, corner_weights = [], []
-    for dx, wx in ((0, 1 - fx), (1, fx)):
-        for dy, wy in ((0, 1 - fy), (1, fy)):
-            x, y = x0 + dx, y0 + dy
-            inside = (x >= 0) & (x < widths) & (y >= 0) & (y < heights)  # zero padding
-            indices.append(starts + y.clamp(0) * widths + x.clamp(0))
-            corner_weights.append(wx * wy * weights * inside)
-    # [N, Lq, heads, levels, points, 4] -> [N, heads, Lq, levels * points * 4]
-    index = torch.stack(indices, -1).permute(0, 2, 1, 3, 4, 5).reshape(n, heads, lq, -1)
-    index = index.clamp(max=s - 1)  # out-of-map corners have weight 0; keep their index in range
-    weight = torch.stack(corner_weights, -1).permute(0, 2, 1, 3, 4, 5).reshape(n, heads, lq, -1)
-    sampling = weight.new_zeros(n, heads, lq, s).scatter_add(-1, index, weight)
-    out = sampling.to(value.dtype) @ value.permute(0, 2, 1, 3)  # [N, heads, Lq, dh]
-    return out.transpose(1, 2).reshape(n, lq, heads * dh)
+    device = value.device
+    pixel = locations.permute(3, 5, 0, 2, 1, 4).reshape(levels, 2, -1)
+    if pixel.element_size() < 4:  # the token indices below are computed in this dtype: keep them exact
+        pixel = pixel.float()
+    size = torch.tensor([[w, h] for h, w in shapes], device=device, dtype=pixel.dtype)[:, :, None]
+    pixel = pixel * size - 0.5  # pixel centres at integers
+    low = pixel.detach().floor()
+    fraction = pixel - low  # the only differentiable part: the bilinear fractions
+    neighbour = torch.stack([low, low + 1])  # [2, levels, 2, M]
+    inside = (neighbour >= 0) & (neighbour <= size - 1)  # zero padding
+    axis_weight = torch.stack([1 - fraction, fraction]) * inside
+    neighbour = torch.minimum(neighbour.clamp(min=0), size - 1)  # outside ones have weight 0; stay in range
+    starts = torch.tensor([0] + [h * w for h, w in shapes][:-1], device=device, dtype=pixel.dtype).cumsum(0)
+    attention = weights.permute(3, 0, 2, 1, 4).reshape(levels, -1)
+    # Corners [y neighbour, x neighbour, levels, M] -> per query [N, heads, Lq, 4 * levels * points].
+    weight = axis_weight[:, None, :, 1] * axis_weight[None, :, :, 0] * attention
+    index = (starts[:, None] + neighbour[:, None, :, 1] * size[:, 0] + neighbour[None, :, :, 0]).long()
+
+    def per_query(corners: torch.Tensor) -> torch.Tensor:
+        return corners.view(4, levels, n, heads, lq, points).permute(2, 3, 4, 0, 1, 5).reshape(n, heads, lq, -1)
+
+    # Built in the product's dtype, so the [Lq, S] matrix is never cast (bfloat16 under autocast).
+    weight = per_query(weight).to(value.dtype)
+    sampling = weight.new_zeros(n, heads, lq, s).scatter_add_(-1, per_query(index), weight)
+    out = torch.bmm(sampling.view(n * heads, lq, s), value.permute(0, 2, 1, 3).reshape(n * heads, s, dh))
+    return out.view(n, heads, lq, dh).transpose(1, 2).reshape(n, lq, heads * dh)
 
 
 class MSDeformAttn(nn.Module):

@@ -17,6 +17,7 @@ import numpy as np
 
 _MAX_RANSAC_POINTS = 10_000
 _MAX_PLANES_PER_REGION = 8
+_CANDIDATES_PER_PASS = 64  # RANSAC candidates scored at once: a [points, 64] distance block
 
 
 @dataclass(frozen=True)
@@ -63,10 +64,7 @@ class Walls:
 
 
 def find_walls(points: np.ndarray, labels: np.ndarray, criteria: WallCriteria) -> Walls:
-    import open3d as o3d
-
-    o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
-    o3d.utility.random.seed(criteria.seed)
+    rng = np.random.default_rng(criteria.seed)  # one stream, drawn in region order: repeatable
     plane_of = np.full(len(points), -1, dtype=np.int64)
     planes: list[WallPlane] = []
     member = np.flatnonzero(labels >= 0)
@@ -77,13 +75,13 @@ def find_walls(points: np.ndarray, labels: np.ndarray, criteria: WallCriteria) -
         members = member[bounds[region] : bounds[region + 1]]
         if len(members) < criteria.min_points:
             break  # regions are numbered by decreasing size
-        for plane, inliers in _planes_of_region(o3d, points, members, criteria):
+        for plane, inliers in _planes_of_region(points, members, criteria, rng):
             plane_of[inliers] = len(planes)
             planes.append(WallPlane(region, *plane))
     return Walls(plane_of, planes, region_count)
 
 
-def _planes_of_region(o3d, points: np.ndarray, members: np.ndarray, criteria: WallCriteria):
+def _planes_of_region(points: np.ndarray, members: np.ndarray, criteria: WallCriteria, rng: np.random.Generator):
     """Wall planes of one region, by sequential RANSAC: a region that leaked around a shallow corner
     holds several walls, and each must be its own plane (FRI-Net fits only the first)."""
     max_normal_z = np.sin(np.radians(criteria.max_tilt_deg))
@@ -91,7 +89,7 @@ def _planes_of_region(o3d, points: np.ndarray, members: np.ndarray, criteria: Wa
     for _ in range(_MAX_PLANES_PER_REGION):
         if len(remaining) < criteria.min_points or np.ptp(points[remaining, 2]) < criteria.min_height:
             return
-        fitted = _fit_plane(o3d, points[remaining], criteria)
+        fitted = _fit_plane(points[remaining], criteria, rng)
         if fitted is None:
             return
         normal, offset = fitted
@@ -122,21 +120,45 @@ def snap_to_planes(
     return points - residual[:, None] * normals
 
 
-def _fit_plane(o3d, points: np.ndarray, criteria: WallCriteria) -> tuple[np.ndarray, float] | None:
-    """RANSAC (Open3D ``segment_plane``) on at most 10k points, refined by least squares on its inliers."""
+def _fit_plane(points: np.ndarray, criteria: WallCriteria,
+               rng: np.random.Generator) -> tuple[np.ndarray, float] | None:
+    """RANSAC on at most 10k points, refined by least squares on the best candidate's inliers.
+
+    Written out rather than Open3D's ``segment_plane``: that one gives different planes from run to
+    run on the same points, even with ``o3d.utility.random.seed`` and one thread (Open3D 0.20; seen
+    here as 4 different wall sets in 5 runs of one real scan, and reported upstream as isl-org/Open3D
+    #7270), and a plan must not change between two runs of the same file. Every candidate is scored
+    on every sampled point, a fixed ``ransac_iterations`` of them, with no early stop.
+    """
     step = max(1, len(points) // _MAX_RANSAC_POINTS)
     sample = points[::step]
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(sample))
-    _, inliers = cloud.segment_plane(
-        distance_threshold=criteria.ransac_distance, ransac_n=3, num_iterations=criteria.ransac_iterations
-    )
-    if len(inliers) < 3:
+    if len(sample) < 3:
         return None
-    inlier_points = sample[np.asarray(inliers)]
+    centre = sample.mean(axis=0)
+    sample = sample - centre  # well-conditioned crosses whatever the scan's origin
+    a, b, c = (sample[column] for column in rng.integers(0, len(sample), size=(3, criteria.ransac_iterations)))
+    normals = np.cross(b - a, c - a)
+    lengths = np.linalg.norm(normals, axis=1)
+    usable = lengths > 1e-9  # three distinct, non-collinear points
+    if not usable.any():
+        return None
+    normals = normals[usable] / lengths[usable, None]
+    offsets = -np.einsum("nd,nd->n", normals, a[usable])
+    # Scored in float32 (centred, millimetres are far above its precision), the refit in float64.
+    sample32, normals32, offsets32 = sample.astype(np.float32), normals.astype(np.float32), offsets.astype(np.float32)
+    support = np.concatenate([
+        (np.abs(sample32 @ normals32[i : i + _CANDIDATES_PER_PASS].T + offsets32[i : i + _CANDIDATES_PER_PASS])
+         <= criteria.ransac_distance).sum(axis=0)
+        for i in range(0, len(normals), _CANDIDATES_PER_PASS)
+    ])  # fmt: skip
+    best = int(np.argmax(support))  # the first of equals: no dependence on anything but the draw
+    inlier_points = sample[np.abs(sample @ normals[best] + offsets[best]) <= criteria.ransac_distance]
+    if len(inlier_points) < 3:
+        return None
     centroid = inlier_points.mean(axis=0)
     _, _, vt = np.linalg.svd(inlier_points - centroid, full_matrices=False)
     normal = vt[2]
-    return normal, float(-normal @ centroid)
+    return normal, float(-normal @ (centroid + centre))
 
 
 _DIRECTION_TOLERANCE_DEG = 3.0  # a recovered plane runs this parallel to a wall the regions found

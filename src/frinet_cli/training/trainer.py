@@ -29,6 +29,7 @@ from torch.utils.data import DataLoader, Dataset, Subset
 
 from frinet_cli.atomic import write_text
 from frinet_cli.errors import ConfigError, InputError, UsageError
+from frinet_cli.memory import reuse_freed_memory
 from frinet_cli.model.backbone import load_backbone_weights
 from frinet_cli.model.config import PhaseConfig, Preset
 from frinet_cli.model.frinet import FRINet
@@ -253,6 +254,7 @@ class Trainer:
 
     # ------------------------------------------------------------------ main entry
     def run(self) -> TrainState:
+        reuse_freed_memory()
         self.out.mkdir(parents=True, exist_ok=True)
         training = None
         if self.options.resume and (self.out / "last.pt").exists():
