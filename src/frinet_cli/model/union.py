@@ -29,6 +29,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
+import torch.nn.functional as F
 
 from frinet_cli.errors import ConfigError
 
@@ -43,9 +44,15 @@ class SoftUnion:
     uses_merge = True  # W takes part (and trains)
 
     def occupancy(self, convex: torch.Tensor, merge: torch.Tensor | None) -> torch.Tensor:
-        """[B, R, n, convexes] -> [B, R, n] in [0, 1]."""
-        inside = (1 - convex).clamp(0, 1)
-        return (inside @ merge).squeeze(-1).clamp(0, 1)
+        """[B, R, n, convexes] -> [B, R, n] in [0, 1].
+
+        The clamps are ``hardtanh``: the same values, and a backward of one kernel where ``clamp``'s
+        takes several (29 vs 79 ms a step for the cpu preset's [8, 14, 1024, 64] tensors on this CPU).
+        Their gradients differ only at exactly 0 or 1, where nothing upstream has a gradient anyway
+        (C = 0 only where every ReLU of h1 is 0).
+        """
+        inside = F.hardtanh(1 - convex, 0.0, 1.0)
+        return F.hardtanh((inside @ merge).squeeze(-1), 0.0, 1.0)
 
     def inside(self, occupancy: torch.Tensor) -> torch.Tensor:
         return occupancy >= SOFT_INSIDE_FROM
