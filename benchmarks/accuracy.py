@@ -27,6 +27,7 @@ import json
 import time
 from pathlib import Path
 
+import numpy as np
 from shapely import Polygon
 from shapely.ops import unary_union
 
@@ -112,6 +113,17 @@ def main() -> None:
             f"{METHOD_NAMES[mode]}: rooms outside the building: {counts['all']} in all scenes, "
             f"{counts['exterior_clutter']} in the {counts['exterior_clutter_scenes']} exterior-clutter scenes"
         )
+    # The network runs once per image (the first mode); later modes' per-scene seconds are what they add:
+    # reading the evidence and fitting.
+    scene_seconds = {}
+    for index, (mode, result) in enumerate(results.items()):
+        times = np.array([r.inference_seconds for r in result.scored if r.inference_seconds is not None])
+        if len(times):
+            scene_seconds[mode] = {"after_network": index > 0, "median": float(np.median(times)),
+                                   "p95": float(np.percentile(times, 95)), "max": float(times.max())}
+            what = "evidence + fitting, the network's output reused" if index > 0 else "network + its polygons"
+            print(f"{METHOD_NAMES[mode]}: seconds per scene ({what}): median {np.median(times):.3f}, "
+                  f"p95 {np.percentile(times, 95):.3f}, max {times.max():.3f}")
     fallbacks = sum(1 for r in results.get("evidence", next(iter(results.values()))).scenes if r.fit_note)
     print(f"scenes where fitting fell back to the network's rooms: {fallbacks}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -124,6 +136,7 @@ def main() -> None:
                 "data": str(args.data),
                 "split": args.split,
                 "seconds": seconds,
+                "scene_seconds": scene_seconds,
                 "methods": {m: METHOD_NAMES[m] for m in args.fit},
                 "subsets": table,
                 "corner_error_cm": errors_cm,

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from frinet_cli.pointcloud.walls import WallCriteria, WallPlane, Walls, recover_fragmented_walls
+from frinet_cli.pointcloud.walls import WallCriteria, WallPlane, Walls, find_walls, recover_fragmented_walls
 
 CRITERIA = WallCriteria(ransac_distance=0.04, ransac_iterations=200, max_tilt_deg=15.0, min_height=1.0,
                         min_length=0.4, min_points=30, seed=0)
@@ -51,3 +51,24 @@ def test_no_direction_from_short_planes_and_nothing_without_walls():
     assert len(recover_fragmented_walls(slanted, normals, short, CRITERIA).planes) == 1
     empty = Walls(np.full(len(slanted), -1), [], regions=0)
     assert recover_fragmented_walls(slanted, normals, empty, CRITERIA) is empty
+
+
+def test_find_walls_is_repeatable_and_finds_each_wall_of_a_leaky_region():
+    """Two walls meeting at a corner in one region (it leaked round the corner), plus scattered clutter:
+    sequential RANSAC gives both planes, and the same planes and inliers on every run."""
+    rng = np.random.default_rng(3)
+    along_x = wall_points(rng, 0.0, 4.0, 0.0)
+    along_y = wall_points(rng, 0.0, 3.0, 0.0)[:, [1, 0, 2]]  # the wall x = 0, running along y
+    clutter = rng.uniform([0.5, 0.5, 0.0], [3.5, 2.5, 2.0], (400, 3))
+    points = np.concatenate([along_x, along_y, clutter])
+    labels = np.zeros(len(points), dtype=np.int64)
+
+    runs = [find_walls(points, labels, CRITERIA) for _ in range(3)]
+
+    first = runs[0]
+    normals = sorted(tuple(np.round(np.abs(p.normal), 2)) for p in first.planes)
+    assert normals == [(0.0, 1.0, 0.0), (1.0, 0.0, 0.0)]
+    assert all(abs(p.offset) < 0.01 for p in first.planes)  # both through the origin, to a centimetre
+    for other in runs[1:]:
+        assert np.array_equal(other.plane_of, first.plane_of)
+        assert [p.to_dict() for p in other.planes] == [p.to_dict() for p in first.planes]
