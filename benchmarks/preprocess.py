@@ -38,7 +38,7 @@ from queue import Empty
 import numpy as np
 
 RESULTS = Path(__file__).resolve().parent / "results" / "preprocess.json"
-STAGES = ("read", "clean", "normals", "region_growing", "ransac", "rasterise")
+STAGES = ("read", "clean", "normals", "region_growing", "ransac", "rasterise", "evidence")
 SCORES = ("precision_solid", "precision_face", "recall", "recall_observed", "observed_share")
 
 
