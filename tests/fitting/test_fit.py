@@ -235,3 +235,46 @@ def test_a_pathological_arrangement_is_bounded_in_time():
 def test_config_refuses_negative_values():
     with pytest.raises(Exception, match="extend_m"):
         FitConfig(extend_m=-1).validate()
+
+
+@pytest.mark.parametrize("shift", [(0.0, 0.0), (0.3, 0.0), (-0.3, 0.0), (0.0, 0.3), (0.0, -0.3)])
+def test_a_room_open_to_a_sparsely_seen_space_stays_the_network_room(shift):
+    """A room open on one side: its side walls run on into a larger space that the scanner saw only
+    through the opening (about half its pixels in the footprint), up to a far wall. However the network's
+    open edge falls, the room must not take in the space beyond."""
+    room, hall = (0.0, 0.0, 4.0, 3.0), (0.0, 0.0, 8.0, 3.0)
+    faces = [f for f in faces_of(hall) if f.normal != (1.0, 0.0)] + [faces_of(room)[2]]  # no wall at x = 4
+    evidence = evidence_for([box(*room)], faces, TRANSFORM)
+    ys, xs = np.mgrid[0 : TRANSFORM.height, 0 : TRANSFORM.width]
+    world = TRANSFORM.pixel_to_world(np.stack([xs.ravel(), ys.ravel()], axis=1))
+    beyond = shapely.contains_xy(box(4.0, 0.0, 8.0, 3.0), world[:, 0], world[:, 1]).reshape(xs.shape)
+    evidence.footprint |= beyond & ((xs + ys) % 2 == 0)  # seen sparsely: every other pixel
+    network = shapely.affinity.translate(shrunk(room), *shift)
+    rooms = fit_floorplan(plan_of([network], TRANSFORM), evidence, FitConfig()).floorplan.rooms
+    assert len(rooms) == 1
+    assert rooms[0].polygon.bounds[2] <= 4.0 + 0.3 + 1e-6  # ends at the network's open edge, not at x = 8
+    assert rooms[0].area_m2 >= 0.9 * network.intersection(box(*hall)).area
+
+
+@pytest.mark.parametrize("network_right", [3.0, 5.0])
+def test_an_open_edge_moves_to_where_the_scan_stops_seeing_the_room(network_right):
+    """No wall at x = 4 and nothing seen beyond it: the network's open edge, a metre short of that or a
+    metre past it, moves onto the footprint's edge."""
+    room = (0.0, 0.0, 4.0, 3.0)
+    faces = faces_of(room, skip=("right",))
+    evidence = evidence_for([box(*room)], faces, TRANSFORM)
+    network = box(0.2, 0.2, network_right, 2.8)
+    rooms = fit_floorplan(plan_of([network], TRANSFORM), evidence).floorplan.rooms
+    assert len(rooms) == 1
+    x0, y0, x1, y1 = rooms[0].polygon.bounds
+    assert (x0, y0, y1) == pytest.approx((0.0, 0.0, 3.0), abs=1e-6)
+    assert x1 == pytest.approx(4.0 + WALL, abs=TRANSFORM.metres_per_pixel)  # the footprint holds the wall's width
+    assert len(rooms[0].coords) == 4
+
+
+def test_an_open_edge_inside_a_seen_open_plan_keeps_the_network_line():
+    open_plan = (0.0, 0.0, 8.0, 3.0)
+    evidence = evidence_for([box(*open_plan)], faces_of(open_plan), TRANSFORM)
+    kitchen, living = box(0.2, 0.2, 3.0, 2.8), box(3.0, 0.2, 7.8, 2.8)
+    rooms = fit_floorplan(plan_of([kitchen, living], TRANSFORM), evidence).floorplan.rooms
+    assert [r.polygon.bounds for r in rooms] == [(0.0, 0.0, 3.0, 3.0), (3.0, 0.0, 8.0, 3.0)]

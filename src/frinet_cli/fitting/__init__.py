@@ -30,6 +30,7 @@ from frinet_cli.fitting.cells import describe_cells
 from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.footprint import footprint_room
 from frinet_cli.fitting.gaps import floor_gap_faces
+from frinet_cli.fitting.open_edges import open_edges_to_footprint
 from frinet_cli.fitting.selection import hypotheses, select
 
 __all__ = ["FitConfig", "FitResult", "fit_floorplan"]
@@ -65,7 +66,8 @@ def fit_floorplan(plan: Floorplan, evidence: SceneEvidence | None, config: FitCo
         return _fallback(plan, f"only {len(faces)} wall face(s) found", warnings, evidence, config)
 
     lines = wall_lines(faces, config)
-    network = [room.polygon for room in plan.rooms]
+    network = open_edges_to_footprint([room.polygon for room in plan.rooms], lines, evidence.footprint,
+                                      plan.transform, config)
     edges = network_edges(network, lines, config)
     segments = reach_out([s for line in lines for s in line.segments(config.extend_m)], edges, config.reach_m)
     segments += edges

@@ -80,7 +80,8 @@ def describe_cells(
                 unknown[c] &= fronts >= backs
         usable |= _reachable(usable, (unknown | enclosed) & covered & ~in_wall, adjacency)
         owner[covered & usable] = best[covered & usable]
-    _grow(owner, usable, adjacency)
+    near = _near_rooms(polygons, rooms, config.grow_m)
+    _grow(owner, usable & near.any(axis=1) if rooms else usable, adjacency, near)
     return Cells(polygons, area, footprint, usable, overlap, owner, adjacency)
 
 
@@ -103,10 +104,25 @@ def _reachable(seeds: np.ndarray, allowed: np.ndarray, adjacency: list[Adjacency
     return reached
 
 
-def _grow(owner: np.ndarray, usable: np.ndarray, adjacency: list[Adjacency]) -> None:
+def _near_rooms(polygons: list[Polygon], rooms: list[Polygon], distance: float) -> np.ndarray:
+    """(cells, rooms) bool: every corner of the cell lies within ``distance`` of the network room."""
+    near = np.zeros((len(polygons), len(rooms)), dtype=bool)
+    if not polygons or not rooms:
+        return near
+    tree = shapely.STRtree(polygons)
+    for r, room in enumerate(rooms):
+        for c in tree.query(room, predicate="dwithin", distance=distance):
+            corners = shapely.points(np.asarray(polygons[c].exterior.coords))
+            near[c, r] = float(shapely.distance(room, corners).max()) <= distance
+    return near
+
+
+def _grow(owner: np.ndarray, usable: np.ndarray, adjacency: list[Adjacency], near: np.ndarray) -> None:
     """Give each usable cell that no network room covers to the room it borders most where no wall
     separates them, round by round: the strip between a network room's edge and its wall (the network
-    draws rooms inside their walls) is that room's. Walls stop the growth."""
+    draws rooms inside their walls) is that room's. Walls stop the growth, and so does the distance
+    ``near`` allows: a room grown across an open side into the space beyond would follow the cells, and
+    no longer the network, to wherever the next wall happens to be."""
     for _ in range(len(owner)):
         claims: dict[int, dict[int, float]] = {}
         for adj in adjacency:
@@ -114,7 +130,7 @@ def _grow(owner: np.ndarray, usable: np.ndarray, adjacency: list[Adjacency]) -> 
             if open_length <= 1e-6:
                 continue
             for cell, other in ((adj.a, adj.b), (adj.b, adj.a)):
-                if owner[cell] < 0 and usable[cell] and owner[other] >= 0:
+                if owner[cell] < 0 and usable[cell] and owner[other] >= 0 and near[cell, owner[other]]:
                     room = claims.setdefault(cell, {})
                     room[int(owner[other])] = room.get(int(owner[other]), 0.0) + open_length
         if not claims:

@@ -25,12 +25,16 @@ class FitConfig:
     support_behind_m: float = 0.3  # ...or behind it up to this far (inside the wall's thickness)...
     support_angle_deg: float = 12.0  # ...at this angle at most...
     support_overlap: float = 0.5  # ...over this fraction of its length; otherwise the edge is kept as a line
+    open_edge_shift_m: float = 2.5  # an unsupported edge moves up to this far onto the footprint's edge (0: off)...
+    open_edge_min_shift_m: float = 0.5  # ...and no less than this far...
+    open_edge_min_m: float = 1.0  # ...when it is at least this long
     # Cells
     min_footprint_fraction: float = 0.5  # a cell inside the building
     max_outside_fraction: float = 0.15  # a cell not inside, but with no more of it seen outside, is unknown
     enclosed_fraction: float = 0.5  # a cell this much enclosed by faces looking into it is inside too
     wall_cell_width_m: float = 0.3  # a cell thinner than this (2 area / perimeter) right behind a face is
     # the wall's own thickness, not a room
+    grow_m: float = 1.0  # a network room takes in the uncovered cells up to its walls, within this distance
     assign_coverage: float = 0.3  # a cell belongs to the network room covering this much of it
     min_part_of_room: float = 0.25  # a connected part of a network room's cells proposes a room if it holds this much
     # Hypotheses
@@ -44,6 +48,7 @@ class FitConfig:
     network_weight: float = 2.0  # each m^2 of agreement with the network's best room
     inner_wall_cost: float = 2.0  # each metre of scanned wall inside a room
     open_edge_cost: float = 1.0  # each metre of outline on no wall
+    unseen_cost: float = 2.0  # each m^2 beyond the network's room that the scan did not see inside the building
     corner_cost: float = 0.05
     # Output
     simplify_m: float = 0.25  # edges shorter than this go, their neighbours kept on their lines

@@ -10,13 +10,17 @@ The chosen set maximises one objective, each hypothesis h adding (all in m^2)::
 
     w(h) = area(h in the building)
          + network_weight * max_r |h & network room r|       agreement with the network's best room
+         - unseen_cost * (area of h beyond that room and not seen inside the building)
          - inner_wall_cost * (scanned wall inside h, m)      walls belong between rooms, not in them
          - open_edge_cost * (outline of h on no wall, m)
          - corner_cost * corners(h)
 
 subject to no cell being in two chosen rooms. That is a set-packing integer programme, solved exactly by
 scipy's ``milp`` (HiGHS). The network term is what keeps an open kitchen apart from its living room,
-where no wall separates them; the inner-wall term splits a network room that swallowed two rooms.
+where no wall separates them; the inner-wall term splits a network room that swallowed two rooms. The
+unseen term keeps a room that the network drew open on one side from running on into the space beyond,
+seen only sparsely through the opening: there the scan cannot say where the room ends, and the network's
+line stays.
 """
 
 from __future__ import annotations
@@ -96,6 +100,9 @@ def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConf
     best = int(agreement.argmax()) if agreement.max(initial=0) > 0 else None
     area = float(sum(cells.area[c] * cells.footprint[c] for c in part))
     seen = best is not None and agreement[best] >= config.assign_coverage * polygon.area
+    unseen = (
+        float(sum((cells.area[c] - cells.overlap[c, best]) * (1.0 - cells.footprint[c]) for c in part)) if seen else 0.0
+    )
     if support < (config.min_support if seen else config.scan_room_min_support):
         return
     if not seen and (
@@ -106,6 +113,7 @@ def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConf
     weight = (
         area
         + config.network_weight * (float(agreement[best]) if best is not None else 0.0)
+        - config.unseen_cost * unseen
         - config.inner_wall_cost * inner
         - config.open_edge_cost * (length - on_wall)
         - config.corner_cost * (len(polygon.exterior.coords) - 1)

@@ -1,0 +1,89 @@
+"""Open room edges moved to where the scan stops seeing the room.
+
+Where no wall supports a network room's edge (a room open to a larger space, a wall the scan missed), the
+network guesses where the room ends, and two scans of one room guess differently: one real scan's room
+runs a metre past the last ceiling it saw, the other's stops two metres short of it. The footprint (floor
+and ceiling both seen) still shows the room's extent there: the ceiling steps down or ends. Each open
+edge is moved along its normal to the footprint's edge in front of or behind it, that is to the offset
+where the footprint covers half the edge, when that lies between ``open_edge_min_shift_m`` and
+``open_edge_shift_m`` away; closer, the network's line is as good as the mask's pixels (a missing wall
+keeps the network's line), and an open plan, whose footprint runs on past the network's line, keeps it
+too. Corners are re-cut
+as the crossings of the moved edge lines with their neighbours', so a rectangle stays a rectangle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from shapely import Polygon
+from shapely.geometry.polygon import orient
+
+from frinet_cli.core.transform import ImageTransform
+from frinet_cli.fitting.arrangement import WallLine, edge_supported
+from frinet_cli.fitting.config import FitConfig
+from frinet_cli.fitting.simplify import crossing
+
+_EDGE_TRIM = 0.15  # the fraction of an edge left out at each end: its corners lie on the walls beside it
+
+
+def open_edges_to_footprint(
+    rooms: list[Polygon], lines: list[WallLine], footprint: np.ndarray, transform: ImageTransform, config: FitConfig
+) -> list[Polygon]:
+    """``rooms`` with each edge that no wall supports moved onto the footprint's edge (see the module)."""
+    if config.open_edge_shift_m <= 0 or not footprint.any():
+        return list(rooms)
+    return [_moved(room, lines, footprint, transform, config) for room in rooms]
+
+
+def _moved(room: Polygon, lines, footprint: np.ndarray, transform: ImageTransform, config: FitConfig) -> Polygon:
+    ring = np.asarray(orient(room, 1.0).exterior.coords)[:-1]
+    if len(ring) < 3:
+        return room
+    edge_lines, moved = [], False
+    for a, b in zip(ring, np.roll(ring, -1, axis=0)):
+        length = float(np.linalg.norm(b - a))
+        if length < 1e-9:
+            return room
+        unit = (b - a) / length
+        inward = np.array([-unit[1], unit[0]])
+        shift = 0.0
+        if length >= config.open_edge_min_m and not edge_supported(a, b, inward, lines, config):
+            shift = _footprint_edge(a, b, -inward, footprint, transform, config.open_edge_shift_m)
+            if abs(shift) < config.open_edge_min_shift_m:
+                shift = 0.0  # the mask's edge holds a wall's thickness and a pixel: no better than the network
+        moved |= shift != 0.0
+        edge_lines.append((a - shift * inward, unit))  # shift > 0: outwards
+    if not moved:
+        return room
+    corners = [crossing(p, u, q, v) for (p, u), (q, v) in zip([edge_lines[-1], *edge_lines[:-1]], edge_lines)]
+    if any(corner is None for corner in corners):
+        return room
+    result = Polygon(np.array(corners, dtype=np.float64))
+    if not result.is_valid or result.area < 0.5 * room.area or shapely.get_num_coordinates(result) != len(ring) + 1:
+        return room
+    return result
+
+
+def _footprint_edge(a: np.ndarray, b: np.ndarray, outward: np.ndarray, footprint: np.ndarray,
+                    transform: ImageTransform, max_shift: float) -> float:
+    """The offset (metres, > 0 outwards) of the footprint's edge from the edge a-b: the first offset,
+    stepping away from the edge, where the footprint's cover of the edge crosses one half; 0 when there
+    is none within ``max_shift``."""
+    step = 0.5 * transform.metres_per_pixel
+    count = max(2, int(np.linalg.norm(b - a) / step))
+    along = a + np.linspace(_EDGE_TRIM, 1 - _EDGE_TRIM, count)[:, None] * (b - a)
+    height, width = footprint.shape
+
+    def cover(offset: float) -> float:
+        px = np.rint(transform.world_to_pixel(along + offset * outward)).astype(int)
+        ok = (px[:, 0] >= 0) & (px[:, 0] < width) & (px[:, 1] >= 0) & (px[:, 1] < height)
+        return float(footprint[px[ok, 1], px[ok, 0]].sum()) / len(px)
+
+    inside = cover(0.0) >= 0.5
+    direction = 1.0 if inside else -1.0  # inside the footprint: look outwards for its edge, else inwards
+    for k in range(1, int(max_shift / step) + 1):
+        offset = direction * k * step
+        if (cover(offset) >= 0.5) != inside:
+            return offset - direction * step / 2 if inside else offset
+    return 0.0
