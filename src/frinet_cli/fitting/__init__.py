@@ -66,7 +66,7 @@ def fit_floorplan(plan: Floorplan, evidence: SceneEvidence | None, config: FitCo
         return _fallback(plan, f"only {len(faces)} wall face(s) found", warnings, evidence, config)
 
     lines = wall_lines(faces, config)
-    network = open_edges_to_footprint([room.polygon for room in plan.rooms], lines, evidence.footprint,
+    network = open_edges_to_footprint([room.polygon for room in plan.rooms], lines, faces, evidence.footprint,
                                       plan.transform, config)
     edges = network_edges(network, lines, config)
     segments = reach_out([s for line in lines for s in line.segments(config.extend_m)], edges, config.reach_m)

@@ -8,7 +8,8 @@ edge is moved along its normal to the footprint's edge in front of or behind it,
 where the footprint covers half the edge, when that lies between ``open_edge_min_shift_m`` and
 ``open_edge_shift_m`` away; closer, the network's line is as good as the mask's pixels (a missing wall
 keeps the network's line), and an open plan, whose footprint runs on past the network's line, keeps it
-too. Corners are re-cut
+too, as does an edge that would move over another network room (two rooms with an open boundary) or
+across a full-height wall face. Corners are re-cut
 as the crossings of the moved edge lines with their neighbours', so a rectangle stays a rectangle.
 """
 
@@ -19,24 +20,38 @@ import shapely
 from shapely import Polygon
 from shapely.geometry.polygon import orient
 
+from frinet_cli.core.evidence import WallFace
 from frinet_cli.core.transform import ImageTransform
 from frinet_cli.fitting.arrangement import WallLine, edge_supported
 from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.simplify import crossing
 
+_TALL = 0.6  # of the tallest face's height span: a face this tall is a wall (a partition or a sofa is not)
+_SWEPT_OVERLAP = 0.1  # an outward move that sweeps more of another network room than this is refused
 _EDGE_TRIM = 0.15  # the fraction of an edge left out at each end: its corners lie on the walls beside it
 
 
 def open_edges_to_footprint(
-    rooms: list[Polygon], lines: list[WallLine], footprint: np.ndarray, transform: ImageTransform, config: FitConfig
-) -> list[Polygon]:
+    rooms: list[Polygon], lines: list[WallLine], faces: list[WallFace], footprint: np.ndarray,
+    transform: ImageTransform, config: FitConfig,
+) -> list[Polygon]:  # fmt: skip
     """``rooms`` with each edge that no wall supports moved onto the footprint's edge (see the module)."""
     if config.open_edge_shift_m <= 0 or not footprint.any():
         return list(rooms)
-    return [_moved(room, lines, footprint, transform, config) for room in rooms]
+    spans = [f.z_max - f.z_min for f in faces]
+    tallest = max(spans, default=0.0)
+    walls = [shapely.LineString([f.start, f.end]) for f, span in zip(faces, spans)
+             if tallest == 0 or span >= _TALL * tallest]  # fmt: skip
+    blockers = shapely.STRtree(walls)
+    moved = []
+    for index, room in enumerate(rooms):
+        others = shapely.union_all([other for k, other in enumerate(rooms) if k != index])
+        moved.append(_moved(room, others, blockers, lines, footprint, transform, config))
+    return moved
 
 
-def _moved(room: Polygon, lines, footprint: np.ndarray, transform: ImageTransform, config: FitConfig) -> Polygon:
+def _moved(room: Polygon, others, blockers, lines, footprint: np.ndarray, transform: ImageTransform,
+           config: FitConfig) -> Polygon:
     ring = np.asarray(orient(room, 1.0).exterior.coords)[:-1]
     if len(ring) < 3:
         return room
@@ -52,6 +67,8 @@ def _moved(room: Polygon, lines, footprint: np.ndarray, transform: ImageTransfor
             shift = _footprint_edge(a, b, -inward, footprint, transform, config.open_edge_shift_m)
             if abs(shift) < config.open_edge_min_shift_m:
                 shift = 0.0  # the mask's edge holds a wall's thickness and a pixel: no better than the network
+            elif _sweeps(a, b, -shift * inward, others if shift > 0 else None, blockers):
+                shift = 0.0  # across a wall, or into the next room: the two share an open boundary
         moved |= shift != 0.0
         edge_lines.append((a - shift * inward, unit))  # shift > 0: outwards
     if not moved:
@@ -63,6 +80,17 @@ def _moved(room: Polygon, lines, footprint: np.ndarray, transform: ImageTransfor
     if not result.is_valid or result.area < 0.5 * room.area or shapely.get_num_coordinates(result) != len(ring) + 1:
         return room
     return result
+
+
+def _sweeps(a: np.ndarray, b: np.ndarray, offset: np.ndarray, others, blockers) -> bool:
+    """Whether moving the edge a-b by ``offset`` would sweep over another network room (``others``, when
+    given) or across a full-height wall face (its ends left out: the walls beside the edge touch it)."""
+    swept = Polygon([a, b, b + offset, a + offset])
+    if others is not None and not others.is_empty and swept.intersection(others).area > _SWEPT_OVERLAP * swept.area:
+        return True
+    lo, hi = a + _EDGE_TRIM * (b - a), a + (1 - _EDGE_TRIM) * (b - a)
+    inner = Polygon([lo, hi, hi + offset, lo + offset])
+    return len(blockers.query(inner, predicate="intersects")) > 0
 
 
 def _footprint_edge(a: np.ndarray, b: np.ndarray, outward: np.ndarray, footprint: np.ndarray,
