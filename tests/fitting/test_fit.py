@@ -278,3 +278,14 @@ def test_an_open_edge_inside_a_seen_open_plan_keeps_the_network_line():
     kitchen, living = box(0.2, 0.2, 3.0, 2.8), box(3.0, 0.2, 7.8, 2.8)
     rooms = fit_floorplan(plan_of([kitchen, living], TRANSFORM), evidence).floorplan.rooms
     assert [r.polygon.bounds for r in rooms] == [(0.0, 0.0, 3.0, 3.0), (3.0, 0.0, 8.0, 3.0)]
+
+
+def test_an_open_edge_does_not_move_across_a_wall():
+    """Room A's network edge stops 1 m short of its right wall; beyond that wall a narrow room ends the
+    footprint 2.2 m out. The edge must not jump across the wall to that end."""
+    room_a, narrow = (0.0, 0.0, 4.0, 3.0), (4.0 + WALL, 0.0, 5.1, 3.0)
+    faces = faces_of(room_a) + faces_of(narrow)
+    evidence = evidence_for([box(*room_a), box(*narrow)], faces, TRANSFORM)
+    rooms = fit_floorplan(plan_of([box(0.2, 0.2, 3.0, 2.8)], TRANSFORM), evidence).floorplan.rooms
+    assert same(rooms[0].polygon, box(*room_a))
+    assert all(r.polygon.intersection(box(*room_a)).area < 1e-6 for r in rooms[1:])
