@@ -3,14 +3,15 @@
 Where no wall supports a network room's edge (a room open to a larger space, a wall the scan missed), the
 network guesses where the room ends, and two scans of one room guess differently: one real scan's room
 runs a metre past the last ceiling it saw, the other's stops two metres short of it. The footprint (floor
-and ceiling both seen) still shows the room's extent there: the ceiling steps down or ends. Each open
-edge is moved along its normal to the footprint's edge in front of or behind it, that is to the offset
-where the footprint covers half the edge, when that lies between ``open_edge_min_shift_m`` and
-``open_edge_shift_m`` away; closer, the network's line is as good as the mask's pixels (a missing wall
-keeps the network's line), and an open plan, whose footprint runs on past the network's line, keeps it
-too, as does an edge that would move over another network room (two rooms with an open boundary) or
-across a full-height wall face. Corners are re-cut
-as the crossings of the moved edge lines with their neighbours', so a rectangle stays a rectangle.
+and ceiling both seen) still shows the room's extent there: the ceiling steps down or ends.
+
+Each open edge moves along its normal to the footprint's edge in front of or behind it, the offset where
+the footprint covers half the edge, when that lies between ``open_edge_min_shift_m`` and
+``open_edge_shift_m`` away. Closer, the network's line is as good as the mask's pixels (a missing wall
+keeps the network's line). An open plan, whose footprint runs on past the network's line, keeps it too,
+as does an edge that would move over another network room (two rooms with an open boundary) or across a
+full-height wall face. Corners are re-cut as the crossings of the moved edge lines with their
+neighbours', so a rectangle stays a rectangle.
 """
 
 from __future__ import annotations
