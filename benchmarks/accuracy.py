@@ -34,7 +34,9 @@ from shapely.ops import unary_union
 from frinet_cli.atomic import write_text
 from frinet_cli.evaluation.predictions import read_prediction
 from frinet_cli.evaluation.runner import evaluate_predictor
+from frinet_cli.errors import ConfigError
 from frinet_cli.evaluation.summary import summarize
+from frinet_cli.fitting import FitConfig
 from frinet_cli.inference import Predictor, bundled_checkpoint
 from frinet_cli.synth.ground_truth import TAGS, read_ground_truth
 
@@ -62,6 +64,10 @@ def main() -> None:
     parser.add_argument("--openings-only", action="store_true", help="only the doors and windows table")
     parser.add_argument("--no-openings", action="store_true", help="leave out the doors and windows table")
     parser.add_argument(
+        "--fit-config", type=_fit_config, default=FitConfig(), metavar="JSON",
+        help='fitting parameters to change, as JSON, e.g. \'{"grow_m": 2.0}\' (fields of frinet_cli.fitting.FitConfig)',
+    )
+    parser.add_argument(
         "--openings-out", type=Path, default=OPENINGS_RESULTS, help="where the doors and windows table is written"
     )
     args = parser.parse_args()
@@ -79,7 +85,8 @@ def main() -> None:
         start = time.perf_counter()
         with tempfile.TemporaryDirectory() as saved:
             result = evaluate_predictor(
-                predictor, "synthetic", args.data, split=args.split, fit=mode, save_predictions=saved
+                predictor, "synthetic", args.data, split=args.split, fit=mode, save_predictions=saved,
+                fit_config=args.fit_config,
             )
             seconds[mode] = time.perf_counter() - start
             for record in result.scenes:
@@ -138,6 +145,7 @@ def main() -> None:
                 "seconds": seconds,
                 "scene_seconds": scene_seconds,
                 "methods": {m: METHOD_NAMES[m] for m in args.fit},
+                "fit_config": args.fit_config.to_dict(),
                 "subsets": table,
                 "corner_error_cm": errors_cm,
                 "fit_fallbacks": fallbacks,
@@ -208,6 +216,13 @@ class _OncePerImage:
         if key not in self.cache:
             self.cache[key] = self.predictor.predict_image(image, transform)
         return self.cache[key]
+
+
+def _fit_config(text: str) -> FitConfig:
+    try:
+        return FitConfig(**json.loads(text)).validate()
+    except (ValueError, TypeError, ConfigError) as exc:
+        raise argparse.ArgumentTypeError(f"not a FitConfig override ({exc})") from None
 
 
 def _rooms_outside(result, tags: dict) -> dict:
