@@ -80,8 +80,7 @@ def describe_cells(
                 unknown[c] &= fronts >= backs
         usable |= _reachable(usable, (unknown | enclosed) & covered & ~in_wall, adjacency)
         owner[covered & usable] = best[covered & usable]
-    near = _near_rooms(polygons, rooms, config.grow_m)
-    _grow(owner, usable & near.any(axis=1) if rooms else usable, adjacency, near)
+    _grow(owner, usable, adjacency, _near_rooms(polygons, rooms, config.grow_m))
     return Cells(polygons, area, footprint, usable, overlap, owner, adjacency)
 
 
