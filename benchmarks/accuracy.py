@@ -32,9 +32,9 @@ from shapely import Polygon
 from shapely.ops import unary_union
 
 from frinet_cli.atomic import write_text
+from frinet_cli.errors import ConfigError
 from frinet_cli.evaluation.predictions import read_prediction
 from frinet_cli.evaluation.runner import evaluate_predictor
-from frinet_cli.errors import ConfigError
 from frinet_cli.evaluation.summary import summarize
 from frinet_cli.fitting import FitConfig
 from frinet_cli.inference import Predictor, bundled_checkpoint

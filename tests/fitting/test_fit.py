@@ -33,14 +33,17 @@ def evidence_for(
     rooms: list[Polygon], faces: list[WallFace], transform: ImageTransform, extra_free=()
 ) -> SceneEvidence:
     """Footprint: the rooms and their walls; free space: the rooms (plus ``extra_free`` areas seen beyond)."""
+    inside = shapely.unary_union(rooms)
+    footprint = mask_of(inside.buffer(WALL, join_style="mitre"), transform)
+    free = mask_of(shapely.unary_union([inside, *extra_free]), transform)
+    return SceneEvidence(faces, free, footprint)
+
+
+def mask_of(region, transform: ImageTransform) -> np.ndarray:
+    """The image pixels whose centres lie in ``region``."""
     ys, xs = np.mgrid[0 : transform.height, 0 : transform.width]
     world = transform.pixel_to_world(np.stack([xs.ravel(), ys.ravel()], axis=1))
-    inside = shapely.unary_union(rooms)
-    building = inside.buffer(WALL, join_style="mitre")
-    footprint = shapely.contains_xy(building, world[:, 0], world[:, 1]).reshape(xs.shape)
-    free_area = shapely.unary_union([inside, *extra_free])
-    free = shapely.contains_xy(free_area, world[:, 0], world[:, 1]).reshape(xs.shape)
-    return SceneEvidence(faces, free, footprint)
+    return shapely.contains_xy(region, world[:, 0], world[:, 1]).reshape(xs.shape)
 
 
 def plan_of(polygons: list[Polygon], transform: ImageTransform) -> Floorplan:
@@ -246,9 +249,7 @@ def test_a_room_open_to_a_sparsely_seen_space_stays_the_network_room(shift):
     faces = [f for f in faces_of(hall) if f.normal != (1.0, 0.0)] + [faces_of(room)[2]]  # no wall at x = 4
     evidence = evidence_for([box(*room)], faces, TRANSFORM)
     ys, xs = np.mgrid[0 : TRANSFORM.height, 0 : TRANSFORM.width]
-    world = TRANSFORM.pixel_to_world(np.stack([xs.ravel(), ys.ravel()], axis=1))
-    beyond = shapely.contains_xy(box(4.0, 0.0, 8.0, 3.0), world[:, 0], world[:, 1]).reshape(xs.shape)
-    evidence.footprint |= beyond & ((xs + ys) % 2 == 0)  # seen sparsely: every other pixel
+    evidence.footprint |= mask_of(box(4.0, 0.0, 8.0, 3.0), TRANSFORM) & ((xs + ys) % 2 == 0)  # every other pixel
     network = shapely.affinity.translate(shrunk(room), *shift)
     rooms = fit_floorplan(plan_of([network], TRANSFORM), evidence, FitConfig()).floorplan.rooms
     assert len(rooms) == 1
