@@ -92,7 +92,7 @@ def main() -> None:
             for record in result.scenes:
                 if record.scene_id not in tags:
                     gt_path = args.data / "gt" / args.split / f"{record.scene_id:05d}.json"
-                    tags[record.scene_id] = read_ground_truth(gt_path)["tags"] if gt_path.is_file() else {}
+                    tags[record.scene_id] = _scene_tags(gt_path)
             outside[mode] = _rooms_outside(result, tags)
         results[mode] = result
         table[mode] = _subset_table(result, tags)
@@ -119,6 +119,8 @@ def main() -> None:
         print(
             f"{METHOD_NAMES[mode]}: rooms outside the building: {counts['all']} in all scenes, "
             f"{counts['exterior_clutter']} in the {counts['exterior_clutter_scenes']} exterior-clutter scenes"
+            + (f", of them {counts['walked_out']} in the {counts['walked_out_scenes']} where the operator walked out"
+               " onto the entrance patch" if counts["walked_out_known"] and counts["exterior_clutter_scenes"] else "")
         )
     # The network runs once per image (the first mode); later modes' per-scene seconds are what they add:
     # reading the evidence and fitting.
@@ -225,18 +227,36 @@ def _fit_config(text: str) -> FitConfig:
         raise argparse.ArgumentTypeError(f"not a FitConfig override ({exc})") from None
 
 
+def _scene_tags(gt_path: Path) -> dict:
+    """The ground truth's tags, plus ``walked_out`` (generator 2: the operator stepped out onto the landing
+    or corridor outside the entrance and scanned it from within; None where the record does not say)."""
+    if not gt_path.is_file():
+        return {}
+    gt = read_ground_truth(gt_path)
+    exterior = gt.get("scan", {}).get("capture", {}).get("exterior", {})
+    return {**gt["tags"], "walked_out": exterior.get("walked_out")}
+
+
 def _rooms_outside(result, tags: dict) -> dict:
     """Predicted rooms lying mostly (over half their area) outside the building: the ground truth's rooms
-    grown by 8 pixels (a wall's thickness and then some)."""
-    counts = {"all": 0, "exterior_clutter": 0, "exterior_clutter_scenes": 0}
+    grown by 8 pixels (a wall's thickness and then some). Those in scenes where the operator walked out
+    onto the entrance patch are counted apart: that patch was scanned from within, as a room is."""
+    counts = {"all": 0, "exterior_clutter": 0, "exterior_clutter_scenes": 0, "walked_out": 0,
+              "walked_out_scenes": 0, "walked_out_known": True}
     for record in result.scored:
         building = unary_union([Polygon(p) for p in record.gt.polygons if len(p) >= 3]).buffer(8.0)
         rooms = [Polygon(p) for p in read_prediction(record.prediction_path) if len(p) >= 3]
         n = sum(1 for room in rooms if room.is_valid and room.difference(building).area > 0.5 * room.area)
         counts["all"] += n
-        if tags.get(record.scene_id, {}).get("exterior_clutter"):
+        scene = tags.get(record.scene_id, {})
+        if scene.get("exterior_clutter"):
             counts["exterior_clutter"] += n
             counts["exterior_clutter_scenes"] += 1
+            if scene.get("walked_out") is None:
+                counts["walked_out_known"] = False
+            elif scene["walked_out"]:
+                counts["walked_out"] += n
+                counts["walked_out_scenes"] += 1
     return counts
 
 

@@ -131,6 +131,7 @@ def test_exterior_clutter_lies_outside_the_flat_and_is_never_a_room():
     exterior = scan.points[scan.kind == sf.EXTERIOR]
     assert len(exterior) == gt["scan"]["capture"]["exterior"]["points"] > 0.01 * POINTS
     assert {"landing", "corridor"} & set(gt["scan"]["capture"]["exterior"]["pieces"])
+    assert gt["scan"]["capture"]["exterior"]["walked_out"] and not plain_gt["scan"]["capture"]["exterior"]["walked_out"]
     inner = [room.buffer(-0.06) for room in rooms_of(gt)]  # 3 sigma of the noise inside the inner faces
     assert not any(contains_xy(room, *exterior[:, :2].T).any() for room in inner)
     footprint = Polygon(scan.to_scan_frame(np.asarray(layout.footprint.exterior.coords))).buffer(-0.1)  # 5 sigma

@@ -278,6 +278,7 @@ class _CaptureEffects:
                 self.drifts.append((int(room), offset, angle, centre))
 
         self.exterior, self.exterior_colour, self.pieces = np.zeros((0, 3)), np.zeros((0, 3)), []
+        self.walked_out = False  # a station outside: the entrance patch was scanned from within, like a room
         if capture.on("exterior_clutter"):
             spec = capture.exterior_config()
             scene = build_exterior(rng, layout, spec, float(np.mean(sampler.scanners[:, 2])))
@@ -287,6 +288,7 @@ class _CaptureEffects:
             if len(xyz) > limit:
                 xyz = xyz[rng.permutation(len(xyz))[:limit]]
             self.exterior, self.exterior_colour, self.pieces = xyz, exterior_colours(rng, scene, xyz), scene.pieces
+            self.walked_out = len(scene.stations) > 0
 
     def drift(self, xyz: np.ndarray, room_of_point: np.ndarray) -> np.ndarray:
         """Each drifted room's points turned about its centre and shifted, as a bad registration would."""
@@ -326,7 +328,7 @@ class _CaptureEffects:
                 }
                 for room, offset, angle, _ in self.drifts
             ],
-            "exterior": {"pieces": self.pieces, "points": int(len(self.exterior))},
+            "exterior": {"pieces": self.pieces, "points": int(len(self.exterior)), "walked_out": self.walked_out},
             "max_range_m": self._max_range,
         }
 
