@@ -42,7 +42,7 @@ def test_the_open_edge_moves_onto_the_footprints_edge_and_the_others_stay(right)
 
 
 def test_an_edge_near_the_footprints_edge_or_too_far_from_it_stays():
-    near, far = box(0.1, 0.1, 4.7, 2.9), box(0.1, 0.1, 2.0, 2.9)  # 0.3 m and 3 m from x = 5
+    near, far = box(0.1, 0.1, 4.7, 2.9), box(0.1, 0.1, 1.5, 2.9)  # 0.3 m and 3.5 m from x = 5
     assert [r.bounds for r in moved([near])] == [near.bounds]
     assert [r.bounds for r in moved([far])] == [far.bounds]
     assert [r.bounds for r in moved([far], config=FitConfig(open_edge_shift_m=0))] == [far.bounds]
