@@ -23,25 +23,52 @@ _KINK_M = 0.03
 
 
 def simplify_outline(polygon: Polygon, tolerance: float) -> Polygon:
-    """``polygon`` without edges shorter than ``tolerance`` (a polygon that would turn invalid, or change
-    its area by more than a strip of ``tolerance`` along its outline, is left as it was)."""
-    ring = np.asarray(polygon.exterior.coords)[:-1]
-    ring = _without_collinear(ring)
-    for _ in range(len(ring)):
-        if len(ring) <= 4:
-            break
-        lengths = np.linalg.norm(np.roll(ring, -1, axis=0) - ring, axis=1)
-        shortest = int(np.argmin(lengths))
-        if lengths[shortest] >= tolerance:
-            break
-        changed = _drop_edge(ring, shortest, tolerance)
-        if changed is None:
-            break
-        ring = _without_collinear(changed)
-    result = Polygon(ring)
-    if not result.is_valid or abs(result.area - polygon.area) > tolerance * polygon.exterior.length:
+    """``polygon`` without edges shorter than ``tolerance``, nor slivers, spikes and cracks narrower than a
+    few centimetres (where cells of a room meet a wall at a shallow angle, their union has them, and each
+    would count as corners). Short edges go shortest first; one that cannot go (its neighbours' lines
+    cross too far away, or the outline would turn invalid or change its area by more than a strip of
+    ``tolerance`` along its outline) is left, and the next one is tried."""
+    ring = _without_collinear(np.asarray(_without_slivers(polygon).exterior.coords)[:-1])
+    if len(ring) < 3 or not Polygon(ring).is_valid:
         return polygon
-    return result
+    budget = tolerance * polygon.exterior.length
+    while len(ring) > 4:
+        lengths = np.linalg.norm(np.roll(ring, -1, axis=0) - ring, axis=1)
+        for edge in np.argsort(lengths, kind="stable"):
+            if lengths[edge] >= tolerance:
+                return Polygon(ring)
+            changed = _drop_edge(ring, int(edge), tolerance)
+            if changed is None:
+                continue
+            changed = _without_collinear(changed)
+            if len(changed) >= 3 and _acceptable(Polygon(changed), polygon.area, budget):
+                ring = changed
+                break
+        else:
+            break
+    return Polygon(ring)
+
+
+def _acceptable(candidate: Polygon, area: float, budget: float) -> bool:
+    return candidate.is_valid and abs(candidate.area - area) <= budget
+
+
+def _without_slivers(polygon: Polygon) -> Polygon:
+    """``polygon`` opened and closed by ``_KINK_M``: mitred joins put every corner back exactly where its
+    two lines cross, so only parts narrower than twice that change."""
+    opened = polygon.buffer(-_KINK_M, join_style="mitre").buffer(_KINK_M, join_style="mitre")
+    cleaned = opened.buffer(_KINK_M, join_style="mitre").buffer(-_KINK_M, join_style="mitre")
+    if cleaned.geom_type == "MultiPolygon":
+        cleaned = max(cleaned.geoms, key=lambda g: g.area)
+    if cleaned.geom_type != "Polygon" or cleaned.is_empty or cleaned.area < 0.5 * polygon.area:
+        return polygon
+    # the buffers' round trip moves the corners that stay by a few 1e-16 m: put them back exactly
+    ring = np.asarray(cleaned.exterior.coords)
+    original = np.asarray(polygon.exterior.coords)
+    nearest = np.linalg.norm(ring[:, None, :] - original[None, :, :], axis=2)
+    snap = nearest.min(axis=1) < 1e-9
+    ring[snap] = original[nearest.argmin(axis=1)[snap]]
+    return Polygon(ring)
 
 
 def _drop_edge(ring: np.ndarray, i: int, tolerance: float) -> np.ndarray | None:
