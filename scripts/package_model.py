@@ -7,10 +7,11 @@ that the packaged file loads back and predicts the same lines as the original.
     .venv/bin/python scripts/package_model.py runs/cpu-3k/best.pt src/frinet_cli/models/frinet-cpu.pt \
         --tune-on /path/to/synth
 
-``--tune-on DATA`` picks two post-processing settings on the *validation* split of DATA, one after
-the other, by the mean of room, corner and angle F1: the selection-matrix threshold (FRI-Net's
-gamma, ``--gammas``) and the line level drawn as a room's outline (``--boundary-levels``, see
-``ModelConfig.boundary_level``). The chosen values are stored in the packaged config, which
+``--tune-on DATA`` (repeatable) picks two post-processing settings on the *validation* split of each
+DATA, one after the other, by the mean of room, corner and angle F1 over all the datasets: the
+selection-matrix threshold (FRI-Net's gamma, ``--gammas``) and the line level drawn as a room's outline
+(``--boundary-levels``, see ``ModelConfig.boundary_level``). The scores are those of the fitted plans,
+the product's default output. The chosen values are stored in the packaged config, which
 ``frinet predict`` reads.
 """
 
@@ -33,7 +34,8 @@ def main() -> None:
     parser.add_argument("target", type=Path)
     parser.add_argument("--half", action="store_true", help="store float tensors as float16")
     parser.add_argument("--note", default="", help="free text recorded in the checkpoint")
-    parser.add_argument("--tune-on", type=Path, default=None, help="dataset root whose val split picks the settings")
+    parser.add_argument("--tune-on", type=Path, action="append", default=None,
+                        help="dataset root whose val split picks the settings (repeat for several)")
     parser.add_argument("--gammas", default="0.01", help="gamma values to try (the paper's 0.01 alone: no sweep)")
     parser.add_argument("--boundary-levels", default="0,0.25,0.5,0.75")
     args = parser.parse_args()
@@ -43,10 +45,14 @@ def main() -> None:
     if args.tune_on is not None:
         sweeps = {}
         for name, values in (("gamma", args.gammas), ("boundary_level", args.boundary_levels)):
-            rows = sweep(model, preset, args.tune_on, name, [float(v) for v in values.split(",")])
-            best = max(rows, key=lambda row: row["mean_f1"])
-            preset = dataclasses.replace(preset, model=dataclasses.replace(preset.model, **{name: best[name]}))
-            sweeps[name] = {"on_val": rows, "chosen": best[name]}
+            values = [float(v) for v in values.split(",")]
+            if len(values) == 1:  # nothing to choose: set it without scoring it
+                rows, chosen = [], values[0]
+            else:
+                rows = sweep(model, preset, args.tune_on, name, values)
+                chosen = max(rows, key=lambda row: row["mean_f1"])[name]
+            preset = dataclasses.replace(preset, model=dataclasses.replace(preset.model, **{name: chosen}))
+            sweeps[name] = {"on_val": rows, "chosen": chosen}
         print(json.dumps(sweeps))
     extra = dict(state.get("extra") or {}, packaged_from=args.source.name, note=args.note,
                  source_sha256=hashlib.sha256(args.source.read_bytes()).hexdigest(), sweeps_on_val=sweeps)
@@ -67,9 +73,9 @@ def main() -> None:
     print(json.dumps({"target": str(args.target), "size_mb": round(size_mb, 2), "relative_line_drift": drift}))
 
 
-def sweep(model, preset, data_root: Path, name: str, values: list[float]) -> list[dict]:
-    """Room / corner / angle F1 on the val split for each value of the model setting ``name``
-    (every scene counted, as ``benchmarks/accuracy.py`` counts them)."""
+def sweep(model, preset, data_roots: list[Path], name: str, values: list[float]) -> list[dict]:
+    """Room / corner / angle F1 on each val split for each value of the model setting ``name`` (every
+    scene counted, as ``benchmarks/accuracy.py`` counts them), and their mean over all the splits."""
     from frinet_cli.evaluation.runner import evaluate_predictor
     from frinet_cli.inference import Predictor
 
@@ -77,10 +83,15 @@ def sweep(model, preset, data_root: Path, name: str, values: list[float]) -> lis
     for value in values:
         trial = dataclasses.replace(preset, model=dataclasses.replace(preset.model, **{name: value}))
         predictor = Predictor(model, trial, torch.device("cpu"))
-        summary = evaluate_predictor(predictor, "synthetic", data_root, split="val").all_scenes
-        f1 = (summary.room.f1, summary.corner.f1, summary.angle.f1)
-        rows.append({name: value, "room_f1": f1[0], "corner_f1": f1[1], "angle_f1": f1[2], "mean_f1": sum(f1) / 3})
-        print(json.dumps(rows[-1]), flush=True)
+        row = {name: value, "per_dataset": {}}
+        for root in data_roots:
+            summary = evaluate_predictor(predictor, "synthetic", root, split="val").all_scenes
+            f1 = {"room_f1": summary.room.f1, "corner_f1": summary.corner.f1, "angle_f1": summary.angle.f1}
+            row["per_dataset"][str(root)] = f1
+        scores = [f for f1 in row["per_dataset"].values() for f in f1.values()]
+        row["mean_f1"] = sum(scores) / len(scores)
+        rows.append(row)
+        print(json.dumps(row), flush=True)
     return rows
 
 

@@ -54,8 +54,8 @@ def _acceptable(candidate: Polygon, area: float, budget: float) -> bool:
 
 
 def _without_slivers(polygon: Polygon) -> Polygon:
-    """``polygon`` opened and closed by ``_KINK_M``: mitred joins put every corner back exactly where its
-    two lines cross, so only parts narrower than twice that change."""
+    """``polygon`` opened and closed by ``_KINK_M``: mitred joins put every corner back where its two lines
+    cross, so only parts narrower than twice that change."""
     opened = polygon.buffer(-_KINK_M, join_style="mitre").buffer(_KINK_M, join_style="mitre")
     cleaned = opened.buffer(_KINK_M, join_style="mitre").buffer(-_KINK_M, join_style="mitre")
     if cleaned.geom_type == "MultiPolygon":
