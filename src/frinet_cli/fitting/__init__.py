@@ -22,6 +22,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import shapely
 from shapely import Polygon, box
+from shapely.errors import GEOSException
 
 from frinet_cli.core.evidence import SceneEvidence
 from frinet_cli.core.floorplan import Floorplan, Room
@@ -31,7 +32,7 @@ from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.footprint import footprint_room
 from frinet_cli.fitting.gaps import floor_gap_faces
 from frinet_cli.fitting.open_edges import open_edges_to_footprint
-from frinet_cli.fitting.selection import hypotheses, select
+from frinet_cli.fitting.selection import hypotheses, select, without_overlaps
 
 __all__ = ["FitConfig", "FitResult", "fit_floorplan"]
 
@@ -51,6 +52,13 @@ class FitResult:
 def fit_floorplan(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig = FitConfig()) -> FitResult:
     """Rooms of ``plan`` fitted to ``evidence``; ``plan.transform`` maps the evidence masks' pixels."""
     config = config.validate()
+    try:
+        return _fit(plan, evidence, config)
+    except GEOSException as error:  # floating-point overlay on a pathological arrangement: keep the plan
+        return _fallback(plan, f"the wall arrangement's geometry failed ({error})")
+
+
+def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig) -> FitResult:
     start = time.perf_counter()
     if evidence is None:
         return _fallback(plan, "no scene evidence for this input (an image without walls to fit to)")
@@ -159,16 +167,9 @@ def _rooms(chosen, network_rooms: list[Room]) -> list[Room]:
         key=lambda h: (h.network_room is None, h.network_room if h.network_room is not None else -h.polygon.area),
     )
     rooms: list[Room] = []
-    taken = None
-    for hypothesis in ordered:
-        polygon = hypothesis.polygon
-        if taken is not None and polygon.intersection(taken).area > 1e-6:
-            polygon = polygon.difference(taken)
-            if polygon.geom_type == "MultiPolygon":
-                polygon = max(polygon.geoms, key=lambda g: g.area)
-            if polygon.geom_type != "Polygon" or polygon.is_empty:
-                continue
-        taken = polygon if taken is None else taken.union(polygon)
+    for hypothesis, polygon in zip(ordered, without_overlaps([h.polygon for h in ordered])):
+        if polygon is None:
+            continue
         seen = hypothesis.network_room is not None
         score = network_rooms[hypothesis.network_room].score if seen else round(hypothesis.support, 4)
         index = len(rooms)

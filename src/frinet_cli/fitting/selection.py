@@ -32,6 +32,7 @@ import shapely
 from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.sparse import coo_matrix
 from shapely import Polygon
+from shapely.errors import GEOSException
 
 from frinet_cli.fitting.cells import Cells
 from frinet_cli.fitting.config import FitConfig
@@ -83,6 +84,32 @@ def select(candidates: list[Hypothesis], n_cells: int, time_limit: float) -> lis
     if result.x is None or result.status not in (0,):
         return None
     return [h for h, x in zip(candidates, result.x) if x > 0.5]
+
+
+def without_overlaps(polygons: list[Polygon]) -> list[Polygon | None]:
+    """Each polygon less the ones before it (the outline simplification can move an edge a few centimetres
+    into a neighbour), as its largest part; None where nothing is left. Taken pairwise: GEOS's overlay of
+    a union of many rooms on slanted wall lines can come out wrong (a gap between rooms covered) or fail."""
+    kept: list[Polygon] = []
+    out: list[Polygon | None] = []
+    for polygon in polygons:
+        for other in kept:
+            try:
+                if polygon.intersection(other).area <= 1e-6:
+                    continue
+                rest = polygon.difference(other)
+            except GEOSException:
+                continue  # an overlap too thin for the overlay to resolve: left as it is
+            if rest.geom_type == "MultiPolygon":
+                rest = max(rest.geoms, key=lambda g: g.area)
+            if rest.geom_type != "Polygon" or rest.is_empty:
+                polygon = None
+                break
+            polygon = rest
+        out.append(polygon)
+        if polygon is not None:
+            kept.append(polygon)
+    return out
 
 
 def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConfig) -> None:
