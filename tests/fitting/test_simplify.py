@@ -1,5 +1,7 @@
 """Outline simplification: short edges go along their neighbours' lines, never as new slanted edges."""
 
+import warnings
+
 import numpy as np
 from shapely import Polygon, box
 
@@ -48,3 +50,27 @@ def test_an_edge_that_cannot_go_does_not_keep_the_others():
     simple = simplify_outline(outline, 0.25)
     assert {(4.0, 0.0), (4.0, 0.1)} <= corners(simple)
     assert len(corners(simple)) == len(outline.exterior.coords) - 1 - 2
+
+
+def test_a_spike_along_an_edge_goes_without_a_numpy_warning():
+    # a room's cell union from generator 1's val scene 3088: the outline runs out along its own top edge
+    # to (6.08, 0.10) and back, which made GEOS's mitre divide by zero
+    ring = [(2.4339071597127457, 0.09880355687641013), (2.473818226663276, 0.098809514487162),
+            (2.54813826676242, 0.0988206083992973), (2.5481396455406133, 0.09803460466656107),
+            (2.55922766366527, 0.0980478719728297), (3.2986645635674243, 0.0989326410728652),
+            (8.923397471050588, 0.1056628838740461), (8.923404519446022, 0.09977225809636443),
+            (6.077352366698521, 0.09934742177398193), (8.923404519446022, 0.09977225809636442),
+            (9.093872500418733, 0.09979770421830231), (9.090964919536056, -2.367986904271814),
+            (9.09091510438107, -2.410267094472837), (8.864024009738486, -2.4099831449413838),
+            (8.707112381222057, -2.409786773270354), (7.467562523782686, -2.4082355021559585),
+            (7.32138050258495, -2.40805255836748), (4.372120305912872, -2.4043616199800684),
+            (2.558555612415656, -2.4020919811218775), (2.558567985045158, -2.3560637888921443),
+            (2.5524445455185583, -2.3560711158595704), (2.552444545518558, -2.3560711158595704),
+            (2.5525252603515467, -2.402084434260482), (2.5525303261307655, -2.404972296422986),
+            (2.476814143235634, -2.404997707691324), (2.435074588279467, -2.4050117159916735),
+            (2.4350518347354106, -2.356211581453165), (2.4339075819744393, 0.09789792092777277)]  # fmt: skip
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        simple = simplify_outline(Polygon(ring), 0.25)
+    assert simple.is_valid and len(simple.exterior.coords) - 1 == 4
+    assert abs(simple.area - Polygon(ring).area) < 0.25 * Polygon(ring).length

@@ -56,8 +56,11 @@ def _acceptable(candidate: Polygon, area: float, budget: float) -> bool:
 def _without_slivers(polygon: Polygon) -> Polygon:
     """``polygon`` opened and closed by ``_KINK_M``: mitred joins put every corner back where its two lines
     cross, so only parts narrower than twice that change."""
-    opened = polygon.buffer(-_KINK_M, join_style="mitre").buffer(_KINK_M, join_style="mitre")
-    cleaned = opened.buffer(_KINK_M, join_style="mitre").buffer(-_KINK_M, join_style="mitre")
+    # a vertex between two exactly collinear edges makes the mitre divide by zero (numpy warns from
+    # inside the buffer); the checks below refuse a result that lost the room
+    with np.errstate(divide="ignore", invalid="ignore"):
+        opened = polygon.buffer(-_KINK_M, join_style="mitre").buffer(_KINK_M, join_style="mitre")
+        cleaned = opened.buffer(_KINK_M, join_style="mitre").buffer(-_KINK_M, join_style="mitre")
     if cleaned.geom_type == "MultiPolygon":
         cleaned = max(cleaned.geoms, key=lambda g: g.area)
     if cleaned.geom_type != "Polygon" or cleaned.is_empty or cleaned.area < 0.5 * polygon.area:
