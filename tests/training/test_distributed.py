@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 SCRIPT = """
-import importlib.util, json, sys
+import importlib.util, json, pathlib, sys
 import torch, torch.distributed as dist
 spec = importlib.util.spec_from_file_location("toy", sys.argv[1])
 toy = importlib.util.module_from_spec(spec)
@@ -24,7 +24,9 @@ gathered = [torch.zeros_like(mine) for _ in range(ctx.world_size)]
 dist.all_gather(gathered, mine)
 same = all(torch.equal(gathered[0], g) for g in gathered)
 shutdown(ctx)
-print(json.dumps({"rank": ctx.rank, "steps": state.step, "phases": state.phases_done, "same_weights": same}))
+report = {"rank": ctx.rank, "steps": state.step, "phases": state.phases_done, "same_weights": same}
+# a file per rank: two processes printing to one pipe can interleave their lines
+pathlib.Path(sys.argv[3], f"report-{ctx.rank}.json").write_text(json.dumps(report))
 """
 
 
@@ -36,11 +38,11 @@ def test_two_process_gloo_run(tmp_path):
     env = dict(os.environ, OMP_NUM_THREADS="1")
     result = subprocess.run(
         [str(torchrun), "--standalone", "--nproc_per_node", "2", str(script),
-         str(Path(__file__).with_name("conftest.py")), str(out)],
+         str(Path(__file__).with_name("conftest.py")), str(out), str(tmp_path)],
         capture_output=True, text=True, timeout=240, env=env,
     )
     assert result.returncode == 0, result.stderr[-3000:]
-    reports = [json.loads(line) for line in result.stdout.splitlines() if line.startswith("{")]
+    reports = [json.loads(f.read_text()) for f in sorted(tmp_path.glob("report-*.json"))]
     assert sorted(r["rank"] for r in reports) == [0, 1]
     # 8 samples, batch 2 per process -> 2 steps per epoch and phase on every rank.
     assert all(r["steps"] == 6 and r["phases"] == [0, 1, 2] for r in reports)
