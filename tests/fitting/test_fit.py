@@ -10,10 +10,10 @@ import shapely
 from shapely import Polygon, box
 from shapely.errors import GEOSException
 
+from frinet_cli import fitting
 from frinet_cli.core.evidence import SceneEvidence, WallFace
 from frinet_cli.core.floorplan import Floorplan, Room
 from frinet_cli.core.transform import ImageTransform
-from frinet_cli import fitting
 from frinet_cli.fitting import FitConfig, fit_floorplan
 
 WALL = 0.12  # metres between the two faces of an interior wall
@@ -201,7 +201,6 @@ def test_when_the_walls_support_no_room_the_network_rooms_stay():
     assert empty.floorplan.rooms == [] and "footprint holds none" in empty.warnings[-1]
 
 
-
 def test_a_geometry_failure_inside_the_fitting_keeps_the_network_rooms(monkeypatch):
     def overlay_fails(*args, **kwargs):
         raise GEOSException("TopologyException: side location conflict")
@@ -211,6 +210,7 @@ def test_a_geometry_failure_inside_the_fitting_keeps_the_network_rooms(monkeypat
     plan = plan_of([shrunk(ROOM_A)], TRANSFORM)
     result = fit_floorplan(plan, evidence_for([box(*ROOM_A)], faces, TRANSFORM))
     assert result.floorplan is plan and "geometry failed" in result.warnings[-1]
+
 
 def test_a_wall_missing_from_both_faces_is_found_in_the_floor_it_hides():
     """No face of the wall between A and B was scanned, and the network drew one room over both: the

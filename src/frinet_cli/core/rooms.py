@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import shapely
 from shapely import Polygon
+from shapely.errors import GEOSException
 
 from frinet_cli.core.polygonize import CleanupConfig, clean_polygon
 
@@ -39,19 +40,30 @@ def resolve_rooms(
     scores = list(scores) if scores is not None else [1.0] * len(polygons)
     keep = _drop_enclosed(polygons, _deduplicate(polygons, scores, config.duplicate_iou))
 
-    taken = None
     result: dict[int, Polygon] = {}
     for index in sorted(keep, key=lambda i: polygons[i].area):
         polygon = polygons[index]
-        if taken is not None and polygon.intersects(taken):
-            polygon, _ = clean_polygon(polygon.difference(taken), _no_snap(cleanup))
+        touching = [other for other in result.values() if polygon.intersects(other)]
+        if touching:
+            polygon, _ = clean_polygon(subtract(polygon, touching), _no_snap(cleanup))
             if polygon is None:
                 continue
         if polygon.area < config.min_room_area_px:
             continue
         result[index] = polygon
-        taken = polygon if taken is None else shapely.union(taken, polygon)
     return [(i, result[i]) for i in sorted(result)]
+
+
+def subtract(polygon: Polygon, others: list[Polygon]) -> shapely.Geometry:
+    """``polygon`` less each of ``others``, one at a time: GEOS's overlay of the union of many rooms on
+    slanted lines can come out wrong (covering a gap between them) or fail. An overlap that the overlay
+    cannot resolve is left as it is."""
+    for other in others:
+        try:
+            polygon = polygon.difference(other)
+        except GEOSException:
+            continue
+    return polygon
 
 
 def _deduplicate(polygons: list[Polygon], scores: list[float], threshold: float) -> list[int]:

@@ -34,6 +34,7 @@ from scipy.sparse import coo_matrix
 from shapely import Polygon
 from shapely.errors import GEOSException
 
+from frinet_cli.core.rooms import subtract
 from frinet_cli.fitting.cells import Cells
 from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.simplify import simplify_outline
@@ -88,28 +89,28 @@ def select(candidates: list[Hypothesis], n_cells: int, time_limit: float) -> lis
 
 def without_overlaps(polygons: list[Polygon]) -> list[Polygon | None]:
     """Each polygon less the ones before it (the outline simplification can move an edge a few centimetres
-    into a neighbour), as its largest part; None where nothing is left. Taken pairwise: GEOS's overlay of
-    a union of many rooms on slanted wall lines can come out wrong (a gap between rooms covered) or fail."""
+    into a neighbour), as its largest part; None where nothing is left."""
     kept: list[Polygon] = []
     out: list[Polygon | None] = []
     for polygon in polygons:
-        for other in kept:
-            try:
-                if polygon.intersection(other).area <= 1e-6:
-                    continue
-                rest = polygon.difference(other)
-            except GEOSException:
-                continue  # an overlap too thin for the overlay to resolve: left as it is
-            if rest.geom_type == "MultiPolygon":
-                rest = max(rest.geoms, key=lambda g: g.area)
-            if rest.geom_type != "Polygon" or rest.is_empty:
+        overlapping = [other for other in kept if _overlap(polygon, other) > 1e-6]
+        if overlapping:
+            polygon = subtract(polygon, overlapping)
+            if polygon.geom_type == "MultiPolygon":
+                polygon = max(polygon.geoms, key=lambda g: g.area)
+            if polygon.geom_type != "Polygon" or polygon.is_empty:
                 polygon = None
-                break
-            polygon = rest
         out.append(polygon)
         if polygon is not None:
             kept.append(polygon)
     return out
+
+
+def _overlap(a: Polygon, b: Polygon) -> float:
+    try:
+        return a.intersection(b).area
+    except GEOSException:  # an overlap too thin for the overlay to resolve: left as it is
+        return 0.0
 
 
 def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConfig) -> None:
