@@ -36,7 +36,7 @@ from frinet_cli.errors import ConfigError
 from frinet_cli.evaluation.predictions import read_prediction
 from frinet_cli.evaluation.runner import evaluate_predictor
 from frinet_cli.evaluation.summary import summarize
-from frinet_cli.fitting import FitConfig
+from frinet_cli.fitting import FIT_VIEWS, FitConfig
 from frinet_cli.inference import Predictor, bundled_checkpoint
 from frinet_cli.synth.ground_truth import TAGS, read_ground_truth
 
@@ -68,6 +68,10 @@ def main() -> None:
         help='fitting parameters to change, as JSON, e.g. \'{"grow_m": 2.0}\' (fields of frinet_cli.fitting.FitConfig)',
     )
     parser.add_argument(
+        "--views", type=int, default=FIT_VIEWS, choices=range(1, 9), metavar="1-8",
+        help=f"network passes (turned and mirrored images) the fitted output draws on (default {FIT_VIEWS})",
+    )
+    parser.add_argument(
         "--openings-out", type=Path, default=OPENINGS_RESULTS, help="where the doors and windows table is written"
     )
     args = parser.parse_args()
@@ -86,7 +90,7 @@ def main() -> None:
         with tempfile.TemporaryDirectory() as saved:
             result = evaluate_predictor(
                 predictor, "synthetic", args.data, split=args.split, fit=mode, save_predictions=saved,
-                fit_config=args.fit_config,
+                fit_config=args.fit_config, views=args.views,
             )
             seconds[mode] = time.perf_counter() - start
             for record in result.scenes:
@@ -130,7 +134,11 @@ def main() -> None:
         if len(times):
             scene_seconds[mode] = {"after_network": index > 0, "median": float(np.median(times)),
                                    "p95": float(np.percentile(times, 95)), "max": float(times.max())}
-            what = "evidence + fitting, the network's output reused" if index > 0 else "network + its polygons"
+            what = "network + its polygons"
+            if index > 0:
+                what = "evidence + fitting, the network's output reused"
+                if mode == "evidence" and args.views > 1:
+                    what += f", + the network on {args.views - 1} more views"
             print(f"{METHOD_NAMES[mode]}: seconds per scene ({what}): median {np.median(times):.3f}, "
                   f"p95 {np.percentile(times, 95):.3f}, max {times.max():.3f}")
     fallbacks = sum(1 for r in results.get("evidence", next(iter(results.values()))).scenes if r.fit_note)
@@ -148,6 +156,7 @@ def main() -> None:
                 "scene_seconds": scene_seconds,
                 "methods": {m: METHOD_NAMES[m] for m in args.fit},
                 "fit_config": args.fit_config.to_dict(),
+                "views": args.views,
                 "subsets": table,
                 "corner_error_cm": errors_cm,
                 "fit_fallbacks": fallbacks,
@@ -218,6 +227,9 @@ class _OncePerImage:
         if key not in self.cache:
             self.cache[key] = self.predictor.predict_image(image, transform)
         return self.cache[key]
+
+    def other_views(self, image, transform, views: int):
+        return self.predictor.other_views(image, transform, views)
 
 
 def _fit_config(text: str) -> FitConfig:

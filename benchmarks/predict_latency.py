@@ -1,8 +1,9 @@
-"""Per-stage latency of ``frinet predict``: read, preprocess, model, polygons, fit, export.
+"""Per-stage latency of ``frinet predict``: read, preprocess, model, polygons, views, fit, export.
 
 One synthetic flat (``frinet_cli.synth``) is scanned at 0.2 M and 1 M points and written as binary PLY.
 For each preset (``paper`` and ``cpu``, random weights, batch 1, phase-2 decoder) the whole predict
-path runs ``--runs`` times after one warm-up, and each stage's median is reported.
+path runs ``--runs`` times after one warm-up, and each stage's median is reported. "views" is the network
+and its polygons on the image's seven turned and mirrored copies, which the fitting draws on (``--views``).
 
 For reference the benchmark also times what the official inference does per scene instead of the exact
 polygon step: every room's hard occupancy on the dense 256^2 grid (n = 65,536 points). That is the
@@ -34,7 +35,7 @@ from frinet_cli.synth.dataset import SynthConfig, make_scene
 from frinet_cli.synth.ply import write_ply
 
 RESULTS = Path(__file__).resolve().parent / "results" / "predict_latency.json"
-STAGES = ("read", "preprocess", "model", "polygons", "fit", "export", "total")
+STAGES = ("read", "preprocess", "model", "polygons", "views", "fit", "export", "total")
 
 
 def make_scan(points: int, folder: Path, seed: int) -> Path:
@@ -60,6 +61,7 @@ def stage_times(timings: dict[str, float]) -> dict[str, float]:
         "preprocess": preprocess,
         "model": timings["network"],
         "polygons": timings["validity"] + timings["polygons"] + timings["rooms"],
+        "views": timings.get("other views", 0.0),
         "fit": timings.get("fit", 0.0),
         "export": timings["export"],
     }
@@ -89,6 +91,7 @@ def main() -> None:
     parser.add_argument("--points", type=int, nargs="+", default=[200_000, 1_000_000])
     parser.add_argument("--presets", nargs="+", default=["paper", "cpu"])
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
     device = torch.device(args.device)
 
@@ -145,8 +148,8 @@ def main() -> None:
                 f"{row['preset']}: the official dense 256^2 occupancy would add {row['dense_grid_decoder_s']:.2f} s "
                 f"to the model's pass (model + dense = {row['model_plus_dense_s']:.2f} s)"
             )
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(
         json.dumps(
             {
                 "benchmark": "predict_latency",

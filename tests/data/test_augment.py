@@ -9,7 +9,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from shapely import Polygon
 
-from frinet_cli.data.augment import Augmentation, augment_image, augment_points, augmented_size
+from frinet_cli.data.augment import Augmentation, augment_image, augment_points, augmented_size, restore_points
 from frinet_cli.data.occupancy import occupancy, rasterize
 
 ALL = [Augmentation(h, v, k) for h, v, k in itertools.product([False, True], [False, True], range(4))]
@@ -74,3 +74,10 @@ def test_points_round_trip_through_inverse_turns():
     there = augment_points(Augmentation(quarter_turns=1), points, 10, 5)
     back = augment_points(Augmentation(quarter_turns=3), there, 5, 10)
     np.testing.assert_allclose(back, points)
+
+
+def test_restore_points_undoes_every_augmentation():
+    points = np.random.default_rng(2).random((10, 2)) * [9, 4]
+    for aug in ALL:
+        there = augment_points(aug, points, 10, 5)
+        np.testing.assert_allclose(restore_points(aug, there, 10, 5), points)

@@ -303,3 +303,40 @@ def test_an_open_edge_does_not_move_across_a_wall():
     rooms = fit_floorplan(plan_of([box(0.2, 0.2, 3.0, 2.8)], TRANSFORM), evidence).floorplan.rooms
     assert same(rooms[0].polygon, box(*room_a))
     assert all(r.polygon.intersection(box(*room_a)).area < 1e-6 for r in rooms[1:])
+
+
+def test_a_room_only_the_other_views_draw_is_fitted_from_them():
+    # room B's own walls seen in stretches, with door-sized gaps: too little wall for a room of the walls alone
+    stretches = [piece for face in faces_of(ROOM_B, skip=("left",)) for piece in _with_gaps(face, 0.55)]
+    faces = faces_of(ROOM_A) + stretches
+    evidence = evidence_for([box(*ROOM_A), box(*ROOM_B)], faces, TRANSFORM)
+    plan = plan_of([shrunk(ROOM_A)], TRANSFORM)
+    alone = fit_floorplan(plan, evidence).floorplan.rooms
+    assert len(alone) == 1
+    views = [[Room(shrunk(ROOM_A), id=0, score=0.9), Room(shrunk(ROOM_B), id=1, score=0.7)]] * 7
+    result = fit_floorplan(plan, evidence, other_views=views)
+    rooms = result.floorplan.rooms
+    assert len(rooms) == 2 and same(rooms[0].polygon, box(*ROOM_A))
+    found = rooms[1].polygon
+    assert found.intersection(box(*ROOM_B)).area / found.union(box(*ROOM_B)).area > 0.85
+    assert rooms[1].source == "both" and rooms[1].score == 0.7
+    assert result.floorplan.provenance["fit"]["views"] == 8
+
+
+def test_the_other_views_outvote_a_split_that_no_wall_supports():
+    open_plan = (0.0, 0.0, 8.0, 3.0)
+    evidence = evidence_for([box(*open_plan)], faces_of(open_plan), TRANSFORM)
+    plan = plan_of([box(0.2, 0.2, 3.0, 2.8), box(3.0, 0.2, 7.8, 2.8)], TRANSFORM)
+    assert len(fit_floorplan(plan, evidence).floorplan.rooms) == 2
+    whole = [[Room(shrunk(open_plan), id=0, score=0.9)]] * 7
+    rooms = fit_floorplan(plan, evidence, other_views=whole).floorplan.rooms
+    assert len(rooms) == 1 and same(rooms[0].polygon, box(*open_plan))
+
+
+def _with_gaps(face: WallFace, gap: float) -> list[WallFace]:
+    """The face less ``gap`` at each end and ``2 gap`` in its middle, as two faces."""
+    a, b = np.asarray(face.start), np.asarray(face.end)
+    length = float(np.linalg.norm(b - a))
+    u = (b - a) / length
+    cuts = [(gap, length / 2 - gap), (length / 2 + gap, length - gap)]
+    return [WallFace(tuple(a + s * u), tuple(a + e * u), face.normal, face.z_min, face.z_max, 50) for s, e in cuts]

@@ -4,6 +4,8 @@ from shapely import Polygon, box
 
 from frinet_cli.errors import ConfigError, InputError, UsageError
 from frinet_cli.inference import Predictor
+from frinet_cli.data.augment import augment_image, restore_points
+from frinet_cli.inference.predictor import SYMMETRIES
 
 
 
@@ -38,3 +40,26 @@ def test_checkpoint_errors_are_clear(tmp_path):
         Predictor.from_checkpoint(junk, device="cpu")
     with pytest.raises(UsageError, match="device"):
         Predictor.from_checkpoint(junk, device="tpu")
+
+
+def test_the_views_are_the_eight_symmetries_of_the_square():
+    image = np.arange(16.0).reshape(1, 4, 4)
+    copies = {augment_image(symmetry, image).tobytes() for symmetry in SYMMETRIES}
+    assert len(copies) == 8 and SYMMETRIES[0].identity
+
+
+def test_other_views_are_the_rooms_of_turned_images_mapped_back(rectangle_checkpoint, rect_px, image, transform):
+    # The rectangle model draws the same rectangle on any image, so each view's room, mapped back, is that
+    # rectangle turned the other way.
+    predictor = Predictor.from_checkpoint(rectangle_checkpoint, device="cpu")
+    views = predictor.other_views(image, transform, 8)
+    assert len(views) == 7 and all(len(rooms) == 1 for rooms in views)
+    rectangle = np.asarray(box(*rect_px).exterior.coords)
+    for symmetry, rooms in zip(SYMMETRIES[1:], views):
+        expected = Polygon(restore_points(symmetry, rectangle, image.shape[-1], image.shape[-1]))
+        drawn = Polygon(transform.world_to_pixel(rooms[0].coords))
+        assert drawn.symmetric_difference(expected).area < 1e-6
+        assert rooms[0].score == predictor.predict_image(image, transform).floorplan.rooms[0].score
+    assert predictor.other_views(image, transform, 1) == []
+    with pytest.raises(ConfigError, match="views must be 1 to 8"):
+        predictor.other_views(image, transform, 9)

@@ -48,6 +48,12 @@ def evaluate(
         help="With --checkpoint: evidence fits the rooms to each scene's walls (the scan's evidence saved "
         "beside the images, else the walls the images show); none scores FRI-Net alone; cells the walls alone.",
     ),
+    views: int = typer.Option(
+        8, "--views", min=1, max=8,
+        help="With --fit evidence: the network also proposes rooms on this many turned and mirrored copies of "
+        "the image (the image itself included), and the fitting counts each room's votes. 1: the image alone "
+        "(about 8x less network time; the paper preset takes about 0.8 s per view on 2 CPU cores).",
+    ),
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
 ) -> None:
@@ -124,7 +130,8 @@ def evaluate(
             result = evaluate_predictions(dataset.value, data_root, predictions, split, on_scene)
         else:
             result = evaluate_checkpoint(
-                checkpoint, dataset.value, data_root, split, device, images, save_predictions, on_scene, fit=fit
+                checkpoint, dataset.value, data_root, split, device, images, save_predictions, on_scene, fit=fit,
+                views=views,
             )
     finally:
         bar.stop()

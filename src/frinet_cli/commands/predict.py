@@ -60,6 +60,12 @@ def predict(
         help="evidence: fit the rooms to the scan's wall faces (the default); none: FRI-Net's own output, "
         "unchanged; cells: the rooms the scan's walls alone enclose (no network).",
     ),
+    views: int = typer.Option(
+        8, "--views", min=1, max=8,
+        help="With --fit evidence: the network also proposes rooms on this many turned and mirrored copies of "
+        "the image (the image itself included), and the fitting counts each room's votes. 1: the image alone "
+        "(about 8x less network time; the paper preset takes about 0.8 s per view on 2 CPU cores).",
+    ),
     openings: bool = typer.Option(
         True, "--openings/--no-openings", help="Doors and windows measured in the scan, in every output plan."
     ),
@@ -107,6 +113,7 @@ def predict(
         dimensions=dimensions,
         out_units=out_units,
         fit=fit,
+        views=views,
     )
     batch = _batch_inputs(input)
     if batch is not None:

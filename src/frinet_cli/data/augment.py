@@ -45,6 +45,20 @@ def augment_points(aug: Augmentation, points: np.ndarray, width: int, height: in
     return p
 
 
+def restore_points(aug: Augmentation, points: np.ndarray, width: int, height: int) -> np.ndarray:
+    """The inverse of :func:`augment_points`: (n, 2) pixel coordinates in the augmented image -> the same
+    points in the original image of ``width`` x ``height``."""
+    p = np.array(points, dtype=np.float64, copy=True)
+    sizes = [(width, height) if turn % 2 == 0 else (height, width) for turn in range(aug.quarter_turns % 4)]
+    for w, _ in reversed(sizes):  # a turn sends (x, y) to (y, w - 1 - x)
+        p = np.column_stack([w - 1 - p[:, 1], p[:, 0]])
+    if aug.vflip:
+        p[:, 1] = height - 1 - p[:, 1]
+    if aug.hflip:
+        p[:, 0] = width - 1 - p[:, 0]
+    return p
+
+
 def augment_image(aug: Augmentation, image):
     """A (C, H, W) numpy array or torch tensor transformed by ``aug`` (a copy)."""
     is_numpy = isinstance(image, np.ndarray)

@@ -26,7 +26,7 @@ from frinet_cli.evaluation.predictions import find_prediction_files, read_predic
 from frinet_cli.evaluation.protocol import Protocol, get_protocol
 from frinet_cli.evaluation.structured3d import MonteFloorGroundTruth
 from frinet_cli.evaluation.summary import Summary, f1_score, scene_score, summarize
-from frinet_cli.fitting import FIT_MODES, FitConfig, fit_floorplan
+from frinet_cli.fitting import FIT_MODES, FIT_VIEWS, FitConfig, fit_floorplan
 from frinet_cli.fitting.image_evidence import image_evidence
 
 SCORED, MISSING, FAILED = "scored", "missing", "failed"
@@ -311,6 +311,7 @@ def evaluate_predictor(
     fit: str = "evidence",
     fit_config: FitConfig = FitConfig(),
     evidence: str = "auto",
+    views: int = FIT_VIEWS,
 ) -> EvaluationResult:
     """Run ``predictor`` (``input_channels`` and ``predict_image(image, transform)``) on every scene and score it.
 
@@ -320,11 +321,14 @@ def evaluate_predictor(
     (``evidence/<split>/<id>.npz`` beside the images, as ``frinet synth`` writes it), ``none`` scores the
     network's own rooms, ``cells`` the rooms the walls alone enclose (the scan-only baseline).
     ``evidence="image"`` fits to the walls the images show even where the scan's evidence is saved.
+    ``views``: how many turned or mirrored copies of each image the network proposes rooms on for the
+    fitting (``predictor.other_views``; 1: the image alone, and FRI-Net alone never uses more).
     """
     protocol, split, source = _open(dataset, data_root, split)
     return _run_predictor(
-        predictor, protocol, split, source, images, save_predictions, on_scene, "predictor", fit, fit_config, evidence
-    )
+        predictor, protocol, split, source, images, save_predictions, on_scene, "predictor", fit, fit_config, evidence,
+        views,
+    )  # fmt: skip
 
 
 def evaluate_checkpoint(
@@ -339,6 +343,7 @@ def evaluate_checkpoint(
     fit: str = "evidence",
     fit_config: FitConfig = FitConfig(),
     evidence: str = "auto",
+    views: int = FIT_VIEWS,
 ) -> EvaluationResult:
     """Load a checkpoint with :class:`frinet_cli.inference.Predictor` and score it on the split."""
     protocol, split, source = _open(dataset, data_root, split)  # bad data fails before the model loads
@@ -349,13 +354,13 @@ def evaluate_checkpoint(
     predictor = Predictor.from_checkpoint(checkpoint, device=device)
     return _run_predictor(
         predictor, protocol, split, source, images, save_predictions, on_scene, str(checkpoint), fit, fit_config,
-        evidence,
+        evidence, views,
     )  # fmt: skip
 
 
 def _run_predictor(
     predictor, protocol, split, source, images, save_predictions, on_scene, name, fit: str, fit_config: FitConfig,
-    evidence: str = "auto",
+    evidence: str = "auto", views: int = FIT_VIEWS,
 ) -> EvaluationResult:
     if fit not in FIT_MODES:
         raise ConfigError(f"fit must be one of {', '.join(FIT_MODES)}, got {fit!r}")
@@ -383,7 +388,11 @@ def _run_predictor(
             notes[gt.scene_id] = "the predictor gives pixel polygons only: nothing to fit"
         elif fit != "none":
             plan = result.floorplan if fit == "evidence" else replace(result.floorplan, rooms=[])
-            fitted = fit_floorplan(plan, _scene_evidence(density, height, split, plan.transform, evidence), fit_config)
+            turn = getattr(predictor, "other_views", None)  # a predictor of pixel polygons alone has no views
+            others = turn(image, gt.transform, views) if turn is not None and fit == "evidence" and views > 1 else []
+            fitted = fit_floorplan(
+                plan, _scene_evidence(density, height, split, plan.transform, evidence), fit_config, others
+            )
             notes[gt.scene_id] = "; ".join(fitted.warnings) or None
             if fitted.floorplan.transform is not None:
                 polygons = [fitted.floorplan.transform.world_to_pixel(r.coords) for r in fitted.floorplan.rooms]

@@ -17,6 +17,7 @@ arrangement past the time limit), the network's rooms come back unchanged with a
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -34,9 +35,10 @@ from frinet_cli.fitting.gaps import floor_gap_faces
 from frinet_cli.fitting.open_edges import open_edges_to_footprint
 from frinet_cli.fitting.selection import hypotheses, select, without_overlaps
 
-__all__ = ["FitConfig", "FitResult", "fit_floorplan"]
+__all__ = ["FIT_MODES", "FIT_VIEWS", "FitConfig", "FitResult", "fit_floorplan"]
 
 FIT_MODES = ("evidence", "none", "cells")  # fitted (default) | FRI-Net alone | the walls' rooms alone
+FIT_VIEWS = 8  # the network's passes (the image and its turned or mirrored copies) a fitted plan draws on
 _WALL_TOLERANCE_M = 0.01
 _GAP_SCANNED_M = 0.35  # a floor strip with a scanned face this close along half its length is that wall
 _FOOTPRINT_WALL_M = 0.06  # a footprint edge this close to a wall face lies on it (the mask's pixel staircase)
@@ -49,16 +51,21 @@ class FitResult:
     stats: dict = field(default_factory=dict)
 
 
-def fit_floorplan(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig = FitConfig()) -> FitResult:
-    """Rooms of ``plan`` fitted to ``evidence``; ``plan.transform`` maps the evidence masks' pixels."""
+def fit_floorplan(
+    plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig = FitConfig(),
+    other_views: Sequence[Sequence[Room]] = (),
+) -> FitResult:  # fmt: skip
+    """Rooms of ``plan`` fitted to ``evidence``; ``plan.transform`` maps the evidence masks' pixels.
+    ``other_views``: the network's rooms (world metres) from more passes over the same scene, on turned
+    or mirrored copies of its image; each proposes rooms too, and the network term counts their votes."""
     config = config.validate()
     try:
-        return _fit(plan, evidence, config)
+        return _fit(plan, evidence, config, other_views)
     except GEOSException as error:  # floating-point overlay on a pathological arrangement: keep the plan
         return _fallback(plan, f"the wall arrangement's geometry failed ({error})")
 
 
-def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig) -> FitResult:
+def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, other_views) -> FitResult:
     start = time.perf_counter()
     if evidence is None:
         return _fallback(plan, "no scene evidence for this input (an image without walls to fit to)")
@@ -87,17 +94,23 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig) -> 
     cells = cells_of(segments, frame)
     if time.perf_counter() - start > config.time_limit_s:
         return _fallback(plan, f"the wall arrangement took over {config.time_limit_s:g} s", warnings, evidence, config)
-    described = describe_cells(cells, network, evidence, plan.transform, walls, lines, config)
+    views = [list(zip(network, [room.score for room in plan.rooms]))]
+    for rooms in other_views:
+        moved = open_edges_to_footprint([room.polygon for room in rooms], lines, faces, evidence.footprint,
+                                        plan.transform, config)
+        views.append(list(zip(moved, [room.score for room in rooms])))
+    described = describe_cells(cells, views, evidence, plan.transform, walls, lines, config)
     candidates = hypotheses(described, walls, config)
     left = config.time_limit_s - (time.perf_counter() - start)
     chosen = select(candidates, len(cells), max(left, 0.1)) if left > 0 else None
     if chosen is None:
         return _fallback(plan, f"room selection did not finish within {config.time_limit_s:g} s", warnings, evidence, config)
 
-    rooms = _rooms(chosen, plan.rooms)
+    rooms = _rooms(chosen)
     if not rooms:
         return _fallback(plan, "the scan's walls support none of the rooms", warnings, evidence, config)
-    fitted = replace(plan, rooms=rooms, provenance={**plan.provenance, "fit": _provenance(config, evidence)})
+    provenance = {**_provenance(config, evidence), "views": 1 + len(other_views)}
+    fitted = replace(plan, rooms=rooms, provenance={**plan.provenance, "fit": provenance})
     stats = {
         "wall_faces": len(faces), "wall_lines": len(lines), "cells": len(cells), "hypotheses": len(candidates),
         "network_rooms": len(plan.rooms), "rooms": len(rooms), "seconds": time.perf_counter() - start,
@@ -159,7 +172,7 @@ def _frame(evidence: SceneEvidence, plan: Floorplan, segments) -> Polygon:
     return box(*(bounds[0] - 1.0), *(bounds[1] + 1.0))
 
 
-def _rooms(chosen, network_rooms: list[Room]) -> list[Room]:
+def _rooms(chosen) -> list[Room]:
     """Rooms in the network's order (then the scan's, largest first), with provenance; any overlap left by
     the outline simplification goes to the room already placed."""
     ordered = sorted(
@@ -170,8 +183,8 @@ def _rooms(chosen, network_rooms: list[Room]) -> list[Room]:
     for hypothesis, polygon in zip(ordered, without_overlaps([h.polygon for h in ordered])):
         if polygon is None:
             continue
-        seen = hypothesis.network_room is not None
-        score = network_rooms[hypothesis.network_room].score if seen else round(hypothesis.support, 4)
+        seen = hypothesis.network_score is not None
+        score = hypothesis.network_score if seen else round(hypothesis.support, 4)
         index = len(rooms)
         rooms.append(
             Room(polygon, id=index, label=f"room {index + 1}", score=score, source="both" if seen else "scan",

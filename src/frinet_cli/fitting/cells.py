@@ -28,21 +28,38 @@ class Adjacency:
 
 
 @dataclass
+class RoomView:
+    """One pass of the network over the scene, measured on the cells."""
+
+    overlap: np.ndarray  # (cells, network rooms) m^2
+    owner: np.ndarray  # network room each cell is assigned to, -1 for none
+    scores: list[float]  # each network room's score
+
+
+@dataclass
 class Cells:
     polygons: list[Polygon]
     area: np.ndarray  # m^2
     footprint: np.ndarray  # fraction inside the building
-    usable: np.ndarray  # bool: may belong to a room
-    overlap: np.ndarray  # (cells, network rooms) m^2
-    owner: np.ndarray  # network room each cell is assigned to, -1 for none
+    usable: np.ndarray  # bool: may belong to a room (in any view)
     adjacency: list[Adjacency]
+    views: list[RoomView]  # views[0]: the plan's own rooms; the others: the network on turned or mirrored images
+
+    @property
+    def overlap(self) -> np.ndarray:
+        return self.views[0].overlap
+
+    @property
+    def owner(self) -> np.ndarray:
+        return self.views[0].owner
 
 
 def describe_cells(
-    polygons: list[Polygon], rooms: list[Polygon], evidence: SceneEvidence, transform: ImageTransform,
-    walls: shapely.Geometry, lines: list[WallLine], config: FitConfig,
+    polygons: list[Polygon], views: list[list[tuple[Polygon, float]]], evidence: SceneEvidence,
+    transform: ImageTransform, walls: shapely.Geometry, lines: list[WallLine], config: FitConfig,
 ) -> Cells:  # fmt: skip
-    """``walls``: the scanned face segments, slightly buffered (a boundary on it is a wall)."""
+    """``views``: the network's rooms with their scores, once per pass (the first is the plan's own);
+    ``walls``: the scanned face segments, slightly buffered (a boundary on it is a wall)."""
     area = np.array([p.area for p in polygons], dtype=np.float64)
     footprint, outside = _mask_fractions(polygons, transform, evidence)
     thin = 2 * area / np.maximum([p.length for p in polygons], 1e-9) < config.wall_cell_width_m
@@ -51,8 +68,41 @@ def describe_cells(
     # A cell the scan never saw (no point outside the footprint there) may still be a room's, if the
     # network puts one there: a shadow or an unscanned corner is not the outside.
     unknown = (outside <= config.max_outside_fraction) & ~inside
-    # ...and so may a cell that walls looking into it enclose: a single scanner position sees a room's far
-    # half only as walls and furniture, with no floor or ceiling, yet its walls still face it.
+    adjacency = _adjacency(polygons, walls)
+    enclosure = _Enclosure(polygons, lines)
+    measured = [
+        _view(polygons, area, [room for room, _ in rooms], inside, in_wall, unknown, adjacency, enclosure, config)
+        for rooms in views or [[]]
+    ]
+    usable = np.logical_or.reduce([u for u, _, _ in measured])
+    room_views = [RoomView(o, w, [score for _, score in rooms]) for (_, o, w), rooms in zip(measured, views or [[]])]
+    return Cells(polygons, area, footprint, usable, adjacency, room_views)
+
+
+class _Enclosure:
+    """Each cell's enclosure by the scanned faces, worked out once however many views ask."""
+
+    def __init__(self, polygons: list[Polygon], lines: list[WallLine]):
+        self.polygons = polygons
+        self.segments = [seg for line in lines for seg in line.scanned()]
+        self.facing = [line.normal for line in lines for _ in line.scanned()]
+        self.offsets = [line.offset for line in lines for _ in line.scanned()]
+        self.tree = shapely.STRtree(self.segments) if self.segments else None
+        self.known: dict[int, tuple[float, float]] = {}
+
+    def __call__(self, cell: int) -> tuple[float, float]:
+        if cell not in self.known:
+            if self.tree is None:
+                self.known[cell] = (0.0, 0.0)
+            else:
+                point = np.asarray(self.polygons[cell].representative_point().coords[0])
+                self.known[cell] = _enclosure(point, self.segments, self.facing, self.offsets, self.tree)
+        return self.known[cell]
+
+
+def _view(polygons, area, rooms, inside, in_wall, unknown, adjacency, enclosure, config: FitConfig):
+    """The usable cells, the overlaps and the owners for one pass's network rooms."""
+    unknown = unknown.copy()
     enclosed = np.zeros(len(polygons), dtype=bool)
     overlap = np.zeros((len(polygons), len(rooms)), dtype=np.float64)
     if rooms and polygons:
@@ -61,27 +111,21 @@ def describe_cells(
             for c in tree.query(room, predicate="intersects"):
                 overlap[c, r] = polygons[c].intersection(room).area
     owner = np.full(len(polygons), -1, dtype=np.int64)
-    adjacency = _adjacency(polygons, walls)
     usable = inside & ~in_wall
     if rooms:
         best = overlap.argmax(axis=1)
         covered = overlap[np.arange(len(polygons)), best] >= config.assign_coverage * area
-        candidates = np.flatnonzero(covered & ~inside & ~in_wall)
-        if len(candidates):
-            segments = [seg for line in lines for seg in line.scanned()]
-            facing = [line.normal for line in lines for _ in line.scanned()]
-            offsets = [line.offset for line in lines for _ in line.scanned()]
-            tree = shapely.STRtree(segments)
-            for c in candidates:
-                point = np.asarray(polygons[c].representative_point().coords[0])
-                fronts, backs = _enclosure(point, segments, facing, offsets, tree)
-                enclosed[c] = fronts >= config.enclosed_fraction
-                # an unseen cell behind the building's walls (the walls turn their backs on it) is outside
-                unknown[c] &= fronts >= backs
+        for c in np.flatnonzero(covered & ~inside & ~in_wall):
+            fronts, backs = enclosure(c)
+            # ...and so may a cell that walls looking into it enclose: a single scanner position sees a
+            # room's far half only as walls and furniture, with no floor or ceiling, yet its walls face it.
+            enclosed[c] = fronts >= config.enclosed_fraction
+            # an unseen cell behind the building's walls (the walls turn their backs on it) is outside
+            unknown[c] &= fronts >= backs
         usable |= _reachable(usable, (unknown | enclosed) & covered & ~in_wall, adjacency)
         owner[covered & usable] = best[covered & usable]
     _grow(owner, usable, adjacency, _near_rooms(polygons, rooms, config.grow_m))
-    return Cells(polygons, area, footprint, usable, overlap, owner, adjacency)
+    return usable, overlap, owner
 
 
 def _reachable(seeds: np.ndarray, allowed: np.ndarray, adjacency: list[Adjacency]) -> np.ndarray:

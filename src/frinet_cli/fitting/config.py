@@ -45,7 +45,8 @@ class FitConfig:
     scan_room_min_area_m2: float = 2.0  # ...this large...
     scan_room_min_width_m: float = 0.7  # ...and this wide (2 area / perimeter)
     # Objective (m^2 and m^2 per metre / per corner)
-    network_weight: float = 2.0  # each m^2 of agreement with the network's best room
+    network_weight: float = 2.0  # each m^2 of agreement with the network's best room (mean over the views)...
+    view_vote_iou: float = 0.5  # ...where another view's room counts only if it overlaps the hypothesis this much
     inner_wall_cost: float = 2.0  # each metre of scanned wall inside a room
     open_edge_cost: float = 1.0  # each metre of outline on no wall
     unseen_cost: float = 2.0  # each m^2 beyond the network's room that the scan did not see inside the building
@@ -58,8 +59,8 @@ class FitConfig:
         for name, value in asdict(self).items():
             if not (isinstance(value, int | float) and value >= 0):
                 raise ConfigError(f"fitting parameter {name} must be a non-negative number, got {value!r}")
-        if not 0 < self.assign_coverage <= 1 or not 0 <= self.min_support <= 1:
-            raise ConfigError("fitting coverage and support fractions must lie in (0, 1]")
+        if not 0 < self.assign_coverage <= 1 or not 0 <= self.min_support <= 1 or not 0 <= self.view_vote_iou <= 1:
+            raise ConfigError("fitting coverage, support and vote fractions must lie in (0, 1]")
         return self
 
     def to_dict(self) -> dict:

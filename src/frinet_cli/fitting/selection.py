@@ -44,21 +44,23 @@ from frinet_cli.fitting.simplify import simplify_outline
 class Hypothesis:
     cells: frozenset[int]
     polygon: Polygon
-    network_room: int | None  # the network room it agrees with best (None: the network saw nothing here)
+    network_room: int | None  # the plan's network room it agrees with best (None: not one of the plan's)
+    network_score: float | None  # that room's score, or the best-agreeing room's of another view (None: scan)
     support: float  # fraction of the outline on scanned walls
     weight: float
 
 
 def hypotheses(cells: Cells, walls: shapely.Geometry, config: FitConfig) -> list[Hypothesis]:
     by_cells: dict[frozenset[int], Hypothesis] = {}
-    for room in range(cells.overlap.shape[1]):
-        members = set(np.flatnonzero(cells.owner == room).tolist())
-        room_area = cells.overlap[:, room].sum()
-        for part in _components(members, cells, lambda adj: True):
-            # a part that holds little of the network room is a stray strip (behind furniture, across a
-            # wall), not a room of its own; the walls' hypotheses may still claim it
-            if cells.overlap[list(part), room].sum() >= config.min_part_of_room * room_area:
-                _add(by_cells, part, cells, walls, config)
+    for view in cells.views:
+        for room in range(view.overlap.shape[1]):
+            members = set(np.flatnonzero(view.owner == room).tolist())
+            room_area = view.overlap[:, room].sum()
+            for part in _components(members, cells, lambda adj: True):
+                # a part that holds little of the network room is a stray strip (behind furniture, across a
+                # wall), not a room of its own; the walls' hypotheses may still claim it
+                if view.overlap[list(part), room].sum() >= config.min_part_of_room * room_area:
+                    _add(by_cells, part, cells, walls, config)
     usable = set(np.flatnonzero(cells.usable).tolist())
     for part in _components(usable, cells, lambda adj: adj.wall < 0.5 * adj.length):
         _add(by_cells, part, cells, walls, config)
@@ -124,29 +126,45 @@ def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConf
     length = polygon.exterior.length
     on_wall = polygon.exterior.intersection(walls).length
     support = on_wall / length if length else 0.0
-    agreement = cells.overlap[list(part)].sum(axis=0) if cells.overlap.shape[1] else np.zeros(1)
-    best = int(agreement.argmax()) if agreement.max(initial=0) > 0 else None
+    members = list(part)
+    # Each view's best-agreeing room. The network term is their mean, where another view's room counts only
+    # if it is this room (IoU >= view_vote_iou): a part of a room that every view draws whole gets the
+    # votes of the plan's own view alone, so the views make rooms, not splits.
+    agreements = [view.overlap[members].sum(axis=0) if view.overlap.shape[1] else np.zeros(1) for view in cells.views]
+    best = [int(a.argmax()) if a.max(initial=0) > 0 else None for a in agreements]
+    seen = [b is not None and a[b] >= config.assign_coverage * polygon.area for a, b in zip(agreements, best)]
+    votes = []
+    for index, (view, a, b) in enumerate(zip(cells.views, agreements, best)):
+        if b is None:
+            votes.append(0.0)
+            continue
+        iou = a[b] / (polygon.area + view.overlap[:, b].sum() - a[b])
+        votes.append(float(a[b]) if index == 0 or iou >= config.view_vote_iou else 0.0)
+    agreement = float(np.mean(votes))
     area = float(sum(cells.area[c] * cells.footprint[c] for c in part))
-    seen = best is not None and agreement[best] >= config.assign_coverage * polygon.area
-    unseen = (
-        float(sum((cells.area[c] - cells.overlap[c, best]) * (1.0 - cells.footprint[c]) for c in part)) if seen else 0.0
-    )
-    if support < (config.min_support if seen else config.scan_room_min_support):
+    reference = seen.index(True) if any(seen) else None
+    unseen = 0.0
+    if reference is not None:
+        overlap = cells.views[reference].overlap[:, best[reference]]
+        unseen = float(sum((cells.area[c] - overlap[c]) * (1.0 - cells.footprint[c]) for c in part))
+    if support < (config.min_support if reference is not None else config.scan_room_min_support):
         return
-    if not seen and (
+    if reference is None and (
         polygon.area < config.scan_room_min_area_m2 or 2 * polygon.area / length < config.scan_room_min_width_m
     ):
         return  # a strip behind furniture or between two wall faces is no room the network missed
     inner = sum(a.wall for a in cells.adjacency if a.a in part and a.b in part)
     weight = (
         area
-        + config.network_weight * (float(agreement[best]) if best is not None else 0.0)
+        + config.network_weight * agreement
         - config.unseen_cost * unseen
         - config.inner_wall_cost * inner
         - config.open_edge_cost * (length - on_wall)
         - config.corner_cost * (len(polygon.exterior.coords) - 1)
     )
-    store[part] = Hypothesis(part, polygon, best if seen else None, support, weight)
+    network_room = best[0] if seen[0] else None
+    score = None if reference is None else cells.views[reference].scores[best[reference]]
+    store[part] = Hypothesis(part, polygon, network_room, score, support, weight)
 
 
 def outline(cells: Cells, part: frozenset[int], config: FitConfig) -> Polygon | None:

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from frinet_cli.core.openings import attach_openings
 from frinet_cli.errors import FrinetError
-from frinet_cli.fitting import FitConfig, fit_floorplan
+from frinet_cli.fitting import FIT_VIEWS, FitConfig, fit_floorplan
 from frinet_cli.fitting.image_evidence import image_evidence
 from frinet_cli.inference.inputs import load_input
 from frinet_cli.inference.predictor import InferenceConfig, Prediction, Predictor
@@ -32,6 +32,7 @@ class PredictOptions:
     inference: InferenceConfig = InferenceConfig()
     fit: str = "evidence"  # "evidence": rooms fitted to the scan's walls; "none": FRI-Net's own; "cells": walls alone
     fit_config: FitConfig = FitConfig()
+    views: int = FIT_VIEWS  # with fit "evidence": the network's passes (turned and mirrored images) the fitting draws on
 
     def preprocess_config(self) -> PreprocessConfig:
         return PreprocessConfig(units=self.units, up=self.up, align=self.align)
@@ -70,7 +71,11 @@ def predict_file(
     image = model_input.channels(predictor.input_channels, predictor.uses_height)
     prediction = predictor.predict_image(image, model_input.transform)
     prediction.floorplan.provenance.update({"input": str(source), "input_meta": model_input.meta})
-    warnings = fit_prediction(prediction, _evidence_of(model_input), options) if options.fit != "none" else []
+    clock = time.perf_counter()
+    others = predictor.other_views(image, model_input.transform, options.views) if options.fit == "evidence" else []
+    if others:
+        prediction.timings["other views"] = time.perf_counter() - clock
+    warnings = fit_prediction(prediction, _evidence_of(model_input), options, others) if options.fit != "none" else []
     if options.openings and model_input.evidence is not None:
         prediction.floorplan.openings = attach_openings(model_input.evidence.openings, prediction.floorplan.rooms)
     timings.update(prediction.timings)
@@ -103,11 +108,12 @@ def _evidence_of(model_input):
     return image_evidence(model_input.density, model_input.height, model_input.transform)
 
 
-def fit_prediction(prediction: Prediction, evidence, options: PredictOptions) -> list[str]:
-    """Replace the prediction's rooms by the rooms fitted to ``evidence``; returns the fitting's warnings."""
+def fit_prediction(prediction: Prediction, evidence, options: PredictOptions, other_views=()) -> list[str]:
+    """Replace the prediction's rooms by the rooms fitted to ``evidence`` (``other_views``: the network's rooms
+    on turned and mirrored copies of the image, ``Predictor.other_views``); returns the fitting's warnings."""
     clock = time.perf_counter()
     plan = prediction.floorplan if options.fit == "evidence" else replace(prediction.floorplan, rooms=[])
-    result = fit_floorplan(plan, evidence, options.fit_config)
+    result = fit_floorplan(plan, evidence, options.fit_config, other_views)
     prediction.floorplan = result.floorplan
     transform = result.floorplan.transform
     if transform is not None:

@@ -22,6 +22,7 @@ from shapely import Polygon, box
 from frinet_cli.core import Floorplan, ImageTransform, Room
 from frinet_cli.core.polygonize import CleanupConfig, polygonize_room
 from frinet_cli.core.rooms import RoomSetConfig, resolve_rooms
+from frinet_cli.data.augment import Augmentation, augment_image, restore_points
 from frinet_cli.errors import ConfigError, InputError
 
 BUNDLED_MODEL = "frinet-cpu.pt"
@@ -108,10 +109,42 @@ class Predictor:
     def predict_image(self, image: np.ndarray, transform: ImageTransform | None = None) -> Prediction:
         """``image`` [C, H, W] float in [0, 1] with C = ``input_channels``; ``transform`` maps its
         pixels to metres (without one, 1 pixel = 1 m and the plan says so in its provenance)."""
-        import torch
+        image = self._checked(image)
+        _, height, width = image.shape
+        provenance = {"checkpoint": self.source, "preset": self.preset.name}
+        if transform is None:
+            transform = _pixel_frame(width)
+            provenance["units_note"] = "no transform was given: 1 unit = 1 image pixel"
+        timings: dict[str, float] = {}
+        decoded = self._decode(image[None], timings)
+        return self._prediction(decoded, 0, width, height, transform, provenance, timings)
 
-        from frinet_cli.model.union import HardUnion
+    def other_views(self, image: np.ndarray, transform: ImageTransform | None, views: int) -> list[list[Room]]:
+        """The network's rooms (world metres) on the first ``views - 1`` turned or mirrored copies of
+        ``image`` (:data:`SYMMETRIES`), mapped back onto the image: more proposals for the fitting, which
+        counts how many views draw each room. The image itself (``predict_image``) is not repeated; the
+        copies go through the network as one batch. ``transform`` as for ``predict_image``."""
+        if not 1 <= views <= len(SYMMETRIES):
+            raise ConfigError(f"views must be 1 to {len(SYMMETRIES)}, got {views}")
+        if views == 1:
+            return []
+        image = self._checked(image)
+        size = image.shape[-1]
+        batch = np.stack([augment_image(symmetry, image) for symmetry in SYMMETRIES[1:views]])
+        decoded = self._decode(batch, {})
+        pixel_frame = _pixel_frame(size)
+        transform = transform or pixel_frame
+        out = []
+        for index, symmetry in enumerate(SYMMETRIES[1:views]):
+            turned = self._prediction(decoded, index, size, size, pixel_frame, {}, {})
+            rooms = []
+            for ring, room in zip(turned.pixel_polygons, turned.floorplan.rooms):
+                world = Polygon(transform.pixel_to_world(restore_points(symmetry, ring, size, size)))
+                rooms.append(Room(world, id=len(rooms), label=_label_for(len(rooms)), score=room.score))
+            out.append(rooms)
+        return out
 
+    def _checked(self, image: np.ndarray) -> np.ndarray:
         image = np.asarray(image, dtype=np.float32)
         if image.ndim != 3 or image.shape[0] != self.input_channels:
             raise InputError(f"model expects a [{self.input_channels}, H, W] image, got shape {image.shape}")
@@ -120,16 +153,20 @@ class Predictor:
             raise InputError(f"model expects a square image, got {width}x{height}")
         if not np.isfinite(image).all():
             raise InputError("image has non-finite values")
-        provenance = {"checkpoint": self.source, "preset": self.preset.name}
-        if transform is None:
-            transform = ImageTransform(width, height, 1.0, 1.0, 0.0, height - 1.0)
-            provenance["units_note"] = "no transform was given: 1 unit = 1 image pixel"
+        return image
 
-        timings: dict[str, float] = {}
+    def _decode(self, images: np.ndarray, timings: dict[str, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """[B, C, H, W] -> each image's lines [B, R, lines, 3], T binarised, and each room's inside test
+        on the coarse grid [B, R, n]."""
+        import torch
+
+        from frinet_cli.model.union import HardUnion
+
         clock = time.perf_counter()
         decoder = self.model.room_decoder
+        width = images.shape[-1]
         with torch.inference_mode():
-            tensor = torch.from_numpy(image)[None].to(self.device)
+            tensor = torch.from_numpy(np.ascontiguousarray(images)).to(self.device)
             codes = self.model.room_codes(tensor)
             lines = decoder.line_params(codes.float())
             timings["network"] = time.perf_counter() - clock
@@ -140,18 +177,24 @@ class Predictor:
             # of T below gamma everywhere has no polygon, and would otherwise be inside everywhere.
             used = selection_t.any(dim=0)
             query = _grid(self.config.validity_grid, width, self.device)
-            convex = decoder.convex_distances(lines, query)[0][..., used]  # [R, n, used convexes]
-            if used.any():
-                union = HardUnion(self.gamma)
-                inside = union.inside(union.occupancy(convex))
-            else:
-                inside = convex.new_zeros(convex.shape[:2], dtype=torch.bool)
-            selection = selection_t.cpu().numpy()
-            lines_np = lines[0].double().cpu().numpy()
-            inside_np = inside.cpu().numpy()
-            query_px = _grid_pixels(self.config.validity_grid, width)
+            union = HardUnion(self.gamma)
+            inside = []
+            for one in lines.split(1):  # one image at a time: the batch's distance tensor outgrows the caches
+                convex = decoder.convex_distances(one, query)[..., used]  # [1, R, n, used convexes]
+                if used.any():
+                    inside.append(union.inside(union.occupancy(convex)))
+                else:
+                    inside.append(convex.new_zeros(convex.shape[:3], dtype=torch.bool))
+            decoded = (lines.double().cpu().numpy(), selection_t.cpu().numpy(), torch.cat(inside).cpu().numpy())
             timings["validity"] = time.perf_counter() - clock
+        return decoded
 
+    def _prediction(self, decoded, index: int, width: int, height: int, transform: ImageTransform,
+                    provenance: dict, timings: dict[str, float]) -> Prediction:  # fmt: skip
+        """Image ``index`` of a decoded batch as exact polygons, made disjoint, in pixels and metres."""
+        lines_all, selection, inside_all = decoded
+        lines_np, inside_np = lines_all[index], inside_all[index]
+        query_px = _grid_pixels(self.config.validity_grid, width)
         clock = time.perf_counter()
         frame = box(-0.5, -0.5, width - 0.5, height - 0.5)
         candidates, scores = [], []
@@ -181,6 +224,20 @@ class Predictor:
         timings["rooms"] = time.perf_counter() - clock
         plan = Floorplan(rooms=rooms, transform=transform, provenance=provenance)
         return Prediction(floorplan=plan, pixel_polygons=pixel_polygons, timings=timings)
+
+
+# The square's eight symmetries, in the order ``views`` takes them: the image itself, its mirrors left to
+# right, top to bottom and both (a half turn), then the transposes of those four.
+SYMMETRIES = (
+    Augmentation(), Augmentation(hflip=True), Augmentation(vflip=True), Augmentation(hflip=True, vflip=True),
+    Augmentation(hflip=True, quarter_turns=1), Augmentation(hflip=True, vflip=True, quarter_turns=1),
+    Augmentation(quarter_turns=1), Augmentation(vflip=True, quarter_turns=1),
+)  # fmt: skip
+
+
+def _pixel_frame(size: int) -> ImageTransform:
+    """1 unit = 1 pixel of a ``size`` x ``size`` image, y up."""
+    return ImageTransform(size, size, 1.0, 1.0, 0.0, size - 1.0)
 
 
 def _grid_pixels(n: int, size: int) -> np.ndarray:
