@@ -153,10 +153,15 @@ def _near_rooms(polygons: list[Polygon], rooms: list[Polygon], distance: float) 
     if not polygons or not rooms:
         return near
     tree = shapely.STRtree(polygons)
+    rings = [np.asarray(p.exterior.coords) for p in polygons]
     for r, room in enumerate(rooms):
-        for c in tree.query(room, predicate="dwithin", distance=distance):
-            corners = shapely.points(np.asarray(polygons[c].exterior.coords))
-            near[c, r] = float(shapely.distance(room, corners).max()) <= distance
+        close = tree.query(room, predicate="dwithin", distance=distance)
+        if not len(close):
+            continue
+        corners = np.concatenate([rings[c] for c in close])
+        starts = np.cumsum([0] + [len(rings[c]) for c in close[:-1]])
+        farthest = np.maximum.reduceat(shapely.distance(room, shapely.points(corners)), starts)
+        near[close, r] = farthest <= distance
     return near
 
 

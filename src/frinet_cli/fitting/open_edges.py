@@ -104,15 +104,22 @@ def _footprint_edge(a: np.ndarray, b: np.ndarray, outward: np.ndarray, footprint
     along = a + np.linspace(_EDGE_TRIM, 1 - _EDGE_TRIM, count)[:, None] * (b - a)
     height, width = footprint.shape
 
-    def cover(offset: float) -> float:
-        px = np.rint(transform.world_to_pixel(along + offset * outward)).astype(int)
+    def cover(offsets: np.ndarray) -> np.ndarray:
+        """The footprint's cover of the edge moved by each offset (all offsets in one pass)."""
+        points = along[None] + offsets[:, None, None] * outward
+        px = np.rint(transform.world_to_pixel(points.reshape(-1, 2))).astype(int)
         ok = (px[:, 0] >= 0) & (px[:, 0] < width) & (px[:, 1] >= 0) & (px[:, 1] < height)
-        return float(footprint[px[ok, 1], px[ok, 0]].sum()) / len(px)
+        hit = np.zeros(len(px), dtype=bool)
+        hit[ok] = footprint[px[ok, 1], px[ok, 0]]
+        return hit.reshape(len(offsets), count).sum(axis=1) / count
 
-    inside = cover(0.0) >= 0.5
+    inside = cover(np.zeros(1))[0] >= 0.5
     direction = 1.0 if inside else -1.0  # inside the footprint: look outwards for its edge, else inwards
-    for k in range(1, int(max_shift / step) + 1):
-        offset = direction * k * step
-        if (cover(offset) >= 0.5) != inside:
-            return offset - direction * step / 2 if inside else offset
-    return 0.0
+    offsets = direction * step * np.arange(1, int(max_shift / step) + 1)
+    if not len(offsets):
+        return 0.0
+    crossed = np.flatnonzero((cover(offsets) >= 0.5) != inside)
+    if not len(crossed):
+        return 0.0
+    offset = float(offsets[crossed[0]])
+    return offset - direction * step / 2 if inside else offset
