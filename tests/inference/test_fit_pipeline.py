@@ -59,3 +59,17 @@ def test_fitted_room_moves_onto_its_walls(rectangle_checkpoint, image, transform
     assert rooms[0].polygon.symmetric_difference(walls).area < 1e-6
     assert rooms[0].polygon.area > plain.rooms[0].polygon.area
     assert result.timings["fit"] > 0 and not result.warnings
+
+
+def test_the_fitting_draws_on_eight_views_unless_told_one(rectangle_checkpoint, image, transform, tmp_path):
+    predictor = Predictor.from_checkpoint(rectangle_checkpoint, "cpu")
+    plain = predictor.predict_image(image, transform).floorplan
+    evidence, walls = _walls_around(plain.rooms[0].polygon, transform)
+    source = _npz(tmp_path, image, transform, evidence)
+    for views, timed in ((8, True), (1, False)):
+        out = tmp_path / f"plan{views}.geojson"
+        result = predict_file(source, [out], None, PredictOptions(device="cpu", views=views), predictor)
+        assert result.prediction.floorplan.provenance["fit"]["views"] == views
+        assert ("other views" in result.timings) == timed
+        rooms = read_geojson(out).rooms  # the views' mirrored rectangles lie off the walls and the building
+        assert len(rooms) == 1 and rooms[0].polygon.symmetric_difference(walls).area < 1e-6
