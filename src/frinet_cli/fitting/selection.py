@@ -3,13 +3,15 @@
 Two sources propose rooms, each a connected set of usable cells:
 
 * **network**: the cells assigned to one network room (each connected part of them that holds at least
-  ``min_part_of_room`` of it on its own, so a network room that spans a thick wall becomes two);
+  ``min_part_of_room`` of it on its own, so a network room that spans a thick wall becomes two), for
+  the plan's own rooms and for each other view's (the network on a turned or mirrored image);
 * **scan**: the cells that walls enclose, joined across every boundary that is not a scanned wall.
 
 The chosen set maximises one objective, each hypothesis h adding (all in m^2)::
 
     w(h) = area(h in the building)
-         + network_weight * max_r |h & network room r|       agreement with the network's best room
+         + network_weight * mean_v max_r |h & room r of view v|   agreement with each view's best room
+                                                          (another view's only where IoU >= view_vote_iou)
          - unseen_cost * (area of h beyond that room and not seen inside the building)
          - inner_wall_cost * (scanned wall inside h, m)      walls belong between rooms, not in them
          - open_edge_cost * (outline of h on no wall, m)
