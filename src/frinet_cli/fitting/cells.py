@@ -45,14 +45,6 @@ class Cells:
     adjacency: list[Adjacency]
     views: list[RoomView]  # views[0]: the plan's own rooms; the others: the network on turned or mirrored images
 
-    @property
-    def overlap(self) -> np.ndarray:
-        return self.views[0].overlap
-
-    @property
-    def owner(self) -> np.ndarray:
-        return self.views[0].owner
-
 
 def describe_cells(
     polygons: list[Polygon], views: list[list[tuple[Polygon, float]]], evidence: SceneEvidence,

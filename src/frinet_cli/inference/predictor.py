@@ -133,7 +133,7 @@ class Predictor:
         batch = np.stack([augment_image(symmetry, image) for symmetry in SYMMETRIES[1:views]])
         decoded = self._decode(batch, {})
         pixel_frame = _pixel_frame(size)
-        transform = transform or pixel_frame
+        transform = transform if transform is not None else pixel_frame
         out = []
         for index, symmetry in enumerate(SYMMETRIES[1:views]):
             turned = self._prediction(decoded, index, size, size, pixel_frame, {}, {})
