@@ -52,7 +52,7 @@ def evaluate(
         8, "--views", min=1, max=8,
         help="With --fit evidence: the network also proposes rooms on this many turned and mirrored copies of "
         "the image (the image itself included), and the fitting counts each room's votes. 1: the image alone "
-        "(about 8x less network time; the paper preset takes about 0.8 s per view on 2 CPU cores).",
+        "(about 8x less network time; advised for a paper-preset model on a CPU).",
     ),
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
