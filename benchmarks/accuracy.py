@@ -228,7 +228,7 @@ class _OncePerImage:
             self.cache[key] = self.predictor.predict_image(image, transform)
         return self.cache[key]
 
-    def other_views(self, image, transform, views: int):
+    def other_views(self, image, transform, views: int):  # only the fitted output asks: not cached
         return self.predictor.other_views(image, transform, views)
 
 

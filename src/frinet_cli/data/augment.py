@@ -49,8 +49,8 @@ def restore_points(aug: Augmentation, points: np.ndarray, width: int, height: in
     """The inverse of :func:`augment_points`: (n, 2) pixel coordinates in the augmented image -> the same
     points in the original image of ``width`` x ``height``."""
     p = np.array(points, dtype=np.float64, copy=True)
-    sizes = [(width, height) if turn % 2 == 0 else (height, width) for turn in range(aug.quarter_turns % 4)]
-    for w, _ in reversed(sizes):  # a turn sends (x, y) to (y, w - 1 - x)
+    widths = [width if turn % 2 == 0 else height for turn in range(aug.quarter_turns % 4)]  # before each turn
+    for w in reversed(widths):  # a turn sends (x, y) to (y, w - 1 - x)
         p = np.column_stack([w - 1 - p[:, 1], p[:, 0]])
     if aug.vflip:
         p[:, 1] = height - 1 - p[:, 1]
