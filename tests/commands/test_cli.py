@@ -117,3 +117,11 @@ def test_file_names_are_printed_as_they_are(monkeypatch, capsys, npz, rectangle_
                                   "--out", out)
     assert code == 0, err
     assert f"wrote {out}" in err and out.is_file()
+
+
+def test_the_views_option_defaults_to_the_fittings_views():
+    from frinet_cli.commands.common import DEFAULT_VIEWS
+    from frinet_cli.fitting import FIT_VIEWS
+    from frinet_cli.inference.predictor import SYMMETRIES
+
+    assert DEFAULT_VIEWS == FIT_VIEWS <= len(SYMMETRIES)

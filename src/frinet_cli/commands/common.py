@@ -68,6 +68,19 @@ def out_units_option():
     return typer.Option("m", "--out-units", help="Units of the written plan: m, cm, mm, ft or in.")
 
 
+DEFAULT_VIEWS = 8  # frinet_cli.fitting.FIT_VIEWS, which takes the fitting's imports to read (a test keeps them equal)
+
+
+def views_option():
+    """``--views``: how many of the image's symmetric copies the network proposes rooms on for the fitting."""
+    return typer.Option(
+        DEFAULT_VIEWS, "--views", min=1, max=8,
+        help="With --fit evidence: the network also proposes rooms on this many turned and mirrored copies of "
+        "the image (the image itself included), and the fitting counts each room's votes. 1: the image alone "
+        "(about 8x less network time; advised for a paper-preset model on a CPU).",
+    )
+
+
 def info(message: str) -> None:
     if not settings.quiet:
         console.print(_plain(message), soft_wrap=True)  # one line, however long its path: greppable

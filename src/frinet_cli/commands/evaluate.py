@@ -8,7 +8,7 @@ from pathlib import Path
 
 import typer
 
-from frinet_cli.commands.common import info, progress, quiet_option, stdout, verbose_option, warn
+from frinet_cli.commands.common import info, progress, quiet_option, stdout, verbose_option, views_option, warn
 from frinet_cli.errors import InputError, UsageError
 
 
@@ -48,12 +48,7 @@ def evaluate(
         help="With --checkpoint: evidence fits the rooms to each scene's walls (the scan's evidence saved "
         "beside the images, else the walls the images show); none scores FRI-Net alone; cells the walls alone.",
     ),
-    views: int = typer.Option(
-        8, "--views", min=1, max=8,
-        help="With --fit evidence: the network also proposes rooms on this many turned and mirrored copies of "
-        "the image (the image itself included), and the fitting counts each room's votes. 1: the image alone "
-        "(about 8x less network time; advised for a paper-preset model on a CPU).",
-    ),
+    views: int = views_option(),
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
 ) -> None:

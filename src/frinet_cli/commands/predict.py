@@ -21,6 +21,7 @@ from frinet_cli.commands.common import (
     quiet_option,
     settings,
     verbose_option,
+    views_option,
     warn,
 )
 from frinet_cli.errors import InputError, OutputError, UsageError, printable_path
@@ -60,12 +61,7 @@ def predict(
         help="evidence: fit the rooms to the scan's wall faces (the default); none: FRI-Net's own output, "
         "unchanged; cells: the rooms the scan's walls alone enclose (no network).",
     ),
-    views: int = typer.Option(
-        8, "--views", min=1, max=8,
-        help="With --fit evidence: the network also proposes rooms on this many turned and mirrored copies of "
-        "the image (the image itself included), and the fitting counts each room's votes. 1: the image alone "
-        "(about 8x less network time; advised for a paper-preset model on a CPU).",
-    ),
+    views: int = views_option(),
     openings: bool = typer.Option(
         True, "--openings/--no-openings", help="Doors and windows measured in the scan, in every output plan."
     ),

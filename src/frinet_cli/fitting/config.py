@@ -60,7 +60,7 @@ class FitConfig:
             if not (isinstance(value, int | float) and value >= 0):
                 raise ConfigError(f"fitting parameter {name} must be a non-negative number, got {value!r}")
         if not 0 < self.assign_coverage <= 1 or not 0 <= self.min_support <= 1 or not 0 <= self.view_vote_iou <= 1:
-            raise ConfigError("fitting coverage, support and vote fractions must lie in (0, 1]")
+            raise ConfigError("fitting coverage must lie in (0, 1], support and vote fractions in [0, 1]")
         return self
 
     def to_dict(self) -> dict:
