@@ -20,7 +20,7 @@ tree; a folder made by ``--export REV`` for another revision). ``--compare A B``
 validation curves at equal steps.
 
 ``--run RUN_DIR`` prints a run's validation curve against wall-clock (the bundled model's, for the
-README). Results go to benchmarks/results/train_throughput.json.
+README). Results go to benchmarks/results/train_throughput.json (``--results FILE``: elsewhere).
 """
 
 from __future__ import annotations
@@ -204,6 +204,8 @@ def main() -> None:
     parser.add_argument("--export", help="write REV's src/ to --curve's parent and print its path")
     parser.add_argument("--compare", nargs=2, type=Path, metavar=("BEFORE_RUN", "AFTER_RUN"))
     parser.add_argument("--run", type=Path, help="a training run folder: print its validation curve")
+    parser.add_argument("--results", type=Path, default=RESULTS,
+                        help="the JSON the results are merged into (another machine's run: a file of its own)")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--src", type=Path, default=ROOT / "src", help=argparse.SUPPRESS)
     parser.add_argument("--phase", type=int, default=0, help=argparse.SUPPRESS)
@@ -216,7 +218,7 @@ def main() -> None:
     if args.export:
         print(export_revision(args.export, Path(tempfile.mkdtemp(prefix=f"frinet-{args.export}-"))))
         return
-    result = json.loads(RESULTS.read_text()) if RESULTS.is_file() else {}
+    result = json.loads(args.results.read_text()) if args.results.is_file() else {}
     result["machine"] = {"platform": platform.platform(), "cores": os.cpu_count(), "threads": 1}
     if args.curve:  # the worker validates after every epoch
         from frinet_cli.model.config import get_preset
@@ -243,9 +245,9 @@ def main() -> None:
     else:
         args.data = args.data or small_dataset()
         result["throughput"] = throughput(args)
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
-    print(f"wrote {RESULTS}")
+    args.results.parent.mkdir(parents=True, exist_ok=True)
+    args.results.write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
+    print(f"wrote {args.results}")
 
 
 if __name__ == "__main__":
