@@ -333,6 +333,27 @@ def test_the_other_views_outvote_a_split_that_no_wall_supports():
     assert len(rooms) == 1 and same(rooms[0].polygon, box(*open_plan))
 
 
+VIEW_SPLITS = [4.0, 4.05, 3.95, 4.1, 3.9, 4.02, 4.3]  # where each other view puts an unscanned wall
+
+
+def test_the_views_split_a_room_at_a_wall_the_scan_missed():
+    walls = faces_of(ROOM_A, skip=("right",)) + faces_of(ROOM_B, skip=("left",))  # missed from both faces
+    evidence = evidence_for([box(*ROOM_A), box(*ROOM_B)], walls, TRANSFORM)
+    plan = plan_of([box(0.2, 0.2, 7.8, 2.8)], TRANSFORM)  # the plan's own pass merged the two rooms
+    half_wall = WALL / 2  # each view draws the two rooms a wall's thickness apart, about its split
+    views = [[Room(box(0.2, 0.2, x - half_wall, 2.8), id=0, score=0.8),
+              Room(box(x + half_wall, 0.2, 7.8, 2.8), id=1, score=0.8)] for x in VIEW_SPLITS]  # fmt: skip
+    without = fit_floorplan(plan, evidence, FitConfig(view_edge_quorum=0), other_views=views).floorplan.rooms
+    assert len(without) == 1  # no line to split on: the arrangement had only the plan's own edges
+    rooms = fit_floorplan(plan, evidence, other_views=views).floorplan.rooms
+    assert len(rooms) == 2
+    left, right = sorted(rooms, key=lambda r: r.polygon.centroid.x)
+    faces = [x + side * half_wall for x in VIEW_SPLITS for side in (-1, 1)]  # both rooms' open edges: one line
+    assert left.polygon.bounds[2] == pytest.approx(np.median(faces), abs=1e-6)
+    assert left.polygon.union(right.polygon).area == pytest.approx(8.0 * 3.0, abs=1e-6)
+    assert left.polygon.intersection(right.polygon).area < 1e-9
+
+
 def _with_gaps(face: WallFace, gap: float) -> list[WallFace]:
     """The face less ``gap`` at each end and ``2 gap`` in its middle, as two faces."""
     a, b = np.asarray(face.start), np.asarray(face.end)

@@ -4,7 +4,8 @@
 faces, free space, footprint) and returns rooms whose edges lie on the scanned wall faces:
 
 1. wall faces become merged wall lines, extended across corners and door-sized gaps
-   (:mod:`~frinet_cli.fitting.arrangement`), plus the network edges no wall supports;
+   (:mod:`~frinet_cli.fitting.arrangement`), plus the network edges no wall supports, and those that
+   enough of the other views agree on (:mod:`~frinet_cli.fitting.view_edges`);
 2. the lines cut the plane into cells (shapely's ``polygonize``); each cell is measured against the
    footprint, the free space and the network rooms (:mod:`~frinet_cli.fitting.cells`);
 3. network rooms and wall-enclosed regions propose rooms made of cells; one integer programme picks the
@@ -34,6 +35,7 @@ from frinet_cli.fitting.footprint import footprint_room
 from frinet_cli.fitting.gaps import floor_gap_faces
 from frinet_cli.fitting.open_edges import open_edges_to_footprint
 from frinet_cli.fitting.selection import hypotheses, select, without_overlaps
+from frinet_cli.fitting.view_edges import agreed_open_edges
 
 __all__ = ["FIT_MODES", "FIT_VIEWS", "FitConfig", "FitResult", "fit_floorplan"]
 
@@ -83,7 +85,12 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     lines = wall_lines(faces, config)
     network = open_edges_to_footprint([room.polygon for room in plan.rooms], lines, faces, evidence.footprint,
                                       plan.transform, config)
-    edges = network_edges(network, lines, config)
+    moved_views = [
+        open_edges_to_footprint([room.polygon for room in rooms], lines, faces, evidence.footprint, plan.transform,
+                                config)
+        for rooms in other_views
+    ]  # fmt: skip
+    edges = network_edges(network, lines, config) + agreed_open_edges(moved_views, network, lines, config)
     segments = reach_out([s for line in lines for s in line.segments(config.extend_m)], edges, config.reach_m)
     segments += edges
     crossings = len(shapely.STRtree(segments).query(segments, predicate="crosses")[0]) // 2
@@ -95,9 +102,7 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     if time.perf_counter() - start > config.time_limit_s:
         return _fallback(plan, f"the wall arrangement took over {config.time_limit_s:g} s", warnings, evidence, config)
     views = [list(zip(network, [room.score for room in plan.rooms]))]
-    for rooms in other_views:
-        moved = open_edges_to_footprint([room.polygon for room in rooms], lines, faces, evidence.footprint,
-                                        plan.transform, config)
+    for rooms, moved in zip(other_views, moved_views):
         views.append(list(zip(moved, [room.score for room in rooms])))
     described = describe_cells(cells, views, evidence, plan.transform, walls, lines, config)
     candidates = hypotheses(described, walls, config)

@@ -28,6 +28,7 @@ class FitConfig:
     open_edge_shift_m: float = 3.0  # an unsupported edge moves up to this far onto the footprint's edge (0: off)...
     open_edge_min_shift_m: float = 0.5  # ...and no less than this far...
     open_edge_min_m: float = 1.0  # ...when it is at least this long
+    view_edge_quorum: float = 0.5  # an open edge this fraction of the other views draw on one line is a line (0: off)
     # Cells
     min_footprint_fraction: float = 0.5  # a cell inside the building
     max_outside_fraction: float = 0.15  # a cell not inside, but with no more of it seen outside, is unknown
@@ -59,8 +60,9 @@ class FitConfig:
         for name, value in asdict(self).items():
             if not (isinstance(value, int | float) and value >= 0):
                 raise ConfigError(f"fitting parameter {name} must be a non-negative number, got {value!r}")
-        if not 0 < self.assign_coverage <= 1 or not 0 <= self.min_support <= 1 or not 0 <= self.view_vote_iou <= 1:
-            raise ConfigError("fitting coverage must lie in (0, 1], support and vote fractions in [0, 1]")
+        fractions = (self.min_support, self.view_vote_iou, self.view_edge_quorum)
+        if not 0 < self.assign_coverage <= 1 or not all(0 <= f <= 1 for f in fractions):
+            raise ConfigError("fitting coverage must lie in (0, 1], support, vote and quorum fractions in [0, 1]")
         return self
 
     def to_dict(self) -> dict:
