@@ -13,7 +13,7 @@ edge. The selection still decides whether a room follows it; this only makes the
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from shapely import LineString, Polygon
@@ -32,18 +32,13 @@ _MIN_EDGE_M = 1.0  # shorter open edges are the network's corner noise, not a wa
 class _Edge:
     view: int
     angle: float  # of the undirected line, in [0, pi)
-    offset: float  # n . p on the line, n = (-sin, cos) of ``angle``
-    start: float  # along the line's direction (cos, sin)
+    offset: float  # n . p on the line, n the normal of ``_axes(angle)``
+    start: float  # along the line's direction
     end: float
 
-
-@dataclass
-class _Group:
-    members: list[_Edge] = field(default_factory=list)
-
-    @property
-    def first(self) -> _Edge:
-        return self.members[0]
+    def ends(self) -> list[np.ndarray]:
+        direction, normal = _axes(self.angle)
+        return [self.offset * normal + t * direction for t in (self.start, self.end)]
 
 
 def agreed_open_edges(
@@ -54,24 +49,23 @@ def agreed_open_edges(
     if config.view_edge_quorum <= 0 or not other_views:
         return []
     needed = max(1, math.ceil(config.view_edge_quorum * len(other_views)))
-    groups: list[_Group] = []
+    groups: list[list[_Edge]] = []  # each anchored by its first (longest) edge
     edges = [e for view, rooms in enumerate(other_views) for e in _open_edges(rooms, view, lines, config)]
-    for edge in sorted(edges, key=lambda e: e.start - e.end):  # longest first: they anchor the groups
-        group = next((g for g in groups if _same_line(g.first, edge)), None)
+    for edge in sorted(edges, key=lambda e: e.start - e.end):
+        group = next((g for g in groups if _same_line(g[0], edge)), None)
         if group is None:
-            groups.append(_Group([edge]))
+            groups.append([edge])
         else:
-            group.members.append(edge)
-    own = _all_edges(own_rooms, view=-1)
+            group.append(edge)
+    own = _all_edges(own_rooms)
     out = []
     for group in groups:
-        if len({e.view for e in group.members}) < needed:
+        if len({e.view for e in group}) < needed:
             continue
-        line = _median(group.members)
+        line = _median(group)
         if any(_same_line(line, e) for e in own):
             continue
-        direction = np.array([math.cos(line.angle), math.sin(line.angle)])
-        normal = np.array([-direction[1], direction[0]])
+        direction, normal = _axes(line.angle)
         a = line.offset * normal + (line.start - config.extend_m) * direction
         b = line.offset * normal + (line.end + config.extend_m) * direction
         out.append(LineString([a, b]))
@@ -93,35 +87,34 @@ def _open_edges(rooms: list[Polygon], view: int, lines: list[WallLine], config: 
     return edges
 
 
-def _all_edges(rooms: list[Polygon], view: int) -> list[_Edge]:
+def _all_edges(rooms: list[Polygon]) -> list[_Edge]:
     out = []
     for polygon in rooms:
         ring = np.asarray(polygon.exterior.coords)
-        out.extend(_edge(a, b, view) for a, b in zip(ring[:-1], ring[1:]) if np.linalg.norm(b - a) > 1e-6)
+        out.extend(_edge(a, b, -1) for a, b in zip(ring[:-1], ring[1:]) if np.linalg.norm(b - a) > 1e-6)
     return out
+
+
+def _axes(angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """The line's direction and its normal (the direction turned a quarter counter-clockwise)."""
+    return np.array([math.cos(angle), math.sin(angle)]), np.array([-math.sin(angle), math.cos(angle)])
 
 
 def _edge(a: np.ndarray, b: np.ndarray, view: int) -> _Edge:
     angle = math.atan2(b[1] - a[1], b[0] - a[0]) % math.pi
-    direction = np.array([math.cos(angle), math.sin(angle)])
-    normal = np.array([-direction[1], direction[0]])
+    direction, normal = _axes(angle)
     start, end = sorted((float(a @ direction), float(b @ direction)))
     return _Edge(view, angle, float(a @ normal), start, end)
 
 
 def _same_line(reference: _Edge, edge: _Edge) -> bool:
     turn = abs(reference.angle - edge.angle)
-    turn = min(turn, math.pi - turn)
-    if turn > math.radians(_SAME_ANGLE_DEG):
+    if min(turn, math.pi - turn) > math.radians(_SAME_ANGLE_DEG):
         return False
-    # the edge's middle, measured in the reference's frame (the angles may have wrapped around pi)
-    direction = np.array([math.cos(reference.angle), math.sin(reference.angle)])
-    normal = np.array([-direction[1], direction[0]])
-    own = np.array([math.cos(edge.angle), math.sin(edge.angle)])
-    own_normal = np.array([-own[1], own[0]])
-    ends = [edge.offset * own_normal + t * own for t in (edge.start, edge.end)]
-    middle = (ends[0] + ends[1]) / 2
-    if abs(float(middle @ normal) - reference.offset) > _SAME_OFFSET_M:
+    # measured in the reference's frame: the two angles may lie either side of 0 = pi
+    direction, normal = _axes(reference.angle)
+    ends = edge.ends()
+    if abs(float(((ends[0] + ends[1]) / 2) @ normal) - reference.offset) > _SAME_OFFSET_M:
         return False
     lo, hi = sorted(float(p @ direction) for p in ends)
     overlap = min(hi, reference.end) - max(lo, reference.start)
@@ -129,27 +122,21 @@ def _same_line(reference: _Edge, edge: _Edge) -> bool:
 
 
 def _median(members: list[_Edge]) -> _Edge:
-    """The members' median line, in the first (longest) member's frame."""
+    """The members' median line: median turn from the first member's line, median offset of their middles
+    and median ends along it (the turns are a few degrees at most)."""
     reference = members[0]
-    direction = np.array([math.cos(reference.angle), math.sin(reference.angle)])
-    normal = np.array([-direction[1], direction[0]])
+    direction, normal = _axes(reference.angle)
     turns, offsets, starts, ends = [], [], [], []
     for edge in members:
-        own = np.array([math.cos(edge.angle), math.sin(edge.angle)])
-        own_normal = np.array([-own[1], own[0]])
-        points = [edge.offset * own_normal + t * own for t in (edge.start, edge.end)]
+        points = edge.ends()
         along = sorted(float(p @ direction) for p in points)
-        turn = (edge.angle - reference.angle + math.pi / 2) % math.pi - math.pi / 2
-        turns.append(turn)
+        turns.append((edge.angle - reference.angle + math.pi / 2) % math.pi - math.pi / 2)
         offsets.append(float(((points[0] + points[1]) / 2) @ normal))
         starts.append(along[0])
         ends.append(along[1])
+    start, end = float(np.median(starts)), float(np.median(ends))
+    centre = float(np.median(offsets)) * normal + (start + end) / 2 * direction
     angle = (reference.angle + float(np.median(turns))) % math.pi
-    # the median offset is measured at the members' middles; on the turned line it is kept at that middle
-    middle_t = (float(np.median(starts)) + float(np.median(ends))) / 2
-    centre = float(np.median(offsets)) * normal + middle_t * direction
-    new_direction = np.array([math.cos(angle), math.sin(angle)])
-    new_normal = np.array([-new_direction[1], new_direction[0]])
-    half = (float(np.median(ends)) - float(np.median(starts))) / 2
-    mid_t = float(centre @ new_direction)
-    return _Edge(-1, angle, float(centre @ new_normal), mid_t - half, mid_t + half)
+    new_direction, new_normal = _axes(angle)
+    middle = float(centre @ new_direction)
+    return _Edge(-1, angle, float(centre @ new_normal), middle - (end - start) / 2, middle + (end - start) / 2)
