@@ -15,9 +15,9 @@ other jobs on shared cores disturb far less. Rounds alternate before and after, 
 the table gives medians over every measured step.
 
 **Learning per step.** ``--curve OUT`` trains phase 0 for ``--steps`` steps with validation after every
-epoch (the trainer's grid metrics on the val split, float32) with the code in ``--src`` (default this
-tree; a folder made by ``--export REV`` for another revision). ``--compare A B`` prints two such runs'
-validation curves at equal steps.
+epoch (the trainer's grid metrics on the val split, float32; ``--seed`` for another initialisation and
+data order) with the code in ``--src`` (default this tree; a folder made by ``--export REV`` for another
+revision). ``--compare A B`` prints two such runs' validation curves at equal steps.
 
 ``--run RUN_DIR`` prints a run's validation curve against wall-clock (the bundled model's, for the
 README). Results go to benchmarks/results/train_throughput.json (``--results FILE``: elsewhere).
@@ -86,7 +86,7 @@ def worker(args) -> None:
     train = preset.train
     phases = tuple(dataclasses.replace(p, epochs=args.epochs) for p in train.phases)
     train = dataclasses.replace(train, phases=phases, log_every=1, checkpoint_every=10**9, time_budget_min=0.0,
-                                query=args.query)
+                                query=args.query, seed=train.seed if args.seed is None else args.seed)
     preset = dataclasses.replace(preset, train=train)
     train_set, val_set, collate = training_datasets(args.data, preset)
     if not args.curve:
@@ -201,6 +201,7 @@ def main() -> None:
     parser.add_argument("--preset", default="cpu")
     parser.add_argument("--query", default="random", help="grid or random (the bundled model's)")
     parser.add_argument("--curve", type=Path, help="train phase 0 for --steps steps into this folder")
+    parser.add_argument("--seed", type=int, help="--curve's training seed (weights, data order; default the preset's)")
     parser.add_argument("--export", help="write REV's src/ to --curve's parent and print its path")
     parser.add_argument("--compare", nargs=2, type=Path, metavar=("BEFORE_RUN", "AFTER_RUN"))
     parser.add_argument("--run", type=Path, help="a training run folder: print its validation curve")
@@ -230,6 +231,8 @@ def main() -> None:
         command = [sys.executable, __file__, "--worker", "--curve", str(args.curve), "--src", str(args.src),
                    "--data", str(args.data), "--phase", "0", "--epochs", str(args.epochs), "--out", str(args.curve),
                    "--preset", args.preset, "--query", args.query, "--steps", str(args.steps)]
+        if args.seed is not None:
+            command += ["--seed", str(args.seed)]
         env = dict(os.environ, OMP_NUM_THREADS="1", PYTHONPATH=str(args.src))
         subprocess.run(command, check=True, env=env)
         print(f"{args.curve}: {args.epochs} epochs of {epoch_steps} steps")
