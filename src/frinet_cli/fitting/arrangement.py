@@ -117,19 +117,24 @@ def network_edges(rooms: list[Polygon], lines: list[WallLine], config: FitConfig
     network's outline is itself a union of cells wherever the walls end short of it."""
     edges = []
     for polygon in rooms:
-        ring = np.asarray(shapely.geometry.polygon.orient(polygon, 1.0).exterior.coords)
-        for a, b in zip(ring[:-1], ring[1:]):
-            vector = b - a
-            length = float(np.linalg.norm(vector))
-            if length < 1e-6:
-                continue
-            unit = vector / length
-            inward = np.array([-unit[1], unit[0]])  # counter-clockwise ring: the room is on the left
+        for a, b, length, unit, inward in room_edges(polygon):
             # A supported edge still runs on a little: corners must be crossings, which noding finds
             # exactly, not end points on a neighbour's extension, which it may miss by a rounding error.
             reach = _OVERSHOOT_M if edge_supported(a, b, inward, lines, config) else config.extend_m
             edges.append(LineString([a - reach * unit, b + reach * unit]))
     return edges
+
+
+def room_edges(polygon: Polygon):
+    """Each edge of the room's outline as (a, b, length, unit direction, unit normal into the room), going
+    counter-clockwise; zero-length edges left out."""
+    ring = np.asarray(shapely.geometry.polygon.orient(polygon, 1.0).exterior.coords)
+    for a, b in zip(ring[:-1], ring[1:]):
+        length = float(np.linalg.norm(b - a))
+        if length < 1e-6:
+            continue
+        unit = (b - a) / length
+        yield a, b, length, unit, np.array([-unit[1], unit[0]])  # counter-clockwise: the room on the left
 
 
 def reach_out(segments: list[LineString], others: list[LineString], max_reach: float) -> list[LineString]:

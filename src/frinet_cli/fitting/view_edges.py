@@ -17,9 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from shapely import LineString, Polygon
-from shapely.geometry.polygon import orient
 
-from frinet_cli.fitting.arrangement import WallLine, edge_supported
+from frinet_cli.fitting.arrangement import WallLine, edge_supported, room_edges
 from frinet_cli.fitting.config import FitConfig
 
 _SAME_ANGLE_DEG = 3.0
@@ -73,26 +72,16 @@ def agreed_open_edges(
 
 
 def _open_edges(rooms: list[Polygon], view: int, lines: list[WallLine], config: FitConfig) -> list[_Edge]:
-    edges = []
-    for polygon in rooms:
-        ring = np.asarray(orient(polygon, 1.0).exterior.coords)
-        for a, b in zip(ring[:-1], ring[1:]):
-            length = float(np.linalg.norm(b - a))
-            if length < _MIN_EDGE_M:
-                continue
-            unit = (b - a) / length
-            inward = np.array([-unit[1], unit[0]])  # counter-clockwise ring: the room is on the left
-            if not edge_supported(a, b, inward, lines, config):
-                edges.append(_edge(a, b, view))
-    return edges
+    return [
+        _edge(a, b, view)
+        for polygon in rooms
+        for a, b, length, _, inward in room_edges(polygon)
+        if length >= _MIN_EDGE_M and not edge_supported(a, b, inward, lines, config)
+    ]
 
 
 def _all_edges(rooms: list[Polygon]) -> list[_Edge]:
-    out = []
-    for polygon in rooms:
-        ring = np.asarray(polygon.exterior.coords)
-        out.extend(_edge(a, b, -1) for a, b in zip(ring[:-1], ring[1:]) if np.linalg.norm(b - a) > 1e-6)
-    return out
+    return [_edge(a, b, -1) for polygon in rooms for a, b, *_ in room_edges(polygon)]
 
 
 def _axes(angle: float) -> tuple[np.ndarray, np.ndarray]:
