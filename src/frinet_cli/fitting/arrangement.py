@@ -23,6 +23,7 @@ from frinet_cli.fitting.config import FitConfig
 
 
 _OVERSHOOT_M = 0.05
+_ON_LINE_M = 0.02  # a network edge this close to a wall line, all along, is on it
 
 
 @dataclass
@@ -42,6 +43,16 @@ class WallLine:
         return -self.offset * self.normal + t * self.direction
 
     def segments(self, extend: float) -> list[LineString]:
+        return [LineString([self.point(a), self.point(b)]) for a, b in self._extended(extend)]
+
+    def carries(self, a: np.ndarray, b: np.ndarray, extend: float) -> bool:
+        """Whether the segment a-b lies on this line's extended segments (within ``_ON_LINE_M``)."""
+        if max(abs(self.normal @ a + self.offset), abs(self.normal @ b + self.offset)) > _ON_LINE_M:
+            return False
+        lo, hi = sorted((float(a @ self.direction), float(b @ self.direction)))
+        return any(start <= lo and hi <= end for start, end in self._extended(extend))
+
+    def _extended(self, extend: float) -> list[list[float]]:
         merged: list[list[float]] = []
         for start, end in sorted(self.intervals):
             start, end = start - extend, end + extend
@@ -49,7 +60,7 @@ class WallLine:
                 merged[-1][1] = max(merged[-1][1], end)
             else:
                 merged.append([start, end])
-        return [LineString([self.point(a), self.point(b)]) for a, b in merged]
+        return merged
 
     def scanned(self) -> list[LineString]:
         return [LineString([self.point(a), self.point(b)]) for a, b in self.intervals]
@@ -114,10 +125,14 @@ def edge_supported(a: np.ndarray, b: np.ndarray, inward: np.ndarray, lines: list
 def network_edges(rooms: list[Polygon], lines: list[WallLine], config: FitConfig) -> list[LineString]:
     """Every edge of the network's rooms: one that no wall face supports is extended like a wall line
     (the room's boundary follows the network there); a supported one is kept as it is, so that the
-    network's outline is itself a union of cells wherever the walls end short of it."""
+    network's outline is itself a union of cells wherever the walls end short of it. An edge that lies on
+    a wall line's segment already is left out: beside it, it would cut a cell a few millimetres thin, both
+    of whose sides would count as that wall."""
     edges = []
     for polygon in rooms:
         for a, b, length, unit, inward in room_edges(polygon):
+            if any(line.carries(a, b, config.extend_m) for line in lines):
+                continue
             # A supported edge still runs on a little: corners must be crossings, which noding finds
             # exactly, not end points on a neighbour's extension, which it may miss by a rounding error.
             reach = _OVERSHOOT_M if edge_supported(a, b, inward, lines, config) else config.extend_m

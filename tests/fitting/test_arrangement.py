@@ -1,0 +1,45 @@
+"""The arrangement's lines: the network's edges join it, except where a wall line already runs."""
+
+from __future__ import annotations
+
+from shapely import box
+
+from frinet_cli.core.evidence import WallFace
+from frinet_cli.fitting import FitConfig
+from frinet_cli.fitting.arrangement import cells_of, network_edges, wall_lines
+
+CONFIG = FitConfig()
+
+
+def _walls(x_end_of_bottom: float = 4.0):
+    """A 4 x 3 m room's four faces; the bottom one scanned from x = 0 to ``x_end_of_bottom``."""
+    corners = [(0.0, 0.0), (4.0, 0.0), (4.0, 3.0), (0.0, 3.0)]
+    normals = [(0.0, 1.0), (-1.0, 0.0), (0.0, -1.0), (1.0, 0.0)]
+    ends = list(zip(corners, corners[1:] + corners[:1]))
+    ends[0] = ((0.0, 0.0), (x_end_of_bottom, 0.0))
+    return [WallFace(a, b, n, 0.0, 2.5, 200) for (a, b), n in zip(ends, normals)]
+
+
+def _cells(lines, edges):
+    segments = [s for line in lines for s in line.segments(CONFIG.extend_m)] + edges
+    return cells_of(segments, box(-2, -2, 6, 5))
+
+
+def test_a_network_outline_a_few_millimetres_inside_the_faces_cuts_no_sliver():
+    lines = wall_lines(_walls(), CONFIG)
+    network = box(0.005, 0.004, 3.996, 2.995)
+    assert network_edges([network], lines, CONFIG) == []
+    cells = _cells(lines, network_edges([network], lines, CONFIG))
+    room = [c for c in cells if c.intersects(box(1, 1, 3, 2))]
+    assert len(room) == 1 and abs(room[0].area - 12.0) < 1e-6
+    assert min(2 * c.area / c.length for c in cells) > 0.05  # nothing millimetres thin
+
+
+def test_a_network_edge_away_from_a_wall_or_past_its_scanned_end_stays():
+    lines = wall_lines(_walls(x_end_of_bottom=1.5), CONFIG)
+    network = box(0.3, 0.005, 3.995, 2.995)  # left edge 30 cm off its wall; bottom one past the face's end
+    edges = network_edges([network], lines, CONFIG)
+    starts = sorted(tuple(round(v, 3) for v in e.coords[0]) for e in edges)
+    assert len(edges) == 2
+    assert any(abs(e.coords[0][0] - 0.3) < 1e-9 and abs(e.coords[1][0] - 0.3) < 1e-9 for e in edges), starts
+    assert any(abs(e.coords[0][1] - 0.005) < 1e-9 and abs(e.coords[1][1] - 0.005) < 1e-9 for e in edges), starts
