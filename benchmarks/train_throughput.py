@@ -81,7 +81,7 @@ def worker(args) -> None:
         def step(self, loss, images_per_s, budget_left_s):
             self.marks.append((time.perf_counter(), time.process_time()))
 
-    torch.set_num_threads(1)
+    torch.set_num_threads(args.threads)
     preset = get_preset(args.preset)
     train = preset.train
     phases = tuple(dataclasses.replace(p, epochs=args.epochs) for p in train.phases)
@@ -202,8 +202,13 @@ def main() -> None:
     parser.add_argument("--query", default="random", help="grid or random (the bundled model's)")
     parser.add_argument("--curve", type=Path, help="train phase 0 for --steps steps into this folder")
     parser.add_argument("--seed", type=int, help="--curve's training seed (weights, data order; default the preset's)")
+    parser.add_argument("--threads", type=int, default=1,
+                        help="--curve's CPU threads: another count sums in another order, the same code's rounding-"
+                             "level twin of a run")
     parser.add_argument("--export", help="write REV's src/ to --curve's parent and print its path")
     parser.add_argument("--compare", nargs=2, type=Path, metavar=("BEFORE_RUN", "AFTER_RUN"))
+    parser.add_argument("--key", default="learning_per_step",
+                        help="--compare's key in the results JSON (another pair of runs: a key of its own)")
     parser.add_argument("--run", type=Path, help="a training run folder: print its validation curve")
     parser.add_argument("--results", type=Path, default=RESULTS,
                         help="the JSON the results are merged into (another machine's run: a file of its own)")
@@ -220,7 +225,7 @@ def main() -> None:
         print(export_revision(args.export, Path(tempfile.mkdtemp(prefix=f"frinet-{args.export}-"))))
         return
     result = json.loads(args.results.read_text()) if args.results.is_file() else {}
-    result["machine"] = {"platform": platform.platform(), "cores": os.cpu_count(), "threads": 1}
+    result["machine"] = {"platform": platform.platform(), "cores": os.cpu_count(), "threads": args.threads}
     if args.curve:  # the worker validates after every epoch
         from frinet_cli.model.config import get_preset
 
@@ -233,12 +238,13 @@ def main() -> None:
                    "--preset", args.preset, "--query", args.query, "--steps", str(args.steps)]
         if args.seed is not None:
             command += ["--seed", str(args.seed)]
-        env = dict(os.environ, OMP_NUM_THREADS="1", PYTHONPATH=str(args.src))
+        command += ["--threads", str(args.threads)]
+        env = dict(os.environ, OMP_NUM_THREADS=str(args.threads), PYTHONPATH=str(args.src))
         subprocess.run(command, check=True, env=env)
         print(f"{args.curve}: {args.epochs} epochs of {epoch_steps} steps")
         return
     if args.compare:
-        result["learning_per_step"] = compare(*args.compare)
+        result[args.key] = compare(*args.compare)
     elif args.run:
         curve = validation_curve(args.run)
         result["learning_curve"] = {"run": str(args.run), "points": curve}
