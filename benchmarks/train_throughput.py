@@ -225,7 +225,7 @@ def main() -> None:
         print(export_revision(args.export, Path(tempfile.mkdtemp(prefix=f"frinet-{args.export}-"))))
         return
     result = json.loads(args.results.read_text()) if args.results.is_file() else {}
-    result["machine"] = {"platform": platform.platform(), "cores": os.cpu_count(), "threads": args.threads}
+    result["machine"] = {"platform": platform.platform(), "cores": os.cpu_count(), "threads": 1}
     if args.curve:  # the worker validates after every epoch
         from frinet_cli.model.config import get_preset
 
