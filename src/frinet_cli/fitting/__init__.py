@@ -10,6 +10,8 @@ faces, free space, footprint) and returns rooms whose edges lie on the scanned w
    footprint, the free space and the network rooms (:mod:`~frinet_cli.fitting.cells`);
 3. network rooms and wall-enclosed regions propose rooms made of cells; one integer programme picks the
    best non-overlapping set (:mod:`~frinet_cli.fitting.selection`).
+4. each chosen room's edges go onto the faces that run along them, stepped where a wall joining from
+   behind changes the wall's thickness (:mod:`~frinet_cli.fitting.steps`).
 
 Where the evidence cannot carry a plan (no evidence, fewer than two wall faces, a pathological
 arrangement past the time limit), the network's rooms come back unchanged with a warning.
@@ -35,6 +37,7 @@ from frinet_cli.fitting.footprint import footprint_room
 from frinet_cli.fitting.gaps import floor_gap_faces
 from frinet_cli.fitting.open_edges import open_edges_to_footprint
 from frinet_cli.fitting.selection import hypotheses, select, without_overlaps
+from frinet_cli.fitting.steps import on_their_faces
 from frinet_cli.fitting.view_edges import agreed_open_edges
 
 __all__ = ["FIT_MODES", "FIT_VIEWS", "FitConfig", "FitResult", "fit_floorplan"]
@@ -111,7 +114,7 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     if chosen is None:
         return _fallback(plan, f"room selection did not finish within {config.time_limit_s:g} s", warnings, evidence, config)
 
-    rooms = _rooms(chosen)
+    rooms = _rooms([replace(h, polygon=on_their_faces(h.polygon, faces, config)) for h in chosen])
     if not rooms:
         return _fallback(plan, "the scan's walls support none of the rooms", warnings, evidence, config)
     provenance = {**_provenance(config, evidence), "views": 1 + len(other_views)}

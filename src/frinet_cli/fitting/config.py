@@ -54,6 +54,9 @@ class FitConfig:
     corner_cost: float = 0.05
     # Output
     simplify_m: float = 0.25  # edges shorter than this go, their neighbours kept on their lines
+    step_min_m: float = 0.01  # faces along an edge this far apart, one after the other, step it...
+    step_max_m: float = 0.08  # ...up to this far (0: edges stay on the merged lines)...
+    step_min_run_m: float = 0.2  # ...where each runs this long
     time_limit_s: float = 5.0  # past this the network's rooms are kept, with a warning
 
     def validate(self) -> FitConfig:

@@ -4,6 +4,8 @@ A RANSAC wall plane (:mod:`~frinet_cli.pointcloud.walls`) is one face of a wall:
 one side. Its inliers, projected on the plane's horizontal direction, give the face's extent; a gap along
 it wider than ``max_gap`` with no point at any height (a floor-to-ceiling opening, a missing wall) splits
 it into several faces. Door gaps stay inside one face: the lintel above a door is on the same plane.
+So does a step of a few centimetres in the face (a wall whose thickness changes where another wall joins
+it from behind): its two sides become two faces, each at its own offset.
 
 Facing: the wall's solid lies behind a face, the room in front. Right in front of a face the floor and
 the ceiling were seen; right behind it lies the wall's own thickness, where neither is. So the side
@@ -25,6 +27,11 @@ _FACING_BAND = (0.03, 0.09)  # metres in front of / behind a face
 _SAMPLE_STEP = 0.05  # metres between facing samples along a face
 _MIN_FACE_LENGTH = 0.2  # metres
 _MIN_FACE_POINTS = 8
+_STEP_MIN_M = 0.012  # metres: a face's points this far apart on either side of a split are a step
+_STEP_MIN_RUN_M = 0.3  # metres: ...where both sides run this long...
+_STEP_MIN_POINTS = 20  # ...with this many points each...
+_STEP_SIGMAS = 8.0  # ...and the step this many standard errors of its estimate...
+_STEP_MIN_HEIGHT = 0.6  # ...and each side covering this much of the face's height
 _RING_CLOSURE_M = 1.0  # faces drawn this far past their ends close the footprint's rings at corners
 
 
@@ -97,17 +104,84 @@ def _faces_of_plane(plane: WallPlane, inliers: np.ndarray, surfaces: _SurfaceGri
     for piece, points in zip(np.split(along, cuts), np.split(inliers, cuts)):
         if len(piece) < _MIN_FACE_POINTS or piece[-1] - piece[0] < _MIN_FACE_LENGTH:
             continue
-        foot = -offset * normal  # the point of the line nearest the origin
-        start, end = foot + piece[0] * direction, foot + piece[-1] * direction
-        sign = surfaces.facing(start, end, normal)
-        faces.append(
-            WallFace(
-                (float(start[0]), float(start[1])), (float(end[0]), float(end[1])),
-                (float(sign * normal[0]), float(sign * normal[1])),
-                float(points[:, 2].min()), float(points[:, 2].max()), len(piece),
-            )
-        )  # fmt: skip
+        for step_normal, step_offset, part in _steps(points, piece, normal, offset):
+            step_direction = np.array([-step_normal[1], step_normal[0]])
+            ends = points[part, :2] @ step_direction
+            foot = -step_offset * step_normal  # the point of the line nearest the origin
+            start, end = foot + ends.min() * step_direction, foot + ends.max() * step_direction
+            sign = surfaces.facing(start, end, step_normal)
+            faces.append(
+                WallFace(
+                    (float(start[0]), float(start[1])), (float(end[0]), float(end[1])),
+                    (float(sign * step_normal[0]), float(sign * step_normal[1])),
+                    float(points[part, 2].min()), float(points[part, 2].max()), len(part),
+                )
+            )  # fmt: skip
     return faces
+
+
+def _steps(points: np.ndarray, along: np.ndarray, normal: np.ndarray, offset: float):
+    """One face's points (sorted ``along`` it) as runs at their own offsets: a RANSAC band of
+    ``ransac_distance`` takes in both sides of a step of a few centimetres (a wall whose thickness
+    changes at a junction behind it), and the plane then lies between them. Each run gets
+    ``(normal, offset, point indices)``; the runs share one direction, refitted with an offset each, and
+    neighbours that the refit puts less than ``_STEP_MIN_M`` apart are one run."""
+    parts = _step_parts(points[:, :2] @ normal + offset, along, 0, len(along), depth=2)
+    height = float(np.ptp(points[:, 2]))
+    if any(np.ptp(points[a:b, 2]) < _STEP_MIN_HEIGHT * height for a, b in parts):
+        return [(normal, offset, np.arange(len(along)))]  # furniture against the wall, not the wall stepping
+    while len(parts) > 1:
+        centred = np.concatenate([points[a:b, :2] - points[a:b, :2].mean(axis=0) for a, b in parts])
+        _, _, vt = np.linalg.svd(centred, full_matrices=False)
+        shared = vt[1] if vt[1] @ normal > 0 else -vt[1]
+        offsets = [-float(points[a:b, :2].mean(axis=0) @ shared) for a, b in parts]
+        jumps = np.abs(np.diff(offsets))
+        if jumps.min() >= _STEP_MIN_M:
+            return [(shared, o, np.arange(a, b)) for o, (a, b) in zip(offsets, parts)]
+        # a split inside a tilt, not at a step: join the closest two neighbours and refit
+        k = int(np.argmin(jumps))
+        parts = [*parts[:k], (parts[k][0], parts[k + 1][1]), *parts[k + 2 :]]
+    return [(normal, offset, np.arange(len(along)))]
+
+
+def _step_parts(residual: np.ndarray, along: np.ndarray, lo: int, hi: int, depth: int) -> list[tuple[int, int]]:
+    """Index ranges of ``residual[lo:hi]`` with one level each. The split is where a line plus one step
+    fits best (the plane may be tilted across the step, so a level alone would put it off the step); it
+    is kept where both sides run ``_STEP_MIN_RUN_M`` and the step is ``_STEP_MIN_M`` at least, and each
+    side is split again (``depth`` times at most)."""
+    r, a = residual[lo:hi], along[lo:hi] - along[lo]
+    n = len(r)
+    if depth == 0 or n < 2 * _MIN_FACE_POINTS or a[-1] < 2 * _STEP_MIN_RUN_M:
+        return [(lo, hi)]
+    # least squares of r = c + slope * a + step * [index >= k] for every k, from running sums
+    n2, a2, r2 = _tail_sums(np.ones(n)), _tail_sums(a), _tail_sums(r)
+    gram = np.empty((n - 1, 3, 3))
+    gram[:, 0, 0], gram[:, 0, 1], gram[:, 1, 1] = n, a.sum(), (a * a).sum()
+    gram[:, 0, 2] = gram[:, 2, 2] = n2
+    gram[:, 1, 2] = a2
+    gram[:, 1, 0], gram[:, 2, 0], gram[:, 2, 1] = gram[:, 0, 1], gram[:, 0, 2], gram[:, 1, 2]
+    rhs = np.stack([np.full(n - 1, r.sum()), np.full(n - 1, (a * r).sum()), r2], axis=1)
+    usable = (a[1:] >= _STEP_MIN_RUN_M) & (a[-1] - a[:-1] >= _STEP_MIN_RUN_M)
+    if not usable.any():
+        return [(lo, hi)]
+    candidates = np.flatnonzero(usable)
+    coefficients = np.linalg.solve(gram[candidates], rhs[candidates][:, :, None])[:, :, 0]
+    explained = np.einsum("kd,kd->k", coefficients, rhs[candidates])  # the fit's share of sum(r^2)
+    best = int(np.argmax(explained))
+    step, k = abs(coefficients[best, 2]), int(candidates[best]) + 1
+    sigma = np.sqrt(max(float((r * r).sum() - explained[best]), 0.0) / max(n - 3, 1))
+    # a step the size of the scan's noise, or one a handful of points make, is no step
+    standard_error = sigma * np.sqrt(1 / k + 1 / (n - k))
+    if step < max(_STEP_MIN_M, _STEP_SIGMAS * standard_error) or min(k, n - k) < _STEP_MIN_POINTS:
+        return [(lo, hi)]
+    split = lo + k
+    return (_step_parts(residual, along, lo, split, depth - 1)
+            + _step_parts(residual, along, split, hi, depth - 1))  # fmt: skip
+
+
+def _tail_sums(values: np.ndarray) -> np.ndarray:
+    """``values[k:].sum()`` for k = 1 .. n-1."""
+    return np.cumsum(values[::-1])[::-1][1:]
 
 
 class _SurfaceGrid:
