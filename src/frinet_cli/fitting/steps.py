@@ -28,7 +28,8 @@ _PARALLEL_DEG = 0.5  # a face this parallel to an edge can hold a piece of it
 _SIDE_BY_SIDE_M = 0.1  # faces at different offsets overlapping this much along an edge: no steps there
 _MIN_COVER = 0.5  # the faces must run along this much of an edge for it to move
 _JUNCTION_ANGLE_DEG = 10.0  # a wall square to the edge within this...
-_JUNCTION_GAP_M = (0.05, 0.45)  # ...whose faces start this far behind the edge joins its wall there...
+_JUNCTION_GAP_M = (0.05, 0.45)  # ...whose faces start this far behind the edge...
+_JUNCTION_MIN_LENGTH_M = 0.2  # ...and run at least this far away from it joins the edge's wall there...
 _JUNCTION_REACH_M = 0.35  # ...and explains a step this close to it
 _JUNCTION_WALL_M = 0.35  # two such faces this close are the two sides of one wall
 
@@ -139,11 +140,12 @@ def _junctions(a: np.ndarray, unit: np.ndarray, inward: np.ndarray, face_ends: n
     along = ((face_ends[square] - a) @ unit).mean(axis=1)
     across = (face_ends[square] - a) @ inward  # (k, 2): < 0 behind the edge
     near_end, far_end = across.max(axis=1), across.min(axis=1)
-    behind = (near_end <= -_JUNCTION_GAP_M[0]) & (near_end >= -_JUNCTION_GAP_M[1]) & (near_end - far_end >= 0.2)
+    running_away = near_end - far_end >= _JUNCTION_MIN_LENGTH_M
+    behind = (near_end <= -_JUNCTION_GAP_M[0]) & (near_end >= -_JUNCTION_GAP_M[1]) & running_away
     faces = along[behind]
     if len(faces) < 2:
         return faces
-    # the two faces of one wall, a wall's thickness apart and looking away from each other: their middle
+    # two faces a wall's thickness apart are that wall's two sides: its middle is where it joins
     faces = np.sort(faces)
     middles, k = [], 0
     while k < len(faces):
