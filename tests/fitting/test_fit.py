@@ -361,3 +361,21 @@ def _with_gaps(face: WallFace, gap: float) -> list[WallFace]:
     u = (b - a) / length
     cuts = [(gap, length / 2 - gap), (length / 2 + gap, length - gap)]
     return [WallFace(tuple(a + s * u), tuple(a + e * u), face.normal, face.z_min, face.z_max, 50) for s, e in cuts]
+
+
+def test_a_wall_that_changes_thickness_where_another_joins_it_gives_its_room_the_step():
+    # the room's south side: a 15 cm wall to x = 3, a 12.5 cm one beyond, where a 10 cm wall joins from the
+    # south between two rooms; the two faces lie 2.5 cm apart, closer than the arrangement's merge distance
+    room = (0.0, 0.0, 6.0, 3.0)
+    south_west, south_east = (0.0, -3.0, 2.95, -0.15), (3.05, -3.0, 6.0, -0.125)
+    faces = faces_of(room, skip=("bottom",)) + faces_of(south_west) + faces_of(south_east)
+    faces += [WallFace((0.0, 0.0), (3.0, 0.0), (0.0, 1.0), 0.0, 2.5, 200),
+              WallFace((3.0, 0.025), (6.0, 0.025), (0.0, 1.0), 0.0, 2.5, 200)]  # fmt: skip
+    truth = Polygon([(0.0, 0.0), (3.0, 0.0), (3.0, 0.025), (6.0, 0.025), (6.0, 3.0), (0.0, 3.0)])
+    transform = ImageTransform.fit((-0.5, -3.5), (6.5, 3.5), size=128)
+    evidence = evidence_for([truth, box(*south_west), box(*south_east)], faces, transform)
+    plan = plan_of([shrunk(room), shrunk(south_west), shrunk(south_east)], transform)
+    stepped = fit_floorplan(plan, evidence).floorplan.rooms[0].polygon
+    assert same(stepped, truth)
+    level = fit_floorplan(plan, evidence, FitConfig(step_max_m=0.0)).floorplan.rooms[0].polygon
+    assert len(level.exterior.coords) == 5  # on the merged line between the two faces
