@@ -114,7 +114,9 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     if chosen is None:
         return _fallback(plan, f"room selection did not finish within {config.time_limit_s:g} s", warnings, evidence, config)
 
-    rooms = _rooms([replace(h, polygon=on_their_faces(h.polygon, faces, config)) for h in chosen])
+    if evidence.source == "scan":  # faces found in an image hold a pixel, not the centimetres of a step
+        chosen = [replace(h, polygon=on_their_faces(h.polygon, faces, config)) for h in chosen]
+    rooms = _rooms(chosen)
     if not rooms:
         return _fallback(plan, "the scan's walls support none of the rooms", warnings, evidence, config)
     provenance = {**_provenance(config, evidence), "views": 1 + len(other_views)}
