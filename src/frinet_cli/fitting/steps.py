@@ -18,9 +18,9 @@ from collections.abc import Sequence
 
 import numpy as np
 from shapely import Polygon
-from shapely.geometry.polygon import orient
 
 from frinet_cli.core.evidence import WallFace
+from frinet_cli.fitting.arrangement import room_edges
 from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.simplify import cross, crossing
 
@@ -39,22 +39,20 @@ def on_their_faces(polygon: Polygon, faces: Sequence[WallFace], config: FitConfi
     unchanged where the result would be invalid, or a corner would move by more than a few ``step_max_m``."""
     if config.step_max_m <= 0 or not faces:
         return polygon
-    ring = np.asarray(orient(polygon, 1.0).exterior.coords)[:-1]
-    n = len(ring)
+    edges = list(room_edges(polygon))  # (a, b, length, unit, inward), counter-clockwise
+    n = len(edges)
     if n < 3:
         return polygon
     face_ends = np.array([[f.start, f.end] for f in faces], dtype=np.float64)  # (m, 2, 2)
     face_normals = np.array([f.normal for f in faces], dtype=np.float64)
-    pieces = [_pieces(ring[i], ring[(i + 1) % n], face_ends, face_normals, config) for i in range(n)]
+    pieces = [_pieces(a, length, unit, inward, face_ends, face_normals, config) for a, _, length, unit, inward in edges]
     if all(len(p) == 1 and p[0][1] == 0.0 for p in pieces):
         return polygon
     out = []
-    for i in range(n):
-        a = ring[i]
-        unit, inward = _frame(a, ring[(i + 1) % n])
-        prev_unit, prev_inward = _frame(ring[i - 1], a)
+    for i, (a, _, _, unit, inward) in enumerate(edges):
+        prev_a, _, _, prev_unit, prev_inward = edges[i - 1]
         # the corner: the previous edge's last piece crossing this edge's first
-        p = ring[i - 1] + pieces[i - 1][-1][1] * prev_inward
+        p = prev_a + pieces[i - 1][-1][1] * prev_inward
         q = a + pieces[i][0][1] * inward
         corner = crossing(p, prev_unit, q, unit) if abs(cross(prev_unit, unit)) > 1e-3 else None
         if corner is None:
@@ -71,20 +69,12 @@ def on_their_faces(polygon: Polygon, faces: Sequence[WallFace], config: FitConfi
     return stepped
 
 
-def _frame(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    unit = (b - a) / max(float(np.linalg.norm(b - a)), 1e-12)
-    return unit, np.array([-unit[1], unit[0]])  # counter-clockwise: the room on the left
-
-
-def _pieces(a: np.ndarray, b: np.ndarray, face_ends: np.ndarray, face_normals: np.ndarray,
-            config: FitConfig) -> list[tuple[float, float]]:  # fmt: skip
-    """The edge a-b as consecutive pieces ``(end along the edge, offset into the room)``; the last one
-    ends at the edge's end. ``[(length, 0.0)]``: the edge stays as it is."""
-    length = float(np.linalg.norm(b - a))
+def _pieces(a: np.ndarray, length: float, unit: np.ndarray, inward: np.ndarray, face_ends: np.ndarray,
+            face_normals: np.ndarray, config: FitConfig) -> list[tuple[float, float]]:  # fmt: skip
+    """The edge from ``a`` (``length`` along ``unit``, the room on the ``inward`` side) as consecutive
+    pieces ``(end along the edge, offset into the room)``; the last one ends at the edge's end.
+    ``[(length, 0.0)]``: the edge stays as it is."""
     unchanged = [(length, 0.0)]
-    if length < 1e-9:
-        return unchanged
-    unit, inward = _frame(a, b)
     facing = face_normals @ inward >= np.cos(np.radians(_PARALLEL_DEG))
     if not facing.any():
         return unchanged
