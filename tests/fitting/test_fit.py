@@ -212,24 +212,25 @@ def test_a_geometry_failure_inside_the_fitting_keeps_the_network_rooms(monkeypat
     assert result.floorplan is plan and "geometry failed" in result.warnings[-1]
 
 
-def test_a_wall_missing_from_both_faces_is_found_in_the_floor_it_hides():
+def test_a_wall_missing_from_both_faces_splits_the_rooms_on_its_hidden_faces():
     """No face of the wall between A and B was scanned, and the network drew one room over both: the
-    unseen strip under the wall splits them on its two edges."""
+    wall's two faces found in the floor and ceiling it hides split them, each room on its own face."""
     room_a, room_b = (0.0, 0.0, 4.0, 5.0), (4.0 + WALL, 0.0, 8.0, 5.0)  # a 5 m wall between them
     transform = ImageTransform.fit((-0.5, -0.5), (8.5, 5.5), size=128)
     faces = faces_of(room_a, skip=("right",)) + faces_of(room_b, skip=("left",))
     evidence = evidence_for([box(*room_a), box(*room_b)], faces, transform)
-    evidence.seen = evidence.free.copy()  # nothing at all was seen over the wall: no floor, no ceiling
+    evidence.hidden_faces = [
+        WallFace((4.0, 0.05), (4.0, 4.95), (-1.0, 0.0), 0.0, 2.6, 0),
+        WallFace((4.0 + WALL, 4.95), (4.0 + WALL, 0.05), (1.0, 0.0), 0.0, 2.6, 0),
+    ]
     merged = box(0.2, 0.2, 7.8, 4.8)
     rooms = fit_floorplan(plan_of([merged], transform), evidence).floorplan.rooms
     assert len(rooms) == 2
-    pixel = transform.metres_per_pixel
     a, b = sorted(rooms, key=lambda r: r.polygon.centroid.x)
-    assert abs(a.polygon.bounds[2] - room_a[2]) <= pixel and abs(b.polygon.bounds[0] - room_b[0]) <= pixel
-    off = fit_floorplan(plan_of([merged], transform), evidence, FitConfig(floor_gap_min_m=0)).floorplan.rooms
-    assert len(off) == 1
-    evidence.seen = evidence.footprint.copy()  # the ceiling seen over the strip: a shadow, not a wall
-    assert len(fit_floorplan(plan_of([merged], transform), evidence).floorplan.rooms) == 1
+    assert a.polygon.bounds[2] == pytest.approx(room_a[2], abs=1e-6)
+    assert b.polygon.bounds[0] == pytest.approx(room_b[0], abs=1e-6)
+    for config in (FitConfig(hidden_wall_min_m=0), FitConfig(hidden_wall_min_m=5.0)):  # off; the wall too short
+        assert len(fit_floorplan(plan_of([merged], transform), evidence, config).floorplan.rooms) == 1
 
 
 def test_a_pathological_arrangement_is_bounded_in_time():

@@ -106,8 +106,8 @@ def test_saved_file_is_plain_npz(result, tmp_path):
     path = result.save(tmp_path / "scan.frinet.npz")
     with np.load(path, allow_pickle=False) as data:
         assert sorted(data.files) == [
-            "density", "evidence_faces", "evidence_footprint", "evidence_free", "evidence_openings", "evidence_seen",
-            "evidence_source",
+            "density", "evidence_faces", "evidence_footprint", "evidence_free", "evidence_hidden_faces",
+            "evidence_openings", "evidence_seen", "evidence_source",
             "height", "meta",
             "transform",
         ]  # fmt: skip
@@ -118,6 +118,7 @@ def test_saved_file_is_plain_npz(result, tmp_path):
     np.testing.assert_array_equal(loaded.density, result.density)
     np.testing.assert_array_equal(loaded.height, result.height)
     assert loaded.evidence.faces == result.evidence.faces
+    assert loaded.evidence.hidden_faces == result.evidence.hidden_faces
     np.testing.assert_array_equal(loaded.evidence.footprint, result.evidence.footprint)
     assert [p.name for p in tmp_path.iterdir()] == ["scan.frinet.npz"]  # no temporary left behind
 

@@ -4,6 +4,9 @@ preprocess (or an image-only reader) and the fitting stage.
 * **Wall faces**: each scanned face of a wall as a segment in world metres (the scan's frame), with the
   unit normal that points into the space it was seen from. A wall seen from both rooms has two faces,
   one per room, a wall thickness apart; a room's edge belongs on the face that looks into it.
+* **Hidden wall faces**: the faces of walls found only as the strip they hide in the floor and the
+  ceiling (:mod:`frinet_cli.pointcloud.wall_strips`), as wall faces with no points of their own. Many
+  lie on a scanned face too; the fitting keeps those that no scanned face runs along.
 * **Free space**: image pixels where the floor was seen.
 * **Footprint**: image pixels inside the building: floor and ceiling both seen (gaps closed, holes filled).
   Points seen through windows or on a landing outside have no ceiling above them and fall outside it.
@@ -31,6 +34,7 @@ FACE_COLUMNS = ("x0", "y0", "x1", "y1", "nx", "ny", "z_min", "z_max", "points")
 NPZ_KEYS = {"faces": "evidence_faces", "free": "evidence_free", "footprint": "evidence_footprint"}
 SEEN_KEY = "evidence_seen"  # optional, as openings
 OPENINGS_KEY = "evidence_openings"  # optional: files written before openings were detected lack it
+HIDDEN_KEY = "evidence_hidden_faces"  # optional, as openings
 
 
 @dataclass(frozen=True)
@@ -77,11 +81,12 @@ class SceneEvidence:
     notes: list[str] = field(default_factory=list)
     openings: list[Opening] = field(default_factory=list)
     seen: np.ndarray | None = None  # (H, W) bool; None: unknown everywhere outside the footprint
+    hidden_faces: list[WallFace] = field(default_factory=list)
 
     def to_arrays(self) -> dict[str, np.ndarray]:
-        faces = np.array([f.row() for f in self.faces], dtype=np.float64).reshape(-1, len(FACE_COLUMNS))
         return {
-            NPZ_KEYS["faces"]: faces,
+            NPZ_KEYS["faces"]: _face_array(self.faces),
+            HIDDEN_KEY: _face_array(self.hidden_faces),
             NPZ_KEYS["free"]: self.free.astype(np.uint8),
             NPZ_KEYS["footprint"]: self.footprint.astype(np.uint8),
             "evidence_source": np.array(self.source),
@@ -93,11 +98,10 @@ class SceneEvidence:
         """The evidence stored by :meth:`to_arrays`; None when the file predates it."""
         if not all(key in arrays for key in NPZ_KEYS.values()):
             return None
-        faces = np.asarray(arrays[NPZ_KEYS["faces"]], dtype=np.float64)
+        faces = _checked_faces(arrays[NPZ_KEYS["faces"]])
+        hidden = _checked_faces(arrays[HIDDEN_KEY]) if HIDDEN_KEY in arrays else np.zeros((0, len(FACE_COLUMNS)))
         free = np.asarray(arrays[NPZ_KEYS["free"]]).astype(bool)
         footprint = np.asarray(arrays[NPZ_KEYS["footprint"]]).astype(bool)
-        if faces.ndim != 2 or faces.shape[1] != len(FACE_COLUMNS) or not np.isfinite(faces).all():
-            raise FormatError(f"wall faces must be a finite (K, {len(FACE_COLUMNS)}) array, got {faces.shape}")
         if free.shape != shape or footprint.shape != shape:
             raise FormatError(f"evidence masks {free.shape}/{footprint.shape} do not match the image {shape}")
         source = str(arrays["evidence_source"]) if "evidence_source" in arrays else "scan"
@@ -108,7 +112,19 @@ class SceneEvidence:
             openings = openings_from_array(arrays[OPENINGS_KEY]) if OPENINGS_KEY in arrays else []
         except ValueError as exc:
             raise FormatError(str(exc)) from None
-        return cls([WallFace.from_row(r) for r in faces], free, footprint, source, openings=openings, seen=seen)
+        return cls([WallFace.from_row(r) for r in faces], free, footprint, source, openings=openings, seen=seen,
+                   hidden_faces=[WallFace.from_row(r) for r in hidden])
+
+
+def _face_array(faces: list[WallFace]) -> np.ndarray:
+    return np.array([f.row() for f in faces], dtype=np.float64).reshape(-1, len(FACE_COLUMNS))
+
+
+def _checked_faces(value) -> np.ndarray:
+    faces = np.asarray(value, dtype=np.float64)
+    if faces.ndim != 2 or faces.shape[1] != len(FACE_COLUMNS) or not np.isfinite(faces).all():
+        raise FormatError(f"wall faces must be a finite (K, {len(FACE_COLUMNS)}) array, got {faces.shape}")
+    return faces
 
 
 def write_evidence(path: str | Path, evidence: SceneEvidence) -> Path:

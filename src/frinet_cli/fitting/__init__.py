@@ -34,7 +34,6 @@ from frinet_cli.fitting.arrangement import cells_of, network_edges, reach_out, w
 from frinet_cli.fitting.cells import describe_cells
 from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.footprint import footprint_room
-from frinet_cli.fitting.gaps import floor_gap_faces
 from frinet_cli.fitting.open_edges import open_edges_to_footprint
 from frinet_cli.fitting.selection import hypotheses, select, without_overlaps
 from frinet_cli.fitting.steps import on_their_faces
@@ -45,7 +44,7 @@ __all__ = ["FIT_MODES", "FIT_VIEWS", "FitConfig", "FitResult", "fit_floorplan"]
 FIT_MODES = ("evidence", "none", "cells")  # fitted (default) | FRI-Net alone | the walls' rooms alone
 FIT_VIEWS = 8  # the network's passes (the image and its turned or mirrored copies) a fitted plan draws on
 _WALL_TOLERANCE_M = 0.01
-_GAP_SCANNED_M = 0.35  # a floor strip with a scanned face this close along half its length is that wall
+_HIDDEN_SCANNED_M = 0.35  # a hidden wall with a scanned face this close along half its length is that wall
 _FOOTPRINT_WALL_M = 0.06  # a footprint edge this close to a wall face lies on it (the mask's pixel staircase)
 
 
@@ -77,7 +76,7 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     if plan.transform is None:
         return _fallback(plan, "the plan has no image transform to relate it to the evidence")
     faces = _full_height(evidence.faces, [r.polygon for r in plan.rooms], config)
-    faces = sorted(faces + _unscanned_walls(evidence, plan.transform, faces, config), key=lambda f: -f.length)
+    faces = sorted(faces + _unscanned_walls(evidence, faces, config), key=lambda f: -f.length)
     warnings = []
     if len(faces) > config.max_faces:
         warnings.append(f"{len(faces)} wall faces: fitting to the longest {config.max_faces}")
@@ -149,12 +148,12 @@ def _full_height(faces, network: list[Polygon], config: FitConfig):
     return [f for f in faces if not furniture(f)]
 
 
-def _unscanned_walls(evidence: SceneEvidence, transform, faces, config: FitConfig) -> list:
-    """The faces of walls that the scan missed but whose strip crosses the seen floor, where no scanned
-    face runs along them already."""
-    if config.floor_gap_min_m <= 0:
+def _unscanned_walls(evidence: SceneEvidence, faces, config: FitConfig) -> list:
+    """The hidden walls' faces (found in the floor and ceiling the wall hides) of ``hidden_wall_min_m``
+    or more, where no scanned face runs along them already."""
+    if config.hidden_wall_min_m <= 0:
         return []
-    found = floor_gap_faces(evidence.free, evidence.footprint, evidence.seen, transform, config.floor_gap_min_m)
+    found = [f for f in evidence.hidden_faces if f.length >= config.hidden_wall_min_m]
     if not found or not faces:
         return found
     scanned = [shapely.LineString([f.start, f.end]) for f in faces]
@@ -162,7 +161,7 @@ def _unscanned_walls(evidence: SceneEvidence, transform, faces, config: FitConfi
     kept = []
     for face in found:
         segment = shapely.LineString([face.start, face.end])
-        band = segment.buffer(_GAP_SCANNED_M, cap_style="flat")
+        band = segment.buffer(_HIDDEN_SCANNED_M, cap_style="flat")
         covered = shapely.unary_union([scanned[i] for i in tree.query(band, predicate="intersects")])
         if covered.is_empty or band.intersection(covered).length < 0.5 * segment.length:
             kept.append(face)

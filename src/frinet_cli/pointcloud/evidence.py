@@ -1,4 +1,5 @@
-"""Scene evidence from the points: wall faces with their extents and facing, free space, footprint.
+"""Scene evidence from the points: wall faces with their extents and facing, hidden walls, free space,
+footprint.
 
 A RANSAC wall plane (:mod:`~frinet_cli.pointcloud.walls`) is one face of a wall: the scanner saw it from
 one side. Its inliers, projected on the plane's horizontal direction, give the face's extent; a gap along
@@ -10,6 +11,9 @@ it from behind): its two sides become two faces, each at its own offset.
 Facing: the wall's solid lies behind a face, the room in front. Right in front of a face the floor and
 the ceiling were seen; right behind it lies the wall's own thickness, where neither is. So the side
 with more floor or ceiling points in a thin band is the one the face looks into.
+
+Walls with no face of their own (glass, a side never faced) are found as the strip they hide in the
+floor and the ceiling (:mod:`~frinet_cli.pointcloud.wall_strips`), along the scanned faces' directions.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from scipy import ndimage
 from frinet_cli.core.evidence import SceneEvidence, WallFace
 from frinet_cli.core.transform import ImageTransform
 from frinet_cli.pointcloud.raster import pixel_index
+from frinet_cli.pointcloud.wall_strips import hidden_wall_faces
 from frinet_cli.pointcloud.walls import WallPlane
 
 _SURFACE_CELL = 0.03  # metres: grid of floor/ceiling points for the facing test
@@ -69,7 +74,10 @@ def scene_evidence(
     # continuous lines, run on a little past their ends: their points alone leave gaps at the corners.
     footprint = _filled(free | walls, radius) & _filled(ceiling | walls, radius)
     seen = _mask(seen_xy, transform)
-    return SceneEvidence(faces, ndimage.binary_closing(free) | free, footprint, source="scan", seen=seen)
+    heights = (min((f.z_min for f in faces), default=0.0), max((f.z_max for f in faces), default=0.0))
+    hidden = hidden_wall_faces(floor_xy, ceiling_xy, faces, heights)
+    return SceneEvidence(faces, ndimage.binary_closing(free) | free, footprint, source="scan", seen=seen,
+                         hidden_faces=hidden)  # fmt: skip
 
 
 def _face_samples(faces: list[WallFace], extend: float, transform: ImageTransform) -> np.ndarray:

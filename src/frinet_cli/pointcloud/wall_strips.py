@@ -1,0 +1,218 @@
+"""Walls that left no face of their own, found as the strip they hide in the floor and the ceiling.
+
+A wall stands on the floor and reaches the ceiling, so neither is seen under or over it: along a wall,
+the floor and ceiling points have a gap a wall's thickness wide, with points right up to it on both
+sides. That stays true where both of the wall's faces are missing from the scan (glass, a side the
+scanner never faced, a stretch the operator skipped). Furniture hides the floor but not the ceiling
+above it, and a scanner's shadow on the floor has its ceiling seen, so a gap in both at once, straight
+and with seen surface on either side, is a wall's footprint.
+
+The search runs along the walls' own directions (those of the scanned faces): the floor and ceiling
+points are binned in windows along a direction and in centimetres across it, and a window's run of
+(nearly) empty bins, where the density on either side would have put enough points that the emptiness
+is no chance, is a piece of strip. Pieces at the same offset in successive windows chain into a strip;
+the ceiling alone carries one on over a door (its floor is seen, its lintel hides the ceiling). Each
+strip long enough gives the two faces of its wall, at the points' edges on either side, each looking
+away from the strip into its room.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from frinet_cli.core.evidence import WallFace
+
+_STRIDE_M = 0.4  # along a direction: windows of twice this, this far apart, each make one profile across
+_BIN_M = 0.01  # across: the profile's resolution
+_WIDTH_M = (0.06, 0.4)  # a wall's thickness, thinnest to thickest and then some
+_FLANK_M = 0.1  # the neighbours on each side that must be well filled: points right up to the wall...
+_FLANK_FILLED = 0.4  # ...in this fraction of their bins
+_DENSITY_M = 0.3  # the surface's density on each side is measured over this much...
+_FLANK_DENSITY = 0.3  # ...and must be this many points per bin at least (a sparse surface's empty runs are chance)
+_EXPECTED_POINTS = 7.0  # points the flanks' density would put in a window's gap: its emptiness is no chance...
+_TRACK_EXPECTED = 20.0  # ...and in the whole strip's (a sparse surface has chance gaps, but not in a row)
+_STRAY = 0.1  # points in the gap, of those the flanks would put there: strays, or a wall's foot
+_FLOOR_DENSITY = 0.1  # points per bin of the floor alone beside a gap: the floor was seen there...
+_FLOOR_SHARE = 0.3  # ...in this share of a strip's windows (a beam hides a band of ceiling, but no floor)
+_CHAIN_OFFSET_M = 0.03  # successive windows' pieces this close in offset are one strip
+_DOOR_M = 1.2  # the ceiling alone carries a strip on this far: over a door (its lintel hides the ceiling)
+_MIN_LENGTH_M = 1.0  # a strip shorter than this is left out (a door's jamb, a gap between two cupboards)
+_DIRECTION_MIN_M = 1.5  # scanned faces of at least this total length make a direction worth searching
+_DIRECTION_MERGE_DEG = 3.0
+_MAX_CELLS = 8_000_000  # profile bins of one direction: past this (a scan some 150 m across) it is not searched
+
+
+def hidden_wall_faces(floor_xy: np.ndarray, ceiling_xy: np.ndarray, faces: list[WallFace],
+                      z_span: tuple[float, float], min_length_m: float = _MIN_LENGTH_M) -> list[WallFace]:
+    """The faces of wall strips in the floor and ceiling points (metres), searched along the directions
+    of ``faces``; each spans ``z_span`` and has no points of its own."""
+    found: list[WallFace] = []
+    if len(floor_xy) + len(ceiling_xy) < 100:
+        return found
+    for direction in wall_directions(faces):
+        normal = np.array([-direction[1], direction[0]])
+        frame = np.stack([direction, normal], axis=1)
+        for along0, along1, lower, upper in _strips(floor_xy @ frame, ceiling_xy @ frame, min_length_m):
+            for offset, looks in ((lower, -1.0), (upper, 1.0)):
+                start = along0 * direction + offset * normal
+                end = along1 * direction + offset * normal
+                found.append(
+                    WallFace((float(start[0]), float(start[1])), (float(end[0]), float(end[1])),
+                             (float(looks * normal[0]), float(looks * normal[1])), *z_span, 0)
+                )  # fmt: skip
+    return found
+
+
+def wall_directions(faces: list[WallFace]) -> list[np.ndarray]:
+    """Unit directions (angle in [0, 180) degrees) that scanned faces of ``_DIRECTION_MIN_M`` in all run
+    along, each the length-weighted mean of the faces within ``_DIRECTION_MERGE_DEG`` of it."""
+    if not faces:
+        return []
+    angles = np.array([np.degrees(np.arctan2(f.direction[1], f.direction[0])) % 180.0 for f in faces])
+    lengths = np.array([f.length for f in faces])
+    directions = []
+    remaining = np.ones(len(faces), dtype=bool)
+    while remaining.any():
+        # the direction with the most face length within the merge angle, among the faces left
+        gaps = np.abs((angles[:, None] - angles[None, :] + 90.0) % 180.0 - 90.0)
+        near = (gaps <= _DIRECTION_MERGE_DEG) & remaining[None, :] & remaining[:, None]
+        support = near @ lengths
+        best = int(np.argmax(support))
+        if support[best] < _DIRECTION_MIN_M:
+            break
+        members = near[best]
+        delta = (angles[members] - angles[best] + 90.0) % 180.0 - 90.0
+        mean = np.radians(angles[best] + np.average(delta, weights=lengths[members]))
+        directions.append(np.array([np.cos(mean), np.sin(mean)]))
+        remaining &= ~members
+    return directions
+
+
+def _strips(floor: np.ndarray, ceiling: np.ndarray, min_length_m: float):
+    """(along0, along1, lower, upper) of the strips in the points' (along, across) coordinates: the
+    strip's span along and its two edges across. A strip is found in the floor and ceiling points
+    together, and runs on where the ceiling alone still shows it: over a door, whose floor is seen but
+    whose lintel hides the ceiling."""
+    both = np.concatenate([floor, ceiling])
+    a0, c0 = both[:, 0].min(), both[:, 1].min() - _DENSITY_M
+    n_blocks = int((both[:, 0].max() - a0) // _STRIDE_M) + 2
+    n_bins = int((both[:, 1].max() - c0) // _BIN_M) + 1 + int(np.ceil(_DENSITY_M / _BIN_M))
+    if n_blocks * n_bins > _MAX_CELLS:
+        return
+
+    def windows(points: np.ndarray) -> np.ndarray:
+        counts = np.zeros((n_blocks, n_bins), dtype=np.int64)
+        blocks = np.floor((points[:, 0] - a0) / _STRIDE_M).astype(np.int64)
+        bins = np.floor((points[:, 1] - c0) / _BIN_M).astype(np.int64)
+        np.add.at(counts, (blocks, bins), 1)
+        return counts[:-1] + counts[1:]  # window k: blocks k and k + 1
+
+    seen_by_both = _on_seen_floor(_pieces(windows(both)), windows(floor))
+    seen_by_ceiling = _pieces(windows(ceiling))
+    for first, last, spans in _tracks(seen_by_both, seen_by_ceiling, min_length_m):
+        along0, along1 = a0 + first * _STRIDE_M, a0 + (last + 2) * _STRIDE_M
+        lo = float(np.median([s[0] for s in spans])) * _BIN_M + c0
+        hi = float(np.median([s[1] for s in spans])) * _BIN_M + c0
+        near = (both[:, 0] >= along0) & (both[:, 0] < along1) & (both[:, 1] > lo - _FLANK_M) & (both[:, 1] < hi + _FLANK_M)
+        below = both[near & (both[:, 1] < (lo + hi) / 2), 1]
+        above = both[near & (both[:, 1] >= (lo + hi) / 2), 1]
+        lower = float(np.percentile(below, 98)) if len(below) else lo
+        upper = float(np.percentile(above, 2)) if len(above) else hi
+        # its ends: the last ceiling points in the strip just before it and the first just after, else
+        # the windows' edges
+        strip = ceiling[(ceiling[:, 1] > lower + _BIN_M) & (ceiling[:, 1] < upper - _BIN_M), 0]
+        before = strip[(strip >= along0 - _STRIDE_M) & (strip < along0 + _STRIDE_M)]
+        after = strip[(strip >= along1 - _STRIDE_M) & (strip < along1 + _STRIDE_M)]
+        along0 = float(before.max()) if len(before) else along0
+        along1 = float(after.min()) if len(after) else along1
+        if along1 - along0 >= min_length_m:
+            yield along0, along1, lower, upper
+
+
+def _tracks(seen_by_both: list, seen_by_ceiling: list, min_length_m: float):
+    """Pieces at about the same offset in successive windows, chained: (first window, last window,
+    pieces where both surfaces show the strip), where both show it over ``min_length_m``. The ceiling
+    alone carries a track on for a door's width at most, past the last window where both show it, at
+    either end."""
+    carry = int(round(_DOOR_M / _STRIDE_M))
+    open_tracks: list[list] = []  # [[window, piece, by_both], ...]
+    done = []
+    for window, (found, ceiling_only) in enumerate(zip(seen_by_both, seen_by_ceiling)):
+        candidates = [(piece, True) for piece in found] + [(piece, False) for piece in ceiling_only]
+        taken: set[int] = set()
+        still_open = []
+        for track in open_tracks:
+            _, (lo, hi, *_), _ = track[-1]
+            match = next((k for k, ((l2, h2, *_), _) in enumerate(candidates) if k not in taken
+                          and abs(l2 - lo) * _BIN_M <= _CHAIN_OFFSET_M and abs(h2 - hi) * _BIN_M <= _CHAIN_OFFSET_M), None)  # fmt: skip
+            if match is None:
+                done.append(track)
+                continue
+            taken.add(match)
+            track.append((window, *candidates[match]))
+            still_open.append(track)
+        still_open.extend([(window, piece, by_both)] for k, (piece, by_both) in enumerate(candidates) if k not in taken)
+        open_tracks = still_open
+    for track in done + open_tracks:
+        by_both = [entry for entry in track if entry[2]]
+        if not by_both:
+            continue
+        first, last = by_both[0][0], by_both[-1][0]
+        # the windows overlap by half: each point of the strip's surroundings counts twice
+        if (last - first + 2) * _STRIDE_M < min_length_m or sum(e[1][2] for e in by_both) / 2 < _TRACK_EXPECTED:
+            continue
+        windows = [entry[0] for entry in track]
+        # a beam or a light rail hides a straight band of the ceiling too, but a wall also hides the floor,
+        # which the scan must have seen beside it somewhere along the strip
+        if sum(e[1][3] for e in by_both) < _FLOOR_SHARE * len(by_both):
+            continue
+        yield max(windows[0], first - carry), min(windows[-1], last + carry), [entry[1] for entry in by_both]
+
+
+def _on_seen_floor(pieces: list[list[tuple]], floor: np.ndarray) -> list[list[tuple]]:
+    """The pieces, each marked whether the floor was seen on both of its sides (4th element)."""
+    wide = int(round(_DENSITY_M / _BIN_M))
+    return [
+        [(lo, hi, e, min(row[lo - wide : lo].mean(), row[hi : hi + wide].mean()) >= _FLOOR_DENSITY) for lo, hi, e in found]
+        for row, found in zip(floor, pieces)
+    ]  # fmt: skip
+
+
+def _pieces(windows: np.ndarray) -> list[list[tuple[int, int]]]:
+    """Per window (row of ``windows``, points per bin): the bins (lo, hi, expected points) of each gap a
+    wall's thickness wide, nearly empty, between flanks filled well enough that the gap's emptiness is no
+    chance; ``expected``: the points the flanks' density would have put in it."""
+    flank, wide = int(round(_FLANK_M / _BIN_M)), int(round(_DENSITY_M / _BIN_M))
+    n_windows, n_bins = windows.shape
+    points = np.concatenate([np.zeros((n_windows, 1)), np.cumsum(windows, axis=1)], axis=1)
+    filled = np.concatenate([np.zeros((n_windows, 1)), np.cumsum(windows > 0, axis=1)], axis=1)
+    covered = np.zeros((n_windows, n_bins + 1), dtype=np.int64)
+    lo = np.arange(wide, n_bins)
+    for width in range(int(round(_WIDTH_M[0] / _BIN_M)), int(round(_WIDTH_M[1] / _BIN_M)) + 1):
+        lo_w = lo[lo + width + wide <= n_bins]
+        hi_w = lo_w + width
+        inside = points[:, hi_w] - points[:, lo_w]
+        left = (points[:, lo_w] - points[:, lo_w - wide]) / wide
+        right = (points[:, hi_w + wide] - points[:, hi_w]) / wide
+        density = np.minimum(left, right)  # points per bin
+        expected = density * width
+        ok = (
+            (expected >= _EXPECTED_POINTS)
+            & (density >= _FLANK_DENSITY)
+            & (inside <= _STRAY * expected)
+            & ((filled[:, lo_w] - filled[:, lo_w - flank]) >= _FLANK_FILLED * flank)
+            & ((filled[:, hi_w + flank] - filled[:, hi_w]) >= _FLANK_FILLED * flank)
+        )
+        rows, starts = np.nonzero(ok)
+        np.add.at(covered, (rows, lo_w[starts]), 1)
+        np.add.at(covered, (rows, hi_w[starts]), -1)
+    gap = np.cumsum(covered, axis=1)[:, :n_bins] > 0
+    out = []
+    for row, counts in zip(gap, windows):
+        edges = np.diff(np.concatenate([[0], row.view(np.int8), [0]]))
+        starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        out.append([
+            (int(a), int(b), min(counts[a - wide : a].mean(), counts[b : b + wide].mean()) * (b - a))
+            for a, b in zip(starts, stops) if (b - a) * _BIN_M <= _WIDTH_M[1]
+        ])  # fmt: skip
+    return out
