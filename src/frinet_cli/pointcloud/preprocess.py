@@ -199,6 +199,7 @@ def _preprocess(
         "walls_found": bool(walls.planes),
         "wall_planes": [plane.to_dict() for plane in walls.planes],
         "wall_faces": len(evidence.faces),
+        "hidden_wall_faces": len(evidence.hidden_faces),
         "counts": counts,
         "params": config.to_dict(),
     }

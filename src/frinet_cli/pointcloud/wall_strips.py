@@ -36,7 +36,7 @@ _FLOOR_DENSITY = 0.1  # points per bin of the floor alone beside a gap: the floo
 _FLOOR_SHARE = 0.3  # ...in this share of a strip's windows (a beam hides a band of ceiling, but no floor)
 _CHAIN_OFFSET_M = 0.03  # successive windows' pieces this close in offset are one strip
 _DOOR_M = 1.2  # the ceiling alone carries a strip on this far: over a door (its lintel hides the ceiling)
-_MIN_LENGTH_M = 1.0  # a strip shorter than this is left out (a door's jamb, a gap between two cupboards)
+_MIN_LENGTH_M = 1.0  # metres: shorter strips are left out
 _DIRECTION_MIN_M = 1.5  # scanned faces of at least this total length make a direction worth searching
 _DIRECTION_MERGE_DEG = 3.0
 _MAX_CELLS = 8_000_000  # profile bins of one direction: past this (a scan some 150 m across) it is not searched
@@ -101,39 +101,50 @@ def _strips(floor: np.ndarray, ceiling: np.ndarray, min_length_m: float):
         return
 
     def windows(points: np.ndarray) -> np.ndarray:
-        counts = np.zeros((n_blocks, n_bins), dtype=np.int64)
         blocks = np.floor((points[:, 0] - a0) / _STRIDE_M).astype(np.int64)
         bins = np.floor((points[:, 1] - c0) / _BIN_M).astype(np.int64)
-        np.add.at(counts, (blocks, bins), 1)
+        counts = np.bincount(blocks * n_bins + bins, minlength=n_blocks * n_bins).reshape(n_blocks, n_bins)
         return counts[:-1] + counts[1:]  # window k: blocks k and k + 1
 
-    seen_by_both = _on_seen_floor(_pieces(windows(both)), windows(floor))
+    seen_by_both = _with_floor_seen(_pieces(windows(both)), windows(floor))
     seen_by_ceiling = _pieces(windows(ceiling))
+    both, ceiling = both[np.argsort(both[:, 0], kind="stable")], ceiling[np.argsort(ceiling[:, 0], kind="stable")]
+
+    def between(points: np.ndarray, start: float, stop: float) -> np.ndarray:
+        """The points (sorted along) with start <= along < stop."""
+        return points[np.searchsorted(points[:, 0], start) : np.searchsorted(points[:, 0], stop)]
+
     for first, last, spans in _tracks(seen_by_both, seen_by_ceiling, min_length_m):
         along0, along1 = a0 + first * _STRIDE_M, a0 + (last + 2) * _STRIDE_M
         lo = float(np.median([s[0] for s in spans])) * _BIN_M + c0
         hi = float(np.median([s[1] for s in spans])) * _BIN_M + c0
-        near = (both[:, 0] >= along0) & (both[:, 0] < along1) & (both[:, 1] > lo - _FLANK_M) & (both[:, 1] < hi + _FLANK_M)
-        below = both[near & (both[:, 1] < (lo + hi) / 2), 1]
-        above = both[near & (both[:, 1] >= (lo + hi) / 2), 1]
+        across = between(both, along0, along1)[:, 1]
+        across = across[(across > lo - _FLANK_M) & (across < hi + _FLANK_M)]
+        below, above = across[across < (lo + hi) / 2], across[across >= (lo + hi) / 2]
         lower = float(np.percentile(below, 98)) if len(below) else lo
         upper = float(np.percentile(above, 2)) if len(above) else hi
         # its ends: the last ceiling points in the strip just before it and the first just after, else
         # the windows' edges
-        strip = ceiling[(ceiling[:, 1] > lower + _BIN_M) & (ceiling[:, 1] < upper - _BIN_M), 0]
-        before = strip[(strip >= along0 - _STRIDE_M) & (strip < along0 + _STRIDE_M)]
-        after = strip[(strip >= along1 - _STRIDE_M) & (strip < along1 + _STRIDE_M)]
+        inside = (lower + _BIN_M, upper - _BIN_M)
+        before = _along_within(between(ceiling, along0 - _STRIDE_M, along0 + _STRIDE_M), *inside)
+        after = _along_within(between(ceiling, along1 - _STRIDE_M, along1 + _STRIDE_M), *inside)
         along0 = float(before.max()) if len(before) else along0
         along1 = float(after.min()) if len(after) else along1
         if along1 - along0 >= min_length_m:
             yield along0, along1, lower, upper
 
 
+def _along_within(points: np.ndarray, low: float, high: float) -> np.ndarray:
+    """The along coordinates of the points whose across coordinate lies strictly between low and high."""
+    return points[(points[:, 1] > low) & (points[:, 1] < high), 0]
+
+
 def _tracks(seen_by_both: list, seen_by_ceiling: list, min_length_m: float):
     """Pieces at about the same offset in successive windows, chained: (first window, last window,
     pieces where both surfaces show the strip), where both show it over ``min_length_m``. The ceiling
     alone carries a track on for a door's width at most, past the last window where both show it, at
-    either end."""
+    either end. Pieces are (lo, hi, expected points) and, where both surfaces show them, whether the
+    floor was seen beside them."""
     carry = int(round(_DOOR_M / _STRIDE_M))
     open_tracks: list[list] = []  # [[window, piece, by_both], ...]
     done = []
@@ -161,15 +172,15 @@ def _tracks(seen_by_both: list, seen_by_ceiling: list, min_length_m: float):
         # the windows overlap by half: each point of the strip's surroundings counts twice
         if (last - first + 2) * _STRIDE_M < min_length_m or sum(e[1][2] for e in by_both) / 2 < _TRACK_EXPECTED:
             continue
-        windows = [entry[0] for entry in track]
         # a beam or a light rail hides a straight band of the ceiling too, but a wall also hides the floor,
         # which the scan must have seen beside it somewhere along the strip
         if sum(e[1][3] for e in by_both) < _FLOOR_SHARE * len(by_both):
             continue
+        windows = [entry[0] for entry in track]
         yield max(windows[0], first - carry), min(windows[-1], last + carry), [entry[1] for entry in by_both]
 
 
-def _on_seen_floor(pieces: list[list[tuple]], floor: np.ndarray) -> list[list[tuple]]:
+def _with_floor_seen(pieces: list[list[tuple]], floor: np.ndarray) -> list[list[tuple]]:
     """The pieces, each marked whether the floor was seen on both of its sides (4th element)."""
     wide = int(round(_DENSITY_M / _BIN_M))
     return [
@@ -187,25 +198,27 @@ def _pieces(windows: np.ndarray) -> list[list[tuple[int, int]]]:
     points = np.concatenate([np.zeros((n_windows, 1)), np.cumsum(windows, axis=1)], axis=1)
     filled = np.concatenate([np.zeros((n_windows, 1)), np.cumsum(windows > 0, axis=1)], axis=1)
     covered = np.zeros((n_windows, n_bins + 1), dtype=np.int64)
-    lo = np.arange(wide, n_bins)
+    # everything that depends on a gap's start only, for starts lo = wide .. n_bins - 1
+    left = (points[:, wide:n_bins] - points[:, : n_bins - wide]) / wide
+    left_filled = (filled[:, wide:n_bins] - filled[:, wide - flank : n_bins - flank]) >= _FLANK_FILLED * flank
     for width in range(int(round(_WIDTH_M[0] / _BIN_M)), int(round(_WIDTH_M[1] / _BIN_M)) + 1):
-        lo_w = lo[lo + width + wide <= n_bins]
-        hi_w = lo_w + width
-        inside = points[:, hi_w] - points[:, lo_w]
-        left = (points[:, lo_w] - points[:, lo_w - wide]) / wide
-        right = (points[:, hi_w + wide] - points[:, hi_w]) / wide
-        density = np.minimum(left, right)  # points per bin
+        count = n_bins - width - 2 * wide + 1  # starts with the gap and its right flank inside the profile
+        if count <= 0:
+            continue
+        lo, hi = slice(wide, wide + count), slice(wide + width, wide + width + count)
+        inside = points[:, hi] - points[:, lo]
+        right = (points[:, wide + width + wide : wide + width + wide + count] - points[:, hi]) / wide
+        density = np.minimum(left[:, :count], right)  # points per bin
         expected = density * width
         ok = (
             (expected >= _EXPECTED_POINTS)
             & (density >= _FLANK_DENSITY)
             & (inside <= _STRAY * expected)
-            & ((filled[:, lo_w] - filled[:, lo_w - flank]) >= _FLANK_FILLED * flank)
-            & ((filled[:, hi_w + flank] - filled[:, hi_w]) >= _FLANK_FILLED * flank)
+            & left_filled[:, :count]
+            & ((filled[:, wide + width + flank : wide + width + flank + count] - filled[:, hi]) >= _FLANK_FILLED * flank)
         )
-        rows, starts = np.nonzero(ok)
-        np.add.at(covered, (rows, lo_w[starts]), 1)
-        np.add.at(covered, (rows, hi_w[starts]), -1)
+        covered[:, lo] += ok
+        covered[:, hi] -= ok
     gap = np.cumsum(covered, axis=1)[:, :n_bins] > 0
     out = []
     for row, counts in zip(gap, windows):
