@@ -106,8 +106,9 @@ def _strips(floor: np.ndarray, ceiling: np.ndarray, min_length_m: float):
         counts = np.bincount(blocks * n_bins + bins, minlength=n_blocks * n_bins).reshape(n_blocks, n_bins)
         return counts[:-1] + counts[1:]  # window k: blocks k and k + 1
 
-    seen_by_both = _with_floor_seen(_pieces(windows(both)), windows(floor))
-    seen_by_ceiling = _pieces(windows(ceiling))
+    floor_windows, ceiling_windows = windows(floor), windows(ceiling)
+    seen_by_both = _with_floor_seen(_pieces(floor_windows + ceiling_windows), floor_windows)
+    seen_by_ceiling = _pieces(ceiling_windows)
     both, ceiling = both[np.argsort(both[:, 0], kind="stable")], ceiling[np.argsort(ceiling[:, 0], kind="stable")]
 
     def between(points: np.ndarray, start: float, stop: float) -> np.ndarray:
