@@ -90,10 +90,7 @@ def _pieces(a: np.ndarray, length: float, unit: np.ndarray, inward: np.ndarray, 
     runs: list[list[float]] = []  # [start, end, offset, length] per run of faces at one offset
     for start, end, off in zip(lo[near][order], hi[near][order], offset[near][order]):
         if runs and abs(off - runs[-1][2]) < config.step_min_m:
-            run = runs[-1]
-            weight = run[3] + (end - start)
-            run[2] = (run[2] * run[3] + off * (end - start)) / weight
-            run[1], run[3] = max(run[1], end), weight
+            runs[-1] = _joined(runs[-1], [start, end, off, end - start])
         elif runs and start < runs[-1][1] - _SIDE_BY_SIDE_M:
             return unchanged  # two faces side by side, a step apart: which one bounds the room is unclear
         else:
@@ -113,11 +110,17 @@ def _pieces(a: np.ndarray, length: float, unit: np.ndarray, inward: np.ndarray, 
             # is where it meets this one
             pieces.append((joint, run[2]))
             run = following
-        else:  # no wall changes here: one level for both, weighted by their faces' lengths
-            weight = run[3] + following[3]
-            run = [run[0], following[1], (run[2] * run[3] + following[2] * following[3]) / weight, weight]
+        else:  # no wall changes here: one level for both
+            run = _joined(run, following)
     pieces.append((length, run[2]))
     return pieces
+
+
+def _joined(run: list[float], other: list[float]) -> list[float]:
+    """Two runs ``[start, end, offset, length]`` (``other`` starting later) as one, at their faces'
+    length-weighted offset."""
+    weight = run[3] + other[3]
+    return [run[0], max(run[1], other[1]), (run[2] * run[3] + other[2] * other[3]) / weight, weight]
 
 
 def _junctions(a: np.ndarray, unit: np.ndarray, inward: np.ndarray, face_ends: np.ndarray,
