@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from frinet_cli.core.evidence import WallFace
-from frinet_cli.pointcloud.wall_strips import hidden_wall_faces, wall_directions
+from frinet_cli.pointcloud.wall_strips import hidden_wall_faces
 
 WALL = (4.0, 4.12)  # x of the hidden wall's two faces between rooms A (x < 4) and B (x > 4.12)
 HEIGHTS = (0.0, 2.6)
@@ -19,30 +19,16 @@ def _surface(rng, boxes, per_m2: float) -> np.ndarray:
     return np.concatenate(parts)
 
 
-def _outer_faces() -> list[WallFace]:
-    """The scanned faces of the two rooms' outer walls: what gives the search its directions."""
-    return [
-        WallFace((0.0, 0.0), (8.12, 0.0), (0.0, 1.0), *HEIGHTS, 500),
-        WallFace((8.12, 5.0), (0.0, 5.0), (0.0, -1.0), *HEIGHTS, 500),
-        WallFace((0.0, 5.0), (0.0, 0.0), (1.0, 0.0), *HEIGHTS, 400),
-        WallFace((8.12, 0.0), (8.12, 5.0), (-1.0, 0.0), *HEIGHTS, 400),
-    ]
-
-
 def _rooms(floor_boxes=None, ceiling_boxes=None, per_m2=400.0, seed=0, turn_deg=0.0):
+    """Floor and ceiling points of rooms A and B, the normal angles of their walls (the directions
+    searched), and the turn applied to all of it."""
     rng = np.random.default_rng(seed)
     rooms = [(0.0, 0.0, WALL[0], 5.0), (WALL[1], 0.0, 8.12, 5.0)]
     floor = _surface(rng, floor_boxes or rooms, per_m2)
     ceiling = _surface(rng, ceiling_boxes or rooms, per_m2)
-    faces = _outer_faces()
-    if turn_deg:
-        t = np.radians(turn_deg)
-        r = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
-        floor, ceiling = floor @ r.T, ceiling @ r.T
-        faces = [WallFace(tuple(r @ f.start), tuple(r @ f.end), tuple(r @ f.normal), f.z_min, f.z_max, f.points)
-                 for f in faces]  # fmt: skip
-        return floor, ceiling, faces, r
-    return floor, ceiling, faces, np.eye(2)
+    t = np.radians(turn_deg)
+    rotation = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
+    return floor @ rotation.T, ceiling @ rotation.T, [t, t + np.pi / 2], rotation
 
 
 def _in_room_frame(faces, rotation):
@@ -112,20 +98,7 @@ def test_a_strip_shorter_than_the_least_length_is_left_out():
     assert hidden_wall_faces(floor, ceiling, faces, HEIGHTS) == []
 
 
-def test_no_scanned_faces_or_too_few_points_find_nothing():
+def test_no_directions_or_too_few_points_find_nothing():
     floor, ceiling, faces, _ = _rooms()
     assert hidden_wall_faces(floor, ceiling, [], HEIGHTS) == []
     assert hidden_wall_faces(floor[:40], ceiling[:40], faces, HEIGHTS) == []
-
-
-def test_wall_directions_are_the_faces_main_directions_weighted_by_length():
-    faces = [
-        WallFace((0, 0), (4, 0), (0, 1)),
-        WallFace((0, 0), (0, 3), (1, 0)),
-        WallFace((0, 0), (3, 0.05), (-0.016665, 0.999861)),  # 1 degree off the first: the same direction
-        WallFace((0, 0), (0.5, 0.5), (-0.7071, 0.7071)),  # a short diagonal: too little to search
-    ]
-    directions = wall_directions(faces)
-    angles = sorted(np.degrees(np.arctan2(d[1], d[0])) % 180 for d in directions)
-    assert len(angles) == 2
-    assert angles[0] == pytest.approx(0.4, abs=0.2) and angles[1] == pytest.approx(90.0, abs=1e-6)

@@ -13,7 +13,7 @@ the ceiling were seen; right behind it lies the wall's own thickness, where neit
 with more floor or ceiling points in a thin band is the one the face looks into.
 
 Walls with no face of their own (glass, a side never faced) are found as the strip they hide in the
-floor and the ceiling (:mod:`~frinet_cli.pointcloud.wall_strips`), along the scanned faces' directions.
+floor and the ceiling (:mod:`~frinet_cli.pointcloud.wall_strips`), along the planes' directions.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from frinet_cli.core.evidence import SceneEvidence, WallFace
 from frinet_cli.core.transform import ImageTransform
 from frinet_cli.pointcloud.raster import pixel_index
 from frinet_cli.pointcloud.wall_strips import hidden_wall_faces
-from frinet_cli.pointcloud.walls import WallPlane
+from frinet_cli.pointcloud.walls import WallPlane, wall_directions
 
 _SURFACE_CELL = 0.03  # metres: grid of floor/ceiling points for the facing test
 _FACING_BAND = (0.03, 0.09)  # metres in front of / behind a face
@@ -75,7 +75,7 @@ def scene_evidence(
     footprint = _filled(free | walls, radius) & _filled(ceiling | walls, radius)
     seen = _mask(seen_xy, transform)
     heights = (min((f.z_min for f in faces), default=0.0), max((f.z_max for f in faces), default=0.0))
-    hidden = hidden_wall_faces(floor_xy, ceiling_xy, faces, heights)
+    hidden = hidden_wall_faces(floor_xy, ceiling_xy, wall_directions(planes), heights)
     return SceneEvidence(faces, ndimage.binary_closing(free) | free, footprint, source="scan", seen=seen,
                          hidden_faces=hidden)  # fmt: skip
 

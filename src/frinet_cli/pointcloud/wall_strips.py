@@ -7,7 +7,7 @@ scanner never faced, a stretch the operator skipped). Furniture hides the floor 
 above it, and a scanner's shadow on the floor has its ceiling seen, so a gap in both at once, straight
 and with seen surface on either side, is a wall's footprint.
 
-The search runs along the walls' own directions (those of the scanned faces): the floor and ceiling
+The search runs along the walls' own directions (:func:`~frinet_cli.pointcloud.walls.wall_directions`): the floor and ceiling
 points are binned in windows along a direction and in centimetres across it, and a window's run of
 (nearly) empty bins, where the density on either side would have put enough points that the emptiness
 is no chance, is a piece of strip. Pieces at the same offset in successive windows chain into a strip;
@@ -37,19 +37,20 @@ _FLOOR_SHARE = 0.3  # ...in this share of a strip's windows (a beam hides a band
 _CHAIN_OFFSET_M = 0.03  # successive windows' pieces this close in offset are one strip
 _DOOR_M = 1.2  # the ceiling alone carries a strip on this far: over a door (its lintel hides the ceiling)
 _MIN_LENGTH_M = 1.0  # metres: shorter strips are left out
-_DIRECTION_MIN_M = 1.5  # scanned faces of at least this total length make a direction worth searching
-_DIRECTION_MERGE_DEG = 3.0
 _MAX_CELLS = 8_000_000  # profile bins of one direction: past this (a scan some 150 m across) it is not searched
 
 
-def hidden_wall_faces(floor_xy: np.ndarray, ceiling_xy: np.ndarray, faces: list[WallFace],
+def hidden_wall_faces(floor_xy: np.ndarray, ceiling_xy: np.ndarray, normal_angles: list[float],
                       z_span: tuple[float, float], min_length_m: float = _MIN_LENGTH_M) -> list[WallFace]:
-    """The faces of wall strips in the floor and ceiling points (metres), searched along the directions
-    of ``faces``; each spans ``z_span`` and has no points of its own."""
+    """The faces of wall strips in the floor and ceiling points (metres), searched along the walls whose
+    horizontal normals point at ``normal_angles`` (radians; the flat's wall directions); each spans
+    ``z_span`` and has no points of its own."""
     found: list[WallFace] = []
     if len(floor_xy) + len(ceiling_xy) < 100:
         return found
-    for direction in wall_directions(faces):
+    for angle in normal_angles:
+        along = np.mod(angle + np.pi / 2, np.pi)  # the walls' own direction, in [0, 180) degrees
+        direction = np.array([np.cos(along), np.sin(along)])
         normal = np.array([-direction[1], direction[0]])
         frame = np.stack([direction, normal], axis=1)
         for along0, along1, lower, upper in _strips(floor_xy @ frame, ceiling_xy @ frame, min_length_m):
@@ -61,31 +62,6 @@ def hidden_wall_faces(floor_xy: np.ndarray, ceiling_xy: np.ndarray, faces: list[
                              (float(looks * normal[0]), float(looks * normal[1])), *z_span, 0)
                 )  # fmt: skip
     return found
-
-
-def wall_directions(faces: list[WallFace]) -> list[np.ndarray]:
-    """Unit directions (angle in [0, 180) degrees) that scanned faces of ``_DIRECTION_MIN_M`` in all run
-    along, each the length-weighted mean of the faces within ``_DIRECTION_MERGE_DEG`` of it."""
-    if not faces:
-        return []
-    angles = np.array([np.degrees(np.arctan2(f.direction[1], f.direction[0])) % 180.0 for f in faces])
-    lengths = np.array([f.length for f in faces])
-    directions = []
-    remaining = np.ones(len(faces), dtype=bool)
-    while remaining.any():
-        # the direction with the most face length within the merge angle, among the faces left
-        gaps = np.abs((angles[:, None] - angles[None, :] + 90.0) % 180.0 - 90.0)
-        near = (gaps <= _DIRECTION_MERGE_DEG) & remaining[None, :] & remaining[:, None]
-        support = near @ lengths
-        best = int(np.argmax(support))
-        if support[best] < _DIRECTION_MIN_M:
-            break
-        members = near[best]
-        delta = (angles[members] - angles[best] + 90.0) % 180.0 - 90.0
-        mean = np.radians(angles[best] + np.average(delta, weights=lengths[members]))
-        directions.append(np.array([np.cos(mean), np.sin(mean)]))
-        remaining &= ~members
-    return directions
 
 
 def _strips(floor: np.ndarray, ceiling: np.ndarray, min_length_m: float):

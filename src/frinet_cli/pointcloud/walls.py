@@ -185,7 +185,7 @@ def recover_fragmented_walls(points: np.ndarray, normals: np.ndarray, walls: Wal
     planes = list(walls.planes)
     left = plane_of < 0
     horizontal = np.hypot(normals[:, 0], normals[:, 1])
-    for angle in _wall_directions(walls.planes):
+    for angle in wall_directions(walls.planes):
         direction = np.array([np.cos(angle), np.sin(angle)])
         agree = np.abs(normals[:, :2] @ direction) >= np.cos(np.radians(_NORMAL_TOLERANCE_DEG)) * horizontal
         while len(planes) - len(walls.planes) < max_planes:
@@ -204,7 +204,7 @@ def recover_fragmented_walls(points: np.ndarray, normals: np.ndarray, walls: Wal
     return Walls(plane_of, planes, walls.regions)
 
 
-def _wall_directions(planes: list[WallPlane]) -> list[float]:
+def wall_directions(planes: list[WallPlane]) -> list[float]:
     """The distinct horizontal normal directions (mod 180 degrees) of the walls at least
     ``_DIRECTION_MIN_LENGTH_M`` long, heaviest first: a short plane fitted to a fragment may be tilted by
     several degrees, and a direction of its own would make slanted walls from clutter."""
