@@ -6,7 +6,7 @@ from shapely import box
 
 from frinet_cli.core.evidence import WallFace
 from frinet_cli.fitting import FitConfig
-from frinet_cli.fitting.arrangement import cells_of, network_edges, wall_lines
+from frinet_cli.fitting.arrangement import cells_of, network_edges, two_faced, wall_lines
 
 CONFIG = FitConfig()
 
@@ -43,3 +43,22 @@ def test_a_network_edge_away_from_a_wall_or_past_its_scanned_end_stays():
     assert len(edges) == 2
     assert any(abs(e.coords[0][0] - 0.3) < 1e-9 and abs(e.coords[1][0] - 0.3) < 1e-9 for e in edges), starts
     assert any(abs(e.coords[0][1] - 0.005) < 1e-9 and abs(e.coords[1][1] - 0.005) < 1e-9 for e in edges), starts
+
+
+def test_a_wall_is_two_faced_only_with_a_full_height_face_a_wall_thickness_behind():
+    outer = _walls()  # a room's four faces, 2.5 m tall, nothing behind them
+    wall = [WallFace((2.0, 0.0), (2.0, 3.0), (-1.0, 0.0), 0.0, 2.5, 200),  # a partition across the room...
+            WallFace((2.12, 3.0), (2.12, 0.0), (1.0, 0.0), 0.0, 2.5, 200)]  # ...seen from both sides
+    cupboard = [WallFace((0.5, 2.4), (1.5, 2.4), (0.0, -1.0), 0.0, 1.2, 80)]  # its front, 0.6 m off the top wall
+    low_pair = [WallFace((3.0, 1.0), (3.0, 2.0), (-1.0, 0.0), 0.0, 0.9, 50),
+                WallFace((3.2, 2.0), (3.2, 1.0), (1.0, 0.0), 0.0, 0.9, 50)]  # a sideboard: both sides, 0.9 m
+    faces = outer + wall + cupboard + low_pair
+    lines = wall_lines(faces, CONFIG)
+    flags = two_faced(lines, faces, CONFIG)
+
+    def flag_at(x: float, y: float) -> bool:
+        return next(f for line, f in zip(lines, flags) if abs(line.normal @ (x, y) + line.offset) < 1e-6)
+
+    assert flag_at(2.0, 1.0) and flag_at(2.12, 1.0)  # the partition's two faces
+    assert not any(flag_at(*p) for p in ((0.0, 1.0), (4.0, 1.0), (1.0, 0.0), (1.0, 3.0)))  # the outer walls
+    assert not flag_at(1.0, 2.4) and not flag_at(3.0, 1.5) and not flag_at(3.2, 1.5)

@@ -233,6 +233,47 @@ def test_a_wall_missing_from_both_faces_splits_the_rooms_on_its_hidden_faces():
         assert len(fit_floorplan(plan_of([merged], transform), evidence, config).floorplan.rooms) == 1
 
 
+def test_a_wall_scanned_from_both_sides_runs_on_across_its_missing_stretch():
+    """The wall between A and B was scanned, both faces, only along its first 2.6 m of 6, and the network
+    drew the two rooms 0.3 m short of it: the wall runs on to the far wall (2.8 m past its faces'
+    extension, beyond the ``reach_m`` of a single face), and each room ends on its own face all along."""
+    room_a, room_b = (0.0, 0.0, 4.0, 6.0), (4.0 + WALL, 0.0, 8.0, 6.0)
+    transform = ImageTransform.fit((-0.5, -0.5), (8.5, 6.5), size=128)
+    faces = faces_of(room_a, skip=("right",)) + faces_of(room_b, skip=("left",))
+    faces += [WallFace((4.0, 0.0), (4.0, 2.6), (-1.0, 0.0), 0.0, 2.5, 200),
+              WallFace((4.0 + WALL, 2.6), (4.0 + WALL, 0.0), (1.0, 0.0), 0.0, 2.5, 200)]  # fmt: skip
+    evidence = evidence_for([box(*room_a), box(*room_b)], faces, transform)
+    network = plan_of([box(0.2, 0.2, 3.7, 5.8), box(4.42, 0.2, 7.8, 5.8)], transform)
+    rooms = fit_floorplan(network, evidence).floorplan.rooms
+    assert len(rooms) == 2
+    a, b = sorted(rooms, key=lambda r: r.polygon.centroid.x)
+    assert same(a.polygon, box(*room_a))
+    assert len(b.polygon.exterior.coords) == 5 and b.polygon.bounds[0] in (pytest.approx(4.0), pytest.approx(4.0 + WALL))
+    short = FitConfig(wall_reach_m=FitConfig().reach_m)  # run on no further than a single face
+    a, b = sorted(fit_floorplan(network, evidence, short).floorplan.rooms, key=lambda r: r.polygon.centroid.x)
+    assert not same(a.polygon, box(*room_a))  # above the wall's end the network's line stays
+
+
+@pytest.mark.parametrize("floor_seen", [False, True])
+def test_a_strip_behind_a_full_height_cupboard_is_no_room_unless_its_floor_was_seen(floor_seen):
+    """A cupboard's full-height front runs 0.7 m in front of room A's top wall, and the network drew a room
+    in the strip behind it too. With its floor unseen (the cupboard's inside) the strip is no room; a
+    closet as narrow whose floor the scanner saw is one."""
+    room, strip = (0.0, 0.0, 4.0, 2.3), (0.0, 2.3, 4.0, 3.0)  # the strip: 0.6 m wide by 2 area / perimeter
+    faces = faces_of((0.0, 0.0, 4.0, 3.0), skip=()) + [WallFace((4.0, 2.3), (0.0, 2.3), (0.0, -1.0), 0.0, 2.5, 200)]
+    seen_floor = box(*room) if not floor_seen else box(0.0, 0.0, 4.0, 3.0)
+    evidence = SceneEvidence(faces, mask_of(seen_floor, TRANSFORM),
+                             mask_of(box(0.0, 0.0, 4.0, 3.0).buffer(WALL, join_style="mitre"), TRANSFORM))  # fmt: skip
+    network = plan_of([shrunk(room), box(0.1, 2.35, 3.9, 2.95)], TRANSFORM)
+    rooms = fit_floorplan(network, evidence).floorplan.rooms
+    assert same(rooms[0].polygon, box(*room))
+    assert len(rooms) == (2 if floor_seen else 1)
+    if floor_seen:  # its side of the cupboard's back was not scanned: the network's line stays there
+        assert rooms[1].polygon.intersection(box(*strip)).area / rooms[1].polygon.union(box(*strip)).area > 0.9
+    else:
+        assert len(fit_floorplan(network, evidence, FitConfig(strip_width_m=0)).floorplan.rooms) == 2  # rule off
+
+
 def test_a_pathological_arrangement_is_bounded_in_time():
     rng = np.random.default_rng(0)
     faces = []

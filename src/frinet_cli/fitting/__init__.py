@@ -30,7 +30,7 @@ from shapely.errors import GEOSException
 
 from frinet_cli.core.evidence import SceneEvidence
 from frinet_cli.core.floorplan import Floorplan, Room
-from frinet_cli.fitting.arrangement import cells_of, network_edges, reach_out, wall_lines
+from frinet_cli.fitting.arrangement import cells_of, network_edges, reach_out, two_faced, wall_lines
 from frinet_cli.fitting.cells import describe_cells
 from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.footprint import footprint_room
@@ -93,7 +93,11 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
         for rooms in other_views
     ]  # fmt: skip
     edges = network_edges(network, lines, config) + agreed_open_edges(moved_views, network, lines, config)
-    segments = reach_out([s for line in lines for s in line.segments(config.extend_m)], edges, config.reach_m)
+    # A wall between two rooms (both faces scanned) that stops short in the scan most likely goes on where
+    # it lost a stretch; a single face (the outer wall, a furniture front) runs on only ``reach_m``.
+    reaches = [config.wall_reach_m if both else config.reach_m for both in two_faced(lines, faces, config)]
+    wall_segments = [(s, reach) for line, reach in zip(lines, reaches) for s in line.segments(config.extend_m)]
+    segments = reach_out([s for s, _ in wall_segments], edges, [r for _, r in wall_segments])
     segments += edges
     crossings = len(shapely.STRtree(segments).query(segments, predicate="crosses")[0]) // 2
     if crossings > config.max_crossings:

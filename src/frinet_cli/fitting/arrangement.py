@@ -24,6 +24,8 @@ from frinet_cli.fitting.config import FitConfig
 
 _OVERSHOOT_M = 0.05
 _ON_LINE_M = 0.02  # a network edge this close to a wall line, all along, is on it
+_WALL_THICKNESS_M = (0.05, 0.4)  # between a wall's two faces
+_OTHER_FACE_MIN_M = 0.5  # of a line's scanned length that its wall's other face shares
 
 
 @dataclass
@@ -152,14 +154,55 @@ def room_edges(polygon: Polygon):
         yield a, b, length, unit, np.array([-unit[1], unit[0]])  # counter-clockwise: the room on the left
 
 
-def reach_out(segments: list[LineString], others: list[LineString], max_reach: float) -> list[LineString]:
-    """Each segment run on at both ends to the first line it meets within ``max_reach`` (a wall that the
-    scan saw end short of the corner still closes its room), and a little past it, so that the meeting is
-    a crossing; a segment that meets nothing keeps its length."""
+def two_faced(lines: list[WallLine], faces: list[WallFace], config: FitConfig) -> list[bool]:
+    """Whether each line carries one face of a wall whose other face was scanned too: a parallel face
+    (within ``merge_angle_deg``) a wall's thickness behind or in front of it (``_WALL_THICKNESS_M``),
+    alongside it for ``_OTHER_FACE_MIN_M`` at least, both reaching up to within ``wall_top_margin_m`` of the
+    walls' tops (faces without heights, found in an image, count as full height). Such a wall stands
+    between two rooms; a building's outer wall, a partition seen from one side or a cupboard against a
+    wall does not. Which way the other face looks is not asked: beside a barely visited room, too few
+    floor points decide it, and it may come out turned."""
+    tops = [f.z_max for f in faces if f.z_max > f.z_min]
+    ceiling = float(np.percentile(tops, 90)) if tops else 0.0
+    tall = [f for f in faces if f.z_max <= f.z_min or f.z_max >= ceiling - config.wall_top_margin_m]
+    cos_limit = np.cos(np.radians(config.merge_angle_deg))
+    if not tall:
+        return [False] * len(lines)
+    normals = np.array([f.normal for f in tall], dtype=np.float64)  # (n, 2)
+    starts = np.array([f.start for f in tall], dtype=np.float64)
+    ends = np.array([f.end for f in tall], dtype=np.float64)
+    directions = np.stack([-normals[:, 1], normals[:, 0]], axis=1)
+    offsets = -(normals * starts).sum(axis=1)
+    opposite = np.abs(normals @ normals.T) >= cos_limit  # [i, j]: face j parallel to face i
+    # behind[i, j, k]: how far end k of face j lies behind face i (in front: negative)
+    behind = -(np.einsum("id,jkd->ijk", normals, np.stack([starts, ends], axis=1)) + offsets[:, None, None])
+    gap = np.abs(behind)
+    thick = ((gap >= _WALL_THICKNESS_M[0]) & (gap <= _WALL_THICKNESS_M[1])).all(axis=2)
+    own = np.sort(np.stack([(starts * directions).sum(1), (ends * directions).sum(1)], axis=1), axis=1)  # (n, 2)
+    theirs = np.sort(np.einsum("id,jkd->ijk", directions, np.stack([starts, ends], axis=1)), axis=2)  # (i, j, 2)
+    shared = np.minimum(own[:, None, 1], theirs[..., 1]) - np.maximum(own[:, None, 0], theirs[..., 0])
+    paired = [f for f, hit in zip(tall, (opposite & thick & (shared >= _OTHER_FACE_MIN_M)).any(axis=1)) if hit]
+    result = []
+    for line in lines:
+        result.append(any(
+            np.asarray(f.normal) @ line.normal >= cos_limit
+            and abs(line.normal @ ((np.asarray(f.start) + np.asarray(f.end)) / 2) + line.offset) <= config.merge_offset_m
+            for f in paired
+        ))  # fmt: skip
+    return result
+
+
+def reach_out(
+    segments: list[LineString], others: list[LineString], max_reach: float | list[float]
+) -> list[LineString]:  # fmt: skip
+    """Each segment run on at both ends to the first line it meets within ``max_reach`` (one for all, or
+    one per segment: a wall that the scan saw end short of the corner still closes its room), and a
+    little past it, so that the meeting is a crossing; a segment that meets nothing keeps its length."""
     lines = [*segments, *others]
     tree = shapely.STRtree(lines)
+    reaches = max_reach if isinstance(max_reach, list) else [max_reach] * len(segments)
     result = []
-    for index, segment in enumerate(segments):
+    for index, (segment, reach) in enumerate(zip(segments, reaches)):
         a, b = (np.asarray(p, dtype=np.float64) for p in segment.coords)
         length = float(np.linalg.norm(b - a))
         if length == 0:
@@ -167,7 +210,7 @@ def reach_out(segments: list[LineString], others: list[LineString], max_reach: f
         unit = (b - a) / length
         ends = []
         for point, direction in ((a, -unit), (b, unit)):
-            ray = LineString([point + 1e-6 * direction, point + max_reach * direction])
+            ray = LineString([point + 1e-6 * direction, point + reach * direction])
             best = None
             for hit in tree.query(ray, predicate="intersects"):
                 if hit == index:

@@ -41,6 +41,7 @@ class Cells:
     polygons: list[Polygon]
     area: np.ndarray  # m^2
     footprint: np.ndarray  # fraction inside the building
+    free: np.ndarray  # fraction whose floor was seen
     usable: np.ndarray  # bool: may belong to a room (in any view)
     adjacency: list[Adjacency]
     views: list[RoomView]  # views[0]: the plan's own rooms; the others: the network on turned or mirrored images
@@ -53,7 +54,7 @@ def describe_cells(
     """``views``: the network's rooms with their scores, once per pass (the first is the plan's own);
     ``walls``: the scanned face segments, slightly buffered (a boundary on it is a wall)."""
     area = np.array([p.area for p in polygons], dtype=np.float64)
-    footprint, outside = _mask_fractions(polygons, transform, evidence)
+    footprint, outside, free = _mask_fractions(polygons, transform, evidence)
     thin = 2 * area / np.maximum([p.length for p in polygons], 1e-9) < config.wall_cell_width_m
     in_wall = np.array([t and _behind_a_face(p, lines, config) for t, p in zip(thin, polygons)], dtype=bool)
     inside = footprint >= config.min_footprint_fraction
@@ -68,7 +69,7 @@ def describe_cells(
     ]
     usable = np.logical_or.reduce([u for u, _, _ in measured])
     room_views = [RoomView(o, w, [score for _, score in rooms]) for (_, o, w), rooms in zip(measured, views or [[]])]
-    return Cells(polygons, area, footprint, usable, adjacency, room_views)
+    return Cells(polygons, area, footprint, free, usable, adjacency, room_views)
 
 
 class _Enclosure:
@@ -234,10 +235,11 @@ def _adjacency(polygons: list[Polygon], walls: shapely.Geometry) -> list[Adjacen
 
 
 def _mask_fractions(polygons: list[Polygon], transform: ImageTransform, evidence: SceneEvidence):
-    """Fraction of each cell's pixel centres in the footprint, and seen outside the
-    footprint (the cell itself where it is smaller than a pixel: its centroid's pixel)."""
+    """Fraction of each cell's pixel centres in the footprint, seen outside the footprint, and on seen
+    floor (the cell itself where it is smaller than a pixel: its centroid's pixel)."""
     footprint = np.zeros(len(polygons))
     outside = np.ones(len(polygons))
+    free = np.zeros(len(polygons))
     seen_outside = evidence.seen & ~evidence.footprint if evidence.seen is not None else ~evidence.footprint
     height, width = evidence.footprint.shape
     for index, polygon in enumerate(polygons):
@@ -258,4 +260,5 @@ def _mask_fractions(polygons: list[Polygon], transform: ImageTransform, evidence
             rows = np.clip(np.rint([point.y]), 0, height - 1).astype(int)
         footprint[index] = evidence.footprint[rows, cols].mean()
         outside[index] = seen_outside[rows, cols].mean()
-    return footprint, outside
+        free[index] = evidence.free[rows, cols].mean()
+    return footprint, outside, free

@@ -18,6 +18,7 @@ class FitConfig:
     merge_offset_m: float = 0.03  # ...and this close, facing the same way, are one wall line
     extend_m: float = 0.6  # each face is extended this far at both ends: closes corners and door-sized gaps
     reach_m: float = 2.0  # beyond that, a wall line runs on to the first line it meets within this distance
+    wall_reach_m: float = 4.0  # ...and one whose wall's other face was scanned too, within this distance
     max_faces: int = 600  # more faces than this: the longest are kept, with a warning
     max_crossings: int = 20_000  # an arrangement with more segment crossings is not built (it would take long)
     # Network edges
@@ -41,6 +42,8 @@ class FitConfig:
     # Hypotheses
     min_room_area_m2: float = 0.8
     min_room_width_m: float = 0.5  # 2 area / perimeter: about the width of a long room (a wall's thickness is less)
+    strip_width_m: float = 0.7  # a room narrower than this (2 area / perimeter)...
+    strip_min_free: float = 0.25  # ...needs this fraction of its floor seen
     min_support: float = 0.1  # a room with less of its outline on walls is not a room
     scan_room_min_support: float = 0.6  # a room the network did not see must be this enclosed by walls...
     scan_room_min_area_m2: float = 2.0  # ...this large...
@@ -49,7 +52,7 @@ class FitConfig:
     network_weight: float = 2.0  # each m^2 of agreement with the network's best room (mean over the views)...
     view_vote_iou: float = 0.5  # ...where another view's room counts only if it overlaps the hypothesis this much
     inner_wall_cost: float = 2.0  # each metre of scanned wall inside a room
-    open_edge_cost: float = 1.0  # each metre of outline on no wall
+    open_edge_cost: float = 1.25  # each metre of outline on no wall
     unseen_cost: float = 2.0  # each m^2 beyond the network's room that the scan did not see inside the building
     corner_cost: float = 0.05
     # Output
@@ -63,7 +66,7 @@ class FitConfig:
         for name, value in asdict(self).items():
             if not (isinstance(value, int | float) and value >= 0):
                 raise ConfigError(f"fitting parameter {name} must be a non-negative number, got {value!r}")
-        fractions = (self.min_support, self.view_vote_iou, self.view_edge_quorum)
+        fractions = (self.min_support, self.view_vote_iou, self.view_edge_quorum, self.strip_min_free)
         if not 0 < self.assign_coverage <= 1 or not all(0 <= f <= 1 for f in fractions):
             raise ConfigError("fitting coverage must lie in (0, 1], support, vote and quorum fractions in [0, 1]")
         return self

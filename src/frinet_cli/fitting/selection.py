@@ -123,8 +123,11 @@ def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConf
     polygon = outline(cells, part, config)
     if polygon is None or polygon.area < config.min_room_area_m2:
         return
-    if 2 * polygon.area / polygon.length < config.min_room_width_m:
+    width = 2 * polygon.area / polygon.length
+    if width < config.min_room_width_m:
         return
+    if width < config.strip_width_m and _free(cells, part) < config.strip_min_free:
+        return  # the space behind or inside furniture along a wall, not a closet: its floor was not seen
     length = polygon.exterior.length
     on_wall = polygon.exterior.intersection(walls).length
     support = on_wall / length if length else 0.0
@@ -167,6 +170,13 @@ def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConf
     network_room = best[0] if seen[0] else None
     score = None if reference is None else cells.views[reference].scores[best[reference]]
     store[part] = Hypothesis(part, polygon, network_room, score, support, weight)
+
+
+def _free(cells: Cells, part: frozenset[int]) -> float:
+    """The fraction of the cells' area whose floor was seen."""
+    members = list(part)
+    area = cells.area[members].sum()
+    return float((cells.area[members] * cells.free[members]).sum() / area) if area > 0 else 0.0
 
 
 def outline(cells: Cells, part: frozenset[int], config: FitConfig) -> Polygon | None:
