@@ -45,7 +45,7 @@ def test_a_network_edge_away_from_a_wall_or_past_its_scanned_end_stays():
     assert any(abs(e.coords[0][1] - 0.005) < 1e-9 and abs(e.coords[1][1] - 0.005) < 1e-9 for e in edges), starts
 
 
-def test_a_wall_is_two_faced_only_with_a_full_height_face_a_wall_thickness_behind():
+def test_a_wall_is_two_faced_only_with_a_full_height_face_a_wall_thickness_away():
     outer = _walls()  # a room's four faces, 2.5 m tall, nothing behind them
     wall = [WallFace((2.0, 0.0), (2.0, 3.0), (-1.0, 0.0), 0.0, 2.5, 200),  # a partition across the room...
             WallFace((2.12, 3.0), (2.12, 0.0), (1.0, 0.0), 0.0, 2.5, 200)]  # ...seen from both sides

@@ -236,7 +236,8 @@ def test_a_wall_missing_from_both_faces_splits_the_rooms_on_its_hidden_faces():
 def test_a_wall_scanned_from_both_sides_runs_on_across_its_missing_stretch():
     """The wall between A and B was scanned, both faces, only along its first 2.6 m of 6, and the network
     drew the two rooms 0.3 m short of it: the wall runs on to the far wall (2.8 m past its faces'
-    extension, beyond the ``reach_m`` of a single face), and each room ends on its own face all along."""
+    extension, beyond the ``reach_m`` of a single face): A ends on its face all along, and B is a
+    rectangle on the wall's line."""
     room_a, room_b = (0.0, 0.0, 4.0, 6.0), (4.0 + WALL, 0.0, 8.0, 6.0)
     transform = ImageTransform.fit((-0.5, -0.5), (8.5, 6.5), size=128)
     faces = faces_of(room_a, skip=("right",)) + faces_of(room_b, skip=("left",))

@@ -173,7 +173,7 @@ def two_faced(lines: list[WallLine], faces: list[WallFace], config: FitConfig) -
     ends = np.array([f.end for f in tall], dtype=np.float64)
     directions = np.stack([-normals[:, 1], normals[:, 0]], axis=1)
     offsets = -(normals * starts).sum(axis=1)
-    opposite = np.abs(normals @ normals.T) >= cos_limit  # [i, j]: face j parallel to face i
+    parallel = np.abs(normals @ normals.T) >= cos_limit  # [i, j]: face j parallel to face i, either way
     # behind[i, j, k]: how far end k of face j lies behind face i (in front: negative)
     behind = -(np.einsum("id,jkd->ijk", normals, np.stack([starts, ends], axis=1)) + offsets[:, None, None])
     gap = np.abs(behind)
@@ -181,7 +181,7 @@ def two_faced(lines: list[WallLine], faces: list[WallFace], config: FitConfig) -
     own = np.sort(np.stack([(starts * directions).sum(1), (ends * directions).sum(1)], axis=1), axis=1)  # (n, 2)
     theirs = np.sort(np.einsum("id,jkd->ijk", directions, np.stack([starts, ends], axis=1)), axis=2)  # (i, j, 2)
     shared = np.minimum(own[:, None, 1], theirs[..., 1]) - np.maximum(own[:, None, 0], theirs[..., 0])
-    paired = [f for f, hit in zip(tall, (opposite & thick & (shared >= _OTHER_FACE_MIN_M)).any(axis=1)) if hit]
+    paired = [f for f, hit in zip(tall, (parallel & thick & (shared >= _OTHER_FACE_MIN_M)).any(axis=1)) if hit]
     result = []
     for line in lines:
         result.append(any(
