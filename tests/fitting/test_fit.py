@@ -249,7 +249,8 @@ def test_a_wall_scanned_from_both_sides_runs_on_across_its_missing_stretch():
     assert len(rooms) == 2
     a, b = sorted(rooms, key=lambda r: r.polygon.centroid.x)
     assert same(a.polygon, box(*room_a))
-    assert len(b.polygon.exterior.coords) == 5 and b.polygon.bounds[0] in (pytest.approx(4.0), pytest.approx(4.0 + WALL))
+    assert len(b.polygon.exterior.coords) == 5  # a rectangle...
+    assert b.polygon.bounds[0] in (pytest.approx(4.0), pytest.approx(4.0 + WALL))  # ...on the wall's line
     short = FitConfig(wall_reach_m=FitConfig().reach_m)  # run on no further than a single face
     a, b = sorted(fit_floorplan(network, evidence, short).floorplan.rooms, key=lambda r: r.polygon.centroid.x)
     assert not same(a.polygon, box(*room_a))  # above the wall's end the network's line stays

@@ -30,7 +30,7 @@ from shapely.errors import GEOSException
 
 from frinet_cli.core.evidence import SceneEvidence
 from frinet_cli.core.floorplan import Floorplan, Room
-from frinet_cli.fitting.arrangement import cells_of, network_edges, reach_out, two_faced, wall_lines
+from frinet_cli.fitting.arrangement import cells_of, network_edges, reach_out, two_faced, wall_lines, walls_top
 from frinet_cli.fitting.cells import describe_cells
 from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.footprint import footprint_room
@@ -136,10 +136,9 @@ def _full_height(faces, network: list[Polygon], config: FitConfig):
     tops is a wardrobe's or a shelf's front, and would otherwise split its room; a low face near a room's
     outline is kept (a wall whose upper part the scanner did not see). Faces without heights (found in
     an image) all count."""
-    tops = [f.z_max for f in faces if f.z_max > f.z_min]
-    if not tops or not network:
+    ceiling = walls_top(faces)
+    if ceiling is None or not network:
         return list(faces)
-    ceiling = float(np.percentile(tops, 90))
     cores = shapely.unary_union([room.buffer(-config.furniture_inset_m) for room in network])
 
     def furniture(face) -> bool:

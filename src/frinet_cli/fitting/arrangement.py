@@ -154,6 +154,13 @@ def room_edges(polygon: Polygon):
         yield a, b, length, unit, np.array([-unit[1], unit[0]])  # counter-clockwise: the room on the left
 
 
+def walls_top(faces: list[WallFace]) -> float | None:
+    """The height the walls reach (the 90th percentile of the faces' tops; furniture stays below it), or
+    None where no face has heights (faces found in an image)."""
+    tops = [f.z_max for f in faces if f.z_max > f.z_min]
+    return float(np.percentile(tops, 90)) if tops else None
+
+
 def two_faced(lines: list[WallLine], faces: list[WallFace], config: FitConfig) -> list[bool]:
     """Whether each line carries one face of a wall whose other face was scanned too: a parallel face
     (within ``merge_angle_deg``) a wall's thickness behind or in front of it (``_WALL_THICKNESS_M``),
@@ -162,9 +169,8 @@ def two_faced(lines: list[WallLine], faces: list[WallFace], config: FitConfig) -
     between two rooms; a building's outer wall, a partition seen from one side or a cupboard against a
     wall does not. Which way the other face looks is not asked: beside a barely visited room, too few
     floor points decide it, and it may come out turned."""
-    tops = [f.z_max for f in faces if f.z_max > f.z_min]
-    ceiling = float(np.percentile(tops, 90)) if tops else 0.0
-    tall = [f for f in faces if f.z_max <= f.z_min or f.z_max >= ceiling - config.wall_top_margin_m]
+    top = walls_top(faces)
+    tall = [f for f in faces if top is None or f.z_max <= f.z_min or f.z_max >= top - config.wall_top_margin_m]
     cos_limit = np.cos(np.radians(config.merge_angle_deg))
     if not tall:
         return [False] * len(lines)
@@ -182,14 +188,14 @@ def two_faced(lines: list[WallLine], faces: list[WallFace], config: FitConfig) -
     theirs = np.sort(np.einsum("id,jkd->ijk", directions, np.stack([starts, ends], axis=1)), axis=2)  # (i, j, 2)
     shared = np.minimum(own[:, None, 1], theirs[..., 1]) - np.maximum(own[:, None, 0], theirs[..., 0])
     paired = [f for f, hit in zip(tall, (parallel & thick & (shared >= _OTHER_FACE_MIN_M)).any(axis=1)) if hit]
-    result = []
-    for line in lines:
-        result.append(any(
-            np.asarray(f.normal) @ line.normal >= cos_limit
-            and abs(line.normal @ ((np.asarray(f.start) + np.asarray(f.end)) / 2) + line.offset) <= config.merge_offset_m
-            for f in paired
-        ))  # fmt: skip
-    return result
+    middles = [(np.asarray(f.start) + np.asarray(f.end)) / 2 for f in paired]
+
+    def carries_paired(line: WallLine) -> bool:  # the faces merged into a line: as ``wall_lines`` groups them
+        return any(np.asarray(f.normal) @ line.normal >= cos_limit
+                   and abs(line.normal @ middle + line.offset) <= config.merge_offset_m
+                   for f, middle in zip(paired, middles))  # fmt: skip
+
+    return [carries_paired(line) for line in lines]
 
 
 def reach_out(
