@@ -95,9 +95,12 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     edges = network_edges(network, lines, config) + agreed_open_edges(moved_views, network, lines, config)
     # A wall between two rooms (both faces scanned) that stops short in the scan most likely goes on where
     # it lost a stretch; a single face (the outer wall, a furniture front) runs on only ``reach_m``.
-    reaches = [config.wall_reach_m if both else config.reach_m for both in two_faced(lines, faces, config)]
-    wall_segments = [(s, reach) for line, reach in zip(lines, reaches) for s in line.segments(config.extend_m)]
-    segments = reach_out([s for s, _ in wall_segments], edges, [r for _, r in wall_segments])
+    wall_segments, reaches = [], []
+    for line, both in zip(lines, two_faced(lines, faces, config)):
+        extended = line.segments(config.extend_m)
+        wall_segments += extended
+        reaches += [config.wall_reach_m if both else config.reach_m] * len(extended)
+    segments = reach_out(wall_segments, edges, reaches)
     segments += edges
     crossings = len(shapely.STRtree(segments).query(segments, predicate="crosses")[0]) // 2
     if crossings > config.max_crossings:

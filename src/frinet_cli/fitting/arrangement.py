@@ -67,20 +67,24 @@ class WallLine:
     def scanned(self) -> list[LineString]:
         return [LineString([self.point(a), self.point(b)]) for a, b in self.intervals]
 
+    def takes(self, face: WallFace, config: FitConfig) -> bool:
+        """Whether ``face`` belongs on this line: parallel within ``merge_angle_deg``, facing the same way,
+        its middle within ``merge_offset_m``."""
+        middle = (np.asarray(face.start) + np.asarray(face.end)) / 2
+        return (np.asarray(face.normal, dtype=np.float64) @ self.normal >= np.cos(np.radians(config.merge_angle_deg))
+                and abs(self.normal @ middle + self.offset) <= config.merge_offset_m)  # fmt: skip
+
 
 def wall_lines(faces: list[WallFace], config: FitConfig) -> list[WallLine]:
     """Faces grouped into lines: parallel within ``merge_angle_deg``, facing the same way, and within
     ``merge_offset_m`` of the group's line; each group refitted by weighted least squares."""
-    cos_limit = np.cos(np.radians(config.merge_angle_deg))
     order = sorted(range(len(faces)), key=lambda i: -faces[i].length * max(faces[i].points, 1))
     groups: list[list[WallFace]] = []
     lines: list[WallLine] = []
     for index in order:
         face = faces[index]
-        normal = np.asarray(face.normal, dtype=np.float64)
-        middle = (np.asarray(face.start) + np.asarray(face.end)) / 2
         for k, line in enumerate(lines):
-            if normal @ line.normal >= cos_limit and abs(line.normal @ middle + line.offset) <= config.merge_offset_m:
+            if line.takes(face, config):
                 groups[k].append(face)
                 lines[k] = _fitted_line(groups[k])
                 break
@@ -188,25 +192,15 @@ def two_faced(lines: list[WallLine], faces: list[WallFace], config: FitConfig) -
     theirs = np.sort(np.einsum("id,jkd->ijk", directions, np.stack([starts, ends], axis=1)), axis=2)  # (i, j, 2)
     shared = np.minimum(own[:, None, 1], theirs[..., 1]) - np.maximum(own[:, None, 0], theirs[..., 0])
     paired = [f for f, hit in zip(tall, (parallel & thick & (shared >= _OTHER_FACE_MIN_M)).any(axis=1)) if hit]
-    middles = [(np.asarray(f.start) + np.asarray(f.end)) / 2 for f in paired]
-
-    def carries_paired(line: WallLine) -> bool:  # the faces merged into a line: as ``wall_lines`` groups them
-        return any(np.asarray(f.normal) @ line.normal >= cos_limit
-                   and abs(line.normal @ middle + line.offset) <= config.merge_offset_m
-                   for f, middle in zip(paired, middles))  # fmt: skip
-
-    return [carries_paired(line) for line in lines]
+    return [any(line.takes(f, config) for f in paired) for line in lines]
 
 
-def reach_out(
-    segments: list[LineString], others: list[LineString], max_reach: float | list[float]
-) -> list[LineString]:  # fmt: skip
-    """Each segment run on at both ends to the first line it meets within ``max_reach`` (one for all, or
-    one per segment: a wall that the scan saw end short of the corner still closes its room), and a
-    little past it, so that the meeting is a crossing; a segment that meets nothing keeps its length."""
+def reach_out(segments: list[LineString], others: list[LineString], reaches: list[float]) -> list[LineString]:
+    """Each segment run on at both ends to the first line it meets within its own reach (a wall that the
+    scan saw end short of the corner still closes its room), and a little past it, so that the meeting is
+    a crossing; a segment that meets nothing keeps its length."""
     lines = [*segments, *others]
     tree = shapely.STRtree(lines)
-    reaches = max_reach if isinstance(max_reach, list) else [max_reach] * len(segments)
     result = []
     for index, (segment, reach) in enumerate(zip(segments, reaches)):
         a, b = (np.asarray(p, dtype=np.float64) for p in segment.coords)
