@@ -1,5 +1,6 @@
 """frinet synth end to end: the dataset layout, the loader round trip, resuming, the command line."""
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -163,6 +164,8 @@ def test_command_line(tmp_path):
         (["--split-counts", "1,2"], 2, "TRAIN,VAL,TEST"),
         (["--count", "3", "--split-counts", "1,1,2"], 2, "adding up to 3"),
         ([], 2, "--count"),
+        (["--count", "3", "--scenes", "2:5"], 2, "FIRST:LAST"),
+        (["--count", "3", "--scenes", "2"], 2, "FIRST:LAST"),
     ],
 )
 def test_command_line_errors_are_one_line(tmp_path, args, code, message):
@@ -199,9 +202,22 @@ def test_writing_one_split_keeps_the_annotations_of_the_others(tmp_path):
     assert len(read_coco(root / "annotations" / "train.json")) == 0
 
 
-def test_a_dataset_from_before_a_new_setting_resumes_at_that_settings_default(tmp_path):
-    import dataclasses
+def test_a_scene_range_writes_those_scenes_as_the_full_run_does_and_annotates_all_on_disk(tmp_path, dataset):
+    full_root, config, _ = dataset
+    root = tmp_path / "ds"
+    late = generate_dataset(root, dataclasses.replace(config, scene_range=(2, 4)))
+    assert [(r.scene_id, r.split) for r in late] == [(2, "val"), (3, "test")]
+    for split, scene_id in [("val", 2), ("test", 3)]:
+        name = f"{scene_id:05d}"
+        assert (root / "scans" / split / f"{name}.ply").read_bytes() == (full_root / "scans" / split / f"{name}.ply").read_bytes()
+    assert not (root / "scans" / "train" / "00000.ply").exists()
+    generate_dataset(root, dataclasses.replace(config, scene_range=(0, 1)))
+    assert [image.image_id for image in read_coco(root / "annotations" / "train.json")] == [0]
+    assert [image.image_id for image in read_coco(root / "annotations" / "val.json")] == [2]
+    assert [image.image_id for image in read_coco(root / "annotations" / "test.json")] == [3]
 
+
+def test_a_dataset_from_before_a_new_setting_resumes_at_that_settings_default(tmp_path):
     root = tmp_path / "ds"
     config = SynthConfig(count=1, seed=4, **SMALL)
     generate_dataset(root, config)

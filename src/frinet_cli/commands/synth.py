@@ -49,6 +49,12 @@ def synth(
         "--only-splits",
         help="Write only these splits, e.g. 'test' or 'val,test'; scene ids stay those of the full set.",
     ),
+    scenes: str | None = typer.Option(
+        None,
+        "--scenes",
+        help="Write only scene ids FIRST:LAST (LAST excluded; train ids come first, then val, then test), "
+        "e.g. the training scenes a model has not seen yet; the annotations cover every scene on disk.",
+    ),
     generator: int = typer.Option(
         1,
         "--generator",
@@ -109,6 +115,7 @@ def synth(
         preview=preview,
         image_size=size,
         only_splits=tuple(p.strip() for p in only_splits.split(",")) if only_splits else None,
+        scene_range=_parse_scene_range(scenes),
         generator=generator,
     )
     check_output_folder(out_dir)
@@ -147,6 +154,16 @@ def synth(
     info(f"wrote {out_dir}: {total} scenes ({counts_text}) in {elapsed:.1f} s{per_scene}")
     if len(seconds) < total:
         info(f"{total - len(seconds)} scenes were already there and kept")
+
+
+def _parse_scene_range(text: str | None) -> tuple[int, int] | None:
+    if text is None:
+        return None
+    first, _, last = text.replace(" ", "").partition(":")
+    try:
+        return int(first), int(last)
+    except ValueError:
+        raise UsageError(f"--scenes must be FIRST:LAST scene ids, e.g. 2107:3000, got {text!r}") from None
 
 
 def _parse_split_counts(text: str | None) -> tuple[int, int, int] | None:

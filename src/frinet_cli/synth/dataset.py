@@ -63,6 +63,7 @@ class SynthConfig:
     preview: bool = False
     image_size: int = 256
     only_splits: tuple[str, ...] | None = None  # write these splits alone (scene ids unchanged); None = all
+    scene_range: tuple[int, int] | None = None  # write scene ids first <= id < last alone; None = all
     generator: int = 1  # one of GENERATORS
     layout: LayoutConfig = field(default_factory=LayoutConfig)
     scan: ScanConfig = field(default_factory=ScanConfig)  # its points and units are set from the above
@@ -82,6 +83,10 @@ class SynthConfig:
             raise UsageError("--preview draws on the preprocessed images; it cannot be combined with --no-images")
         if self.only_splits is not None and (not self.only_splits or set(self.only_splits) - set(SPLITS)):
             raise UsageError(f"--only-splits must name some of {', '.join(SPLITS)}, got {','.join(self.only_splits)}")
+        if self.scene_range is not None:
+            first, last = self.scene_range
+            if not 0 <= first < last <= self.count:
+                raise UsageError(f"--scenes {first}:{last} must be FIRST:LAST with 0 <= FIRST < LAST <= {self.count}")
         if not 32 <= self.image_size <= 4096:
             raise UsageError(f"--size must be between 32 and 4096, got {self.image_size}")
         if self.generator not in GENERATORS:
@@ -138,12 +143,13 @@ def default_split_counts(count: int) -> tuple[int, int, int]:
 
 def scene_plan(config: SynthConfig) -> list[tuple[int, str]]:
     """(scene id, split) for every scene to write: ids run through train, then val, then test, as in
-    Structured3D, whether or not ``config.only_splits`` leaves some splits out (so a test split made alone
-    holds the same scenes as the full dataset's)."""
+    Structured3D, whether or not ``config.only_splits`` or ``config.scene_range`` leave some scenes out (so
+    a test split made alone holds the same scenes as the full dataset's)."""
+    first, last = config.scene_range or (0, config.count)
     plan, next_id = [], 0
     for split, n in config.counts().items():
         if config.only_splits is None or split in config.only_splits:
-            plan.extend((next_id + i, split) for i in range(n))
+            plan.extend((next_id + i, split) for i in range(n) if first <= next_id + i < last)
         next_id += n
     return plan
 
@@ -272,13 +278,14 @@ def coco_image(scene_id: int, gt: dict, transform: ImageTransform) -> CocoImage:
 def write_annotations(root: str | Path, config: SynthConfig) -> dict[str, int]:
     """``annotations/<split>.json`` for every split, from the ground truth and transforms on disk.
 
-    Every scene of the full plan that is on disk counts, so a run limited by ``only_splits`` keeps the
-    annotations of the splits an earlier run wrote, and an interrupted split is annotated as far as it got.
+    Every scene of the full plan that is on disk counts, so a run limited by ``only_splits`` or
+    ``scene_range`` keeps the annotations of the scenes an earlier run wrote, and an interrupted split is
+    annotated as far as it got.
     """
     root = Path(root)
     written = {}
     by_split: dict[str, list[int]] = {s: [] for s in SPLITS}
-    for scene_id, split in scene_plan(replace(config, only_splits=None)):
+    for scene_id, split in scene_plan(replace(config, only_splits=None, scene_range=None)):
         by_split[split].append(scene_id)
     for split, ids in by_split.items():
         images = []
