@@ -208,8 +208,8 @@ def test_a_scene_range_writes_those_scenes_as_the_full_run_does_and_annotates_al
     late = generate_dataset(root, dataclasses.replace(config, scene_range=(2, 4)))
     assert [(r.scene_id, r.split) for r in late] == [(2, "val"), (3, "test")]
     for split, scene_id in [("val", 2), ("test", 3)]:
-        name = f"{scene_id:05d}"
-        assert (root / "scans" / split / f"{name}.ply").read_bytes() == (full_root / "scans" / split / f"{name}.ply").read_bytes()
+        for path in [f"scans/{split}/{scene_id:05d}.ply", f"{split}/{scene_id:05d}.png"]:
+            assert (root / path).read_bytes() == (full_root / path).read_bytes(), path
     assert not (root / "scans" / "train" / "00000.ply").exists()
     generate_dataset(root, dataclasses.replace(config, scene_range=(0, 1)))
     assert [image.image_id for image in read_coco(root / "annotations" / "train.json")] == [0]
