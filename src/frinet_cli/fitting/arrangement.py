@@ -175,9 +175,9 @@ def two_faced(lines: list[WallLine], faces: list[WallFace], config: FitConfig) -
     floor points decide it, and it may come out turned."""
     top = walls_top(faces)
     tall = [f for f in faces if top is None or f.z_max <= f.z_min or f.z_max >= top - config.wall_top_margin_m]
-    cos_limit = np.cos(np.radians(config.merge_angle_deg))
     if not tall:
         return [False] * len(lines)
+    cos_limit = np.cos(np.radians(config.merge_angle_deg))
     normals = np.array([f.normal for f in tall], dtype=np.float64)  # (n, 2)
     starts = np.array([f.start for f in tall], dtype=np.float64)
     ends = np.array([f.end for f in tall], dtype=np.float64)
