@@ -110,14 +110,18 @@ def test_a_new_run_starts_from_a_checkpoint_on_two_folders_validating_on_the_fir
     write_split(second_data, "train", 2)  # no val split: validation stays on the first folder's
     out = tmp_path / "continued"
     result = frinet("train", "--data", dataset, "--data", second_data, "--out", out, "--init", first / "best.pt",
-                    "--phases", "2", *base, "--epochs", "0")
+                    "--phases", "2", *base, "--epochs", "0", "--warmup-steps", "300")
     assert result.returncode == 0, result.stderr
+    stored = json.loads((out / "config.json").read_text())["train"]["phases"]
+    assert [p["warmup_steps"] for p in stored] == [300, 300, 300]
     assert "on 6 images (2 for validation)" in " ".join(result.stderr.split())
     continued, _, _ = load_checkpoint(out / "phase2.pt")
     # Zero epochs: the new run's weights are exactly the checkpoint's (random init would differ).
     assert all(torch.equal(a, b) for a, b in zip(started.state_dict().values(), continued.state_dict().values()))
     clash = frinet("train", "--data", dataset, "--out", out, "--init", first / "best.pt", "--resume")
     assert clash.returncode == 2 and "--init" in clash.stderr
+    rewarm = frinet("train", "--data", dataset, "--out", out, "--warmup-steps", "10", "--resume")
+    assert rewarm.returncode == 2 and "--warmup-steps" in rewarm.stderr
     axis_again = frinet("train", "--data", dataset, "--out", tmp_path / "axis", "--init", first / "best.pt",
                         "--phases", "0", *base)
     assert axis_again.returncode != 0 and "Traceback" not in axis_again.stderr

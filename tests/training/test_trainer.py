@@ -67,6 +67,33 @@ def test_resume_after_kills_reproduces_the_uninterrupted_run(tmp_path, toy):
         assert torch.equal(a, b), name
 
 
+def test_warmup_raises_each_phase_rate_linearly_and_a_resumed_run_gets_the_same_rates(tmp_path, toy):
+    import dataclasses
+
+    base = toy.preset(epochs=1, checkpoint_every=1)
+    phases = tuple(dataclasses.replace(p, warmup_steps=4, lr_drop_at=1.0) for p in base.train.phases)
+    config = dataclasses.replace(base, train=dataclasses.replace(base.train, phases=phases)).validate()
+    scenes = toy.scenes(count=2, size=64, grid=16)
+    train_set = toy.repeated(scenes, 5)  # 5 steps per phase at batch 2
+    Trainer(config, train_set, None, toy.collate, TrainOptions(out=tmp_path / "a"), CPU).run()
+
+    def rates(out):  # each record holds the rate set for the step after it
+        return [(r["phase"], r["lr"]) for r in read_records(out / "metrics.jsonl") if r["type"] == "train"]
+
+    base_lr = config.train.lr.decoder
+    # 2/4, 3/4, then full; the phase's last step reaches lr_drop_at = 1 and drops it x0.1.
+    per_phase = [0.5 * base_lr, 0.75 * base_lr, base_lr, base_lr, 0.1 * base_lr]
+    phases_a, rates_a = zip(*rates(tmp_path / "a"))
+    assert phases_a == tuple(k for k in range(3) for _ in per_phase)
+    assert rates_a == pytest.approx(per_phase * 3)
+    out = tmp_path / "b"
+    with pytest.raises(KeyboardInterrupt):  # killed in phase 1's warm-up
+        Trainer(config, train_set, None, toy.collate, TrainOptions(out=out, resume=True), CPU, KillAt(8)).run()
+    Trainer(config, train_set, None, toy.collate, TrainOptions(out=out, resume=True), CPU).run()
+    assert rates(out) == rates(tmp_path / "a")
+    assert train_losses(out) == train_losses(tmp_path / "a")
+
+
 def test_time_budget_ends_each_phase_and_all_phases_still_run(tmp_path, toy):
     config = toy.preset(epochs=50)
     scenes = toy.scenes(count=2, size=64, grid=16)

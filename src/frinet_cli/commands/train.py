@@ -97,6 +97,11 @@ def train(
         help="Multiply every learning-rate group of the preset, e.g. 0.25 to fine-tune an --init model "
         "without knocking it out of what it learned.",
     ),
+    warmup_steps: int | None = typer.Option(
+        None, "--warmup-steps", min=0,
+        help="Raise each phase's learning rate linearly over its first N steps (default: the preset's, 0), "
+        "e.g. 500 to fine-tune an --init model with a fresh optimizer without a dip.",
+    ),
     seed: int | None = typer.Option(None, "--seed", help="Random seed (default: the preset's)."),
     query: str | None = typer.Option(
         None, "--query",
@@ -146,6 +151,8 @@ def train(
         config = dataclasses.replace(config, model=run_config(torch_archive(init)).model)
     if lr_scale is not None and resume and last.exists():
         raise UsageError("--lr-scale sets a new run's learning rates; a resumed run keeps its own")
+    if warmup_steps is not None and resume and last.exists():
+        raise UsageError("--warmup-steps sets a new run's schedule; a resumed run keeps its own")
     if resume and last.exists():
         # Continue with the run's own config; options given now override it explicitly.
         config = run_config(torch_archive(last))
@@ -158,8 +165,10 @@ def train(
     if lr_scale is not None:
         rates = config.train.lr
         changes["lr"] = dataclasses.replace(rates, **{k: v * lr_scale for k, v in dataclasses.asdict(rates).items()})
-    if epochs is not None:
-        changes["phases"] = tuple(dataclasses.replace(p, epochs=epochs) for p in config.train.phases)
+    phase_changes = {key: value for key, value in {"epochs": epochs, "warmup_steps": warmup_steps}.items()
+                     if value is not None}
+    if phase_changes:
+        changes["phases"] = tuple(dataclasses.replace(p, **phase_changes) for p in config.train.phases)
     config = dataclasses.replace(config, train=dataclasses.replace(config.train, **changes)).validate()
     run = init_distributed(device)
     try:

@@ -111,14 +111,18 @@ class PhaseConfig:
     lr_drop_at: float = 0.7    # fraction of the phase (epochs, or time when a budget ends it first)
     lr_drop_factor: float = 0.1
     time_fraction: float = 1 / 3  # share of the run's wall-clock budget, when a budget is given
+    # Steps over which the rate rises linearly to its full value. A fresh AdamW's first steps have
+    # full size whatever the gradient's scale, which can knock a fine-tuned (--init) model back.
+    warmup_steps: int = 0
 
     def validate(self) -> None:
         if self.lines not in LINE_SETS:
             raise ConfigError(f"phase {self.name}: lines must be one of {LINE_SETS}, got {self.lines!r}")
         if self.union not in UNIONS:
             raise ConfigError(f"phase {self.name}: union must be one of {UNIONS}, got {self.union!r}")
-        if self.epochs < 0 or not 0 < self.lr_drop_at <= 1 or self.time_fraction < 0:
-            raise ConfigError(f"phase {self.name}: epochs >= 0, 0 < lr_drop_at <= 1, time_fraction >= 0")
+        if self.epochs < 0 or not 0 < self.lr_drop_at <= 1 or self.time_fraction < 0 or self.warmup_steps < 0:
+            raise ConfigError(f"phase {self.name}: epochs >= 0, 0 < lr_drop_at <= 1, time_fraction >= 0, "
+                              "warmup_steps >= 0")
 
 
 @dataclass(frozen=True)

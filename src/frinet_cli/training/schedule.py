@@ -57,11 +57,13 @@ def phase_budgets_s(train: TrainConfig, phase_indices: list[int], explicit_minut
 
 
 @dataclass
-class LRDrop:
-    """x ``lr_drop_factor`` once the phase's progress reaches ``lr_drop_at``.
+class LRSchedule:
+    """The phase's rate: a linear rise over ``warmup_steps``, then x ``lr_drop_factor`` once the phase's
+    progress reaches ``lr_drop_at``.
 
     Progress is the larger of the step fraction and the time fraction (when a budget applies), so a
-    budget-limited phase still gets its low-LR tail. Once dropped it stays dropped (resumable state).
+    budget-limited phase still gets its low-LR tail. Once dropped it stays dropped (resumable state);
+    the warm-up depends on the phase's step alone, so a resumed run gets the same rates.
     """
 
     phase: PhaseConfig
@@ -74,12 +76,18 @@ class LRDrop:
         by_time = elapsed_s / self.budget_s if self.budget_s > 0 else 0.0
         return max(by_steps, by_time)
 
+    def factor(self, step: int) -> float:
+        """Multiplier of the base rates for the step after ``step`` steps of the phase."""
+        warmup = self.phase.warmup_steps
+        rising = min(1.0, (step + 1) / warmup) if warmup else 1.0
+        return rising * (self.phase.lr_drop_factor if self.dropped else 1.0)
+
     def update(self, optimizer: torch.optim.Optimizer, step: int, elapsed_s: float) -> None:
         if not self.dropped and self.progress(step, elapsed_s) >= self.phase.lr_drop_at:
             self.dropped = True
-        self.apply(optimizer)
+        self.apply(optimizer, step)
 
-    def apply(self, optimizer: torch.optim.Optimizer) -> None:
-        factor = self.phase.lr_drop_factor if self.dropped else 1.0
+    def apply(self, optimizer: torch.optim.Optimizer, step: int) -> None:
+        factor = self.factor(step)
         for group in optimizer.param_groups:
             group["lr"] = group["base_lr"] * factor

@@ -43,7 +43,7 @@ from frinet_cli.training.distributed import (
     wrap_model,
 )
 from frinet_cli.training.run_log import RunLog
-from frinet_cli.training.schedule import LRDrop, build_optimizer, phase_budgets_s
+from frinet_cli.training.schedule import LRSchedule, build_optimizer, phase_budgets_s
 from frinet_cli.training.step import StepOptions, train_step
 from frinet_cli.training.validation import validate
 
@@ -165,7 +165,7 @@ class PhaseRun:
     net: nn.Module
     optimizer: torch.optim.Optimizer
     scaler: torch.amp.GradScaler | None
-    lr_drop: LRDrop
+    lr_schedule: LRSchedule
     budget_s: float
     clock: PhaseClock
     throughput: Throughput = field(default_factory=Throughput)
@@ -314,11 +314,11 @@ class Trainer:
                 scaler.load_state_dict(training["scaler"])
         budget = self.budgets[state.phase_index]
         total_steps = phase.epochs * self.steps_per_epoch
-        lr_drop = LRDrop(phase, total_steps, budget, dropped=state.lr_dropped)
-        lr_drop.apply(optimizer)
+        lr_schedule = LRSchedule(phase, total_steps, budget, dropped=state.lr_dropped)
+        lr_schedule.apply(optimizer, state.phase_step)
         self.reporter.phase_start(phase.name, total_steps, state.phase_step)
         return PhaseRun(phase, state.phase_index, model, wrap_model(model, self.ctx), optimizer, scaler,
-                        lr_drop, budget, PhaseClock(state))
+                        lr_schedule, budget, PhaseClock(state))
 
     def _train_epoch(self, run: PhaseRun, state: TrainState) -> None:
         """The rest of the current epoch, or until the phase's time budget is spent."""
@@ -340,8 +340,8 @@ class Trainer:
         state.step += 1
         state.phase_step += 1
         run.clock.tick(state)
-        run.lr_drop.update(run.optimizer, state.phase_step, state.phase_elapsed_s)
-        state.lr_dropped = run.lr_drop.dropped
+        run.lr_schedule.update(run.optimizer, state.phase_step, state.phase_elapsed_s)
+        state.lr_dropped = run.lr_schedule.dropped
         rate = run.throughput.add(images)
         left = run.budget_s - state.phase_elapsed_s if run.budget_s > 0 else None
         self.reporter.step(losses["loss"], rate, left)
