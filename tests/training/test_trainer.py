@@ -1,3 +1,4 @@
+import dataclasses
 import json
 
 import pytest
@@ -68,11 +69,8 @@ def test_resume_after_kills_reproduces_the_uninterrupted_run(tmp_path, toy):
 
 
 def test_warmup_raises_each_phase_rate_linearly_and_a_resumed_run_gets_the_same_rates(tmp_path, toy):
-    import dataclasses
-
-    base = toy.preset(epochs=1, checkpoint_every=1)
-    phases = tuple(dataclasses.replace(p, warmup_steps=4, lr_drop_at=1.0) for p in base.train.phases)
-    config = dataclasses.replace(base, train=dataclasses.replace(base.train, phases=phases)).validate()
+    phases = tuple(dataclasses.replace(p, warmup_steps=4, lr_drop_at=1.0) for p in toy.preset().train.phases)
+    config = toy.preset(epochs=1, checkpoint_every=1, phases=phases)
     scenes = toy.scenes(count=2, size=64, grid=16)
     train_set = toy.repeated(scenes, 5)  # 5 steps per phase at batch 2
     Trainer(config, train_set, None, toy.collate, TrainOptions(out=tmp_path / "a"), CPU).run()
