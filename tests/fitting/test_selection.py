@@ -1,8 +1,45 @@
-"""Choosing rooms: the fitted rooms come out disjoint, however GEOS rounds."""
+"""Choosing rooms: a hypothesis's outline draws all of its cells, and the fitted rooms come out disjoint,
+however GEOS rounds."""
 
-from shapely import Polygon
+import numpy as np
+from shapely import MultiLineString, Polygon, box
 
-from frinet_cli.fitting.selection import without_overlaps
+from frinet_cli.fitting.cells import Adjacency, Cells, RoomView
+from frinet_cli.fitting.config import FitConfig
+from frinet_cli.fitting.selection import hypotheses, outline, without_overlaps
+
+
+def _cells(polygons: list[Polygon], network_room: Polygon | None = None) -> Cells:
+    """The cells, all inside the building and seen, each joined to the next by an open boundary; with
+    ``network_room``, one view of the network with that room."""
+    n = len(polygons)
+    ones = np.ones(n)
+    adjacency = [
+        Adjacency(i, i + 1, polygons[i].intersection(polygons[i + 1]).length, 0.0) for i in range(n - 1)
+    ]
+    rooms = [network_room] if network_room is not None else []
+    overlap = np.array([[p.intersection(r).area for r in rooms] for p in polygons]).reshape(n, len(rooms))
+    owner = np.zeros(n, dtype=np.int64) if rooms else np.full(n, -1)
+    view = RoomView(overlap, owner, [1.0] * len(rooms))
+    return Cells(polygons, np.array([p.area for p in polygons]), ones, ones, ones.astype(bool), adjacency, [view])
+
+
+def test_two_rooms_that_touch_only_through_a_sliver_of_wall_are_two_hypotheses_not_one():
+    # a 5 cm neck along the floor of a 10 cm wall joins two rooms' cells, and the network drew one room
+    # over both; the outline's sliver removal cuts the neck and draws the larger room only, so as one
+    # hypothesis the set packing would give that outline both rooms' cells
+    left, neck, right = box(0, 0, 4, 4), box(4, 0, 4.1, 0.05), box(4.1, 0, 7, 4)
+    cells = _cells([left, neck, right], network_room=box(0, 0, 7, 4))
+    walls = MultiLineString([left.exterior, right.exterior])
+    found = hypotheses(cells, walls, FitConfig())
+    assert not any({0, 2} <= h.cells for h in found)
+    assert sorted(round(h.polygon.area, 2) for h in found) == [11.6, 16.0]  # the neck goes with either room
+
+
+def test_a_sliver_along_a_room_goes_from_its_outline_and_the_room_stays_a_hypothesis():
+    room, sliver = box(0, 0, 4, 3), box(4, 1, 4.04, 2)  # 4 cm x 1 m: the wall's side of a face
+    polygon = outline(_cells([room, sliver]), frozenset({0, 1}), FitConfig())
+    assert polygon is not None and abs(polygon.area - room.area) < 0.05
 
 
 def test_rooms_on_slanted_walls_meeting_in_a_corner_are_made_disjoint_without_an_overlay_failure():

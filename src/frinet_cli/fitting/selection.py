@@ -117,11 +117,24 @@ def _overlap(a: Polygon, b: Polygon) -> float:
         return 0.0
 
 
-def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConfig) -> None:
+def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConfig, split: bool = True) -> None:
     if part in store:  # the network and the walls propose the same room
         return
     polygon = outline(cells, part, config)
-    if polygon is None or polygon.area < config.min_room_area_m2:
+    if polygon is None:
+        return
+    drawn = _drawn(cells, part, polygon)
+    if cells.area[list(part - drawn)].sum() >= config.min_room_area_m2:
+        # The outline leaves out a room's area of the cells: two rooms that touch only through a sliver
+        # of wall, cut apart by the outline's sliver removal. As one hypothesis the packing would hand both
+        # rooms' cells to an outline that draws one of them; each piece is a hypothesis of its own instead
+        # (once: a piece that loses a room's area again is none).
+        if split:
+            for piece in [drawn, *_components(set(part - drawn), cells, lambda adj: True)]:
+                if piece:
+                    _add(store, piece, cells, walls, config, split=False)
+        return
+    if polygon.area < config.min_room_area_m2:
         return
     width = 2 * polygon.area / polygon.length
     if width < config.min_room_width_m:
@@ -189,6 +202,11 @@ def outline(cells: Cells, part: frozenset[int], config: FitConfig) -> Polygon | 
     if union.geom_type != "Polygon" or union.is_empty:
         return None
     return simplify_outline(Polygon(union.exterior), config.simplify_m)
+
+
+def _drawn(cells: Cells, part: frozenset[int], polygon: Polygon) -> frozenset[int]:
+    """The cells of ``part`` that ``polygon`` covers (most of each)."""
+    return frozenset(c for c in part if cells.polygons[c].intersection(polygon).area >= 0.5 * cells.area[c])
 
 
 def _components(members: set[int], cells: Cells, joins) -> list[frozenset[int]]:
