@@ -1,12 +1,12 @@
-"""Choosing rooms: a hypothesis's outline draws all of its cells, and the fitted rooms come out disjoint,
-however GEOS rounds."""
+"""Choosing rooms: a hypothesis's outline draws its cells (all but slivers), and the fitted rooms come out
+disjoint, however GEOS rounds."""
 
 import numpy as np
 from shapely import MultiLineString, Polygon, box
 
 from frinet_cli.fitting.cells import Adjacency, Cells, RoomView
 from frinet_cli.fitting.config import FitConfig
-from frinet_cli.fitting.selection import hypotheses, outline, without_overlaps
+from frinet_cli.fitting.selection import hypotheses, without_overlaps
 
 
 def _cells(polygons: list[Polygon], network_room: Polygon | None = None) -> Cells:
@@ -36,10 +36,12 @@ def test_two_rooms_that_touch_only_through_a_sliver_of_wall_are_two_hypotheses_n
     assert sorted(round(h.polygon.area, 2) for h in found) == [11.6, 16.0]  # the neck goes with either room
 
 
-def test_a_sliver_along_a_room_goes_from_its_outline_and_the_room_stays_a_hypothesis():
+def test_a_sliver_along_a_room_goes_from_its_outline_and_the_room_stays_one_hypothesis():
     room, sliver = box(0, 0, 4, 3), box(4, 1, 4.04, 2)  # 4 cm x 1 m: the wall's side of a face
-    polygon = outline(_cells([room, sliver]), frozenset({0, 1}), FitConfig())
-    assert polygon is not None and abs(polygon.area - room.area) < 0.05
+    cells = _cells([room, sliver], network_room=box(0, 0, 4.04, 3))
+    found = hypotheses(cells, MultiLineString([room.exterior]), FitConfig())
+    assert [set(h.cells) for h in found] == [{0, 1}]
+    assert abs(found[0].polygon.area - room.area) < 0.05
 
 
 def test_rooms_on_slanted_walls_meeting_in_a_corner_are_made_disjoint_without_an_overlay_failure():
