@@ -27,6 +27,7 @@ line stays.
 
 from __future__ import annotations
 
+from collections.abc import Set
 from dataclasses import dataclass
 
 import numpy as np
@@ -124,15 +125,16 @@ def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConf
     if polygon is None:
         return
     drawn = _drawn(cells, part, polygon)
-    if cells.area[list(part - drawn)].sum() >= config.min_room_area_m2:
+    left_out = part - drawn
+    if cells.area[list(left_out)].sum() >= config.min_room_area_m2:
         # The outline leaves out a room's area of the cells: two rooms that touch only through a sliver
         # of wall, cut apart by the outline's sliver removal. As one hypothesis the packing would hand both
         # rooms' cells to an outline that draws one of them; each piece is a hypothesis of its own instead
         # (once: a piece that loses a room's area again is none).
         if split:
-            for piece in [drawn, *_components(set(part - drawn), cells, lambda adj: True)]:
-                if piece:
-                    _add(store, piece, cells, walls, config, split=False)
+            pieces = ([drawn] if drawn else []) + _components(left_out, cells, lambda adj: True)
+            for piece in pieces:
+                _add(store, piece, cells, walls, config, split=False)
         return
     if polygon.area < config.min_room_area_m2:
         return
@@ -209,7 +211,7 @@ def _drawn(cells: Cells, part: frozenset[int], polygon: Polygon) -> frozenset[in
     return frozenset(c for c in part if cells.polygons[c].intersection(polygon).area >= 0.5 * cells.area[c])
 
 
-def _components(members: set[int], cells: Cells, joins) -> list[frozenset[int]]:
+def _components(members: Set[int], cells: Cells, joins) -> list[frozenset[int]]:
     parent = {m: m for m in members}
 
     def find(x: int) -> int:
