@@ -1,9 +1,13 @@
 """Per-stage latency of ``frinet predict``: read, preprocess, model, polygons, views, fit, export.
 
-One synthetic flat (``frinet_cli.synth``) is scanned at 0.2 M and 1 M points and written as binary PLY.
-For each preset (``paper`` and ``cpu``, random weights, batch 1, phase-2 decoder) the whole predict
-path runs ``--runs`` times after one warm-up, and each stage's median is reported. "views" is the network
-and its polygons on the image's seven turned and mirrored copies, which the fitting draws on (``--views``).
+Synthetic flats (``frinet_cli.synth``, ``--flats`` of them) are scanned at 0.2 M and 1 M points and
+written as binary PLY. For each preset (``paper`` and ``cpu``, random weights, batch 1, phase-2 decoder)
+and for a trained checkpoint (the bundled model unless ``--checkpoint`` says otherwise) the whole predict
+path runs ``--runs`` times per flat after one warm-up; each stage's median per flat is taken, and the
+table gives the median over the flats (the JSON also the maximum). "views" is the network and its
+polygons on the image's seven turned and mirrored copies, which the fitting draws on (``--views``). A
+random model's rooms are noise, so only the trained model's "fit" column says what the fitting costs on
+real proposals.
 
 For reference the benchmark also times what the official inference does per scene instead of the exact
 polygon step: every room's hard occupancy on the dense 256^2 grid (n = 65,536 points). That is the
@@ -27,6 +31,7 @@ import numpy as np
 import torch
 
 from frinet_cli.inference import Predictor
+from frinet_cli.inference.predictor import bundled_checkpoint
 from frinet_cli.inference.pipeline import PredictOptions, predict_file
 from frinet_cli.model.config import get_preset
 from frinet_cli.model.frinet import FRINet
@@ -41,7 +46,7 @@ STAGES = ("read", "preprocess", "model", "polygons", "views", "fit", "export", "
 def make_scan(points: int, folder: Path, seed: int) -> Path:
     config = SynthConfig(count=1, seed=seed, points=points)
     _, _, scan = make_scene(config, 0)
-    path = folder / f"scan_{points // 1000}k.ply"
+    path = folder / f"scan_{seed}_{points // 1000}k.ply"
     write_ply(path, scan.file_points(), scan.colors)
     return path
 
@@ -85,11 +90,37 @@ def dense_decoder_seconds(predictor: Predictor, image: np.ndarray, runs: int) ->
     return statistics.median(times)
 
 
+def predictors(preset_names: list[str], checkpoint: str, device: torch.device) -> list[tuple[str, Predictor, bool]]:
+    """(row name, predictor, random weights?) for each preset's random model and the trained checkpoint."""
+    chosen = [(name, random_predictor(name, device), True) for name in preset_names]
+    path = bundled_checkpoint() if checkpoint == "bundled" else None if checkpoint == "none" else Path(checkpoint)
+    if path is not None:
+        chosen.append((path.name, Predictor.from_checkpoint(path, device=str(device)), False))
+    return chosen
+
+
+def time_flat(scan: Path, folder: Path, predictor: Predictor, device: str, runs: int) -> dict[str, float]:
+    """Each stage's median over ``runs`` predicts of one scan, after a warm-up."""
+    outputs = [folder / "plan.dxf", folder / "plan.geojson"]
+    predict_file(scan, outputs, None, PredictOptions(device=device), predictor)  # warm-up
+    samples = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        result = predict_file(scan, outputs, None, PredictOptions(device=device), predictor)
+        times = stage_times(result.timings)
+        times["total"] = time.perf_counter() - start
+        samples.append(times)
+    return {stage: statistics.median(s[stage] for s in samples) for stage in STAGES}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--points", type=int, nargs="+", default=[200_000, 1_000_000])
     parser.add_argument("--presets", nargs="+", default=["paper", "cpu"])
+    parser.add_argument("--flats", type=int, default=1, help="synthetic flats (seeds 11, 12, ...)")
+    parser.add_argument("--checkpoint", default="bundled",
+                        help="trained checkpoint timed beside the random presets ('bundled', a path, or 'none')")
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
@@ -98,50 +129,46 @@ def main() -> None:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        scans = {n: make_scan(n, folder, seed=11) for n in args.points}
-        for preset_name in args.presets:
-            predictor = random_predictor(preset_name, device)
-            for n, scan in scans.items():
-                outputs = [folder / "plan.dxf", folder / "plan.geojson"]
-                predict_file(scan, outputs, None, PredictOptions(device=args.device), predictor)  # warm-up
-                samples = []
-                for _ in range(args.runs):
-                    start = time.perf_counter()
-                    result = predict_file(scan, outputs, None, PredictOptions(device=args.device), predictor)
-                    times = stage_times(result.timings)
-                    times["total"] = time.perf_counter() - start
-                    samples.append(times)
-                median = {stage: statistics.median(s[stage] for s in samples) for stage in STAGES}
+        seeds = range(11, 11 + args.flats)
+        scans = {n: [make_scan(n, folder, seed) for seed in seeds] for n in args.points}
+        for name, predictor, random_weights in predictors(args.presets, args.checkpoint, device):
+            for n, flats in scans.items():
+                per_flat = [time_flat(scan, folder, predictor, args.device, args.runs) for scan in flats]
                 rows.append(
                     {
-                        "preset": preset_name,
+                        "preset": name,
+                        "weights": "random" if random_weights else "trained",
                         "points": n,
                         "runs": args.runs,
-                        "median_s": median,
-                        "rooms": len(result.prediction.floorplan.rooms),
+                        "flats": len(flats),
+                        "median_s": {stage: statistics.median(f[stage] for f in per_flat) for stage in STAGES},
+                        "max_s": {stage: max(f[stage] for f in per_flat) for stage in STAGES},
                     }
                 )
+            if not random_weights:
+                continue
             image = np.zeros((predictor.input_channels, 256, 256), np.float32)
             dense = dense_decoder_seconds(predictor, image, max(1, args.runs // 2))
-            model_only = statistics.median(r["median_s"]["model"] for r in rows if r["preset"] == preset_name)
+            model_only = statistics.median(r["median_s"]["model"] for r in rows if r["preset"] == name)
             rows.append(
                 {
-                    "preset": preset_name,
+                    "preset": name,
                     "points": 0,
                     "dense_grid_decoder_s": dense,
                     "model_plus_dense_s": model_only + dense,
                 }
             )
 
-    header = f"{'preset':<7}{'points':>9}" + "".join(f"{s:>12}" for s in STAGES)
+    width = max(len(row["preset"]) for row in rows) + 2
+    header = f"{'model':<{width}}{'points':>9}" + "".join(f"{s:>12}" for s in STAGES)
     print(
         f"predict latency on {args.device} ({platform.processor() or platform.machine()}), "
-        f"median of {args.runs} runs, seconds"
+        f"median of {args.runs} runs per flat, median over {args.flats} flat(s), seconds"
     )
     print(header)
     for row in rows:
         if "median_s" in row:
-            print(f"{row['preset']:<7}{row['points']:>9}" + "".join(f"{row['median_s'][s]:>12.3f}" for s in STAGES))
+            print(f"{row['preset']:<{width}}{row['points']:>9}" + "".join(f"{row['median_s'][s]:>12.3f}" for s in STAGES))
     for row in rows:
         if "dense_grid_decoder_s" in row:
             print(
