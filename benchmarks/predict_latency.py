@@ -99,8 +99,8 @@ def predictors(preset_names: list[str], checkpoint: str, device: torch.device) -
     return chosen
 
 
-def time_flat(scan: Path, folder: Path, predictor: Predictor, device: str, runs: int) -> dict[str, float]:
-    """Each stage's median over ``runs`` predicts of one scan, after a warm-up."""
+def time_flat(scan: Path, folder: Path, predictor: Predictor, device: str, runs: int) -> tuple[dict[str, float], int]:
+    """Each stage's median over ``runs`` predicts of one scan, after a warm-up, and the rooms it found."""
     outputs = [folder / "plan.dxf", folder / "plan.geojson"]
     predict_file(scan, outputs, None, PredictOptions(device=device), predictor)  # warm-up
     samples = []
@@ -110,7 +110,8 @@ def time_flat(scan: Path, folder: Path, predictor: Predictor, device: str, runs:
         times = stage_times(result.timings)
         times["total"] = time.perf_counter() - start
         samples.append(times)
-    return {stage: statistics.median(s[stage] for s in samples) for stage in STAGES}
+    medians = {stage: statistics.median(s[stage] for s in samples) for stage in STAGES}
+    return medians, len(result.prediction.floorplan.rooms)
 
 
 def main() -> None:
@@ -133,7 +134,8 @@ def main() -> None:
         scans = {n: [make_scan(n, folder, seed) for seed in seeds] for n in args.points}
         for name, predictor, random_weights in predictors(args.presets, args.checkpoint, device):
             for n, flats in scans.items():
-                per_flat = [time_flat(scan, folder, predictor, args.device, args.runs) for scan in flats]
+                timed = [time_flat(scan, folder, predictor, args.device, args.runs) for scan in flats]
+                per_flat = [times for times, _ in timed]
                 rows.append(
                     {
                         "preset": name,
@@ -143,6 +145,7 @@ def main() -> None:
                         "flats": len(flats),
                         "median_s": {stage: statistics.median(f[stage] for f in per_flat) for stage in STAGES},
                         "max_s": {stage: max(f[stage] for f in per_flat) for stage in STAGES},
+                        "rooms": [rooms for _, rooms in timed],
                     }
                 )
             if not random_weights:
