@@ -105,7 +105,9 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     crossings = len(shapely.STRtree(segments).query(segments, predicate="crosses")[0]) // 2
     if crossings > config.max_crossings:
         return _fallback(plan, f"{crossings} wall-line crossings (more than {config.max_crossings})", warnings, evidence, config)
-    walls = shapely.unary_union([s for line in lines for s in line.scanned()]).buffer(_WALL_TOLERANCE_M)
+    # each face buffered on its own, then merged: buffering the merged lines gives the same band ~7x slower
+    walls = shapely.union_all(shapely.buffer([s for line in lines for s in line.scanned()], _WALL_TOLERANCE_M))
+    shapely.prepare(walls)  # asked whether it meets each cell boundary and each room outline
     frame = _frame(evidence, plan, segments)
     cells = cells_of(segments, frame)
     if time.perf_counter() - start > config.time_limit_s:

@@ -17,6 +17,7 @@ from frinet_cli.fitting.config import FitConfig
 
 _RAYS = 16
 _RAY_LENGTH_M = 12.0
+_CLIP_MARGIN_M = 0.05
 
 
 @dataclass
@@ -56,17 +57,20 @@ def describe_cells(
     area = np.array([p.area for p in polygons], dtype=np.float64)
     footprint, outside, free = _mask_fractions(polygons, transform, evidence)
     thin = 2 * area / np.maximum([p.length for p in polygons], 1e-9) < config.wall_cell_width_m
-    in_wall = np.array([t and _behind_a_face(p, lines, config) for t, p in zip(thin, polygons)], dtype=bool)
+    faces = _FaceLines(lines)
+    in_wall = np.array([t and faces.behind(p, config.wall_cell_width_m) for t, p in zip(thin, polygons)], dtype=bool)
     inside = footprint >= config.min_footprint_fraction
     # A cell the scan never saw (no point outside the footprint there) may still be a room's, if the
     # network puts one there: a shadow or an unscanned corner is not the outside.
     unknown = (outside <= config.max_outside_fraction) & ~inside
-    adjacency = _adjacency(polygons, walls)
+    tree = shapely.STRtree(polygons)  # one for the adjacency and every view's overlaps
+    adjacency = _adjacency(polygons, tree, walls)
     enclosure = _Enclosure(polygons, lines)
     measured = [
-        _view(polygons, area, [room for room, _ in rooms], inside, in_wall, unknown, adjacency, enclosure, config)
+        _view(polygons, tree, area, [room for room, _ in rooms], inside, in_wall, unknown, adjacency, enclosure,
+              config)
         for rooms in views or [[]]
-    ]
+    ]  # fmt: skip
     usable = np.logical_or.reduce([u for u, _, _ in measured])
     room_views = [RoomView(o, w, [score for _, score in rooms]) for (_, o, w), rooms in zip(measured, views or [[]])]
     return Cells(polygons, area, footprint, free, usable, adjacency, room_views)
@@ -93,16 +97,19 @@ class _Enclosure:
         return self.known[cell]
 
 
-def _view(polygons, area, rooms, inside, in_wall, unknown, adjacency, enclosure, config: FitConfig):
+def _view(polygons, tree, area, rooms, inside, in_wall, unknown, adjacency, enclosure, config: FitConfig):
     """The usable cells, the overlaps and the owners for one pass's network rooms."""
     unknown = unknown.copy()
     enclosed = np.zeros(len(polygons), dtype=bool)
     overlap = np.zeros((len(polygons), len(rooms)), dtype=np.float64)
     if rooms and polygons:
-        tree = shapely.STRtree(polygons)
         for r, room in enumerate(rooms):
-            for c in tree.query(room, predicate="intersects"):
-                overlap[c, r] = polygons[c].intersection(room).area
+            touched = tree.query(room, predicate="intersects")
+            shapely.prepare(room)
+            within = shapely.contains_properly(room, tree.geometries[touched])  # most cells: no overlay needed
+            overlap[touched[within], r] = area[touched[within]]
+            cut = touched[~within]
+            overlap[cut, r] = shapely.area(shapely.intersection(tree.geometries[cut], room))
     owner = np.full(len(polygons), -1, dtype=np.int64)
     usable = inside & ~in_wall
     if rooms:
@@ -117,7 +124,7 @@ def _view(polygons, area, rooms, inside, in_wall, unknown, adjacency, enclosure,
             unknown[c] &= fronts >= backs
         usable |= _reachable(usable, (unknown | enclosed) & covered & ~in_wall, adjacency)
         owner[covered & usable] = best[covered & usable]
-    _grow(owner, usable, adjacency, _near_rooms(polygons, rooms, config.grow_m))
+    _grow(owner, usable, adjacency, _near_rooms(polygons, tree, rooms, config.grow_m))
     return usable, overlap, owner
 
 
@@ -140,12 +147,11 @@ def _reachable(seeds: np.ndarray, allowed: np.ndarray, adjacency: list[Adjacency
     return reached
 
 
-def _near_rooms(polygons: list[Polygon], rooms: list[Polygon], distance: float) -> np.ndarray:
+def _near_rooms(polygons: list[Polygon], tree: shapely.STRtree, rooms: list[Polygon], distance: float) -> np.ndarray:
     """(cells, rooms) bool: every corner of the cell lies within ``distance`` of the network room."""
     near = np.zeros((len(polygons), len(rooms)), dtype=bool)
     if not polygons or not rooms:
         return near
-    tree = shapely.STRtree(polygons)
     rings = [np.asarray(p.exterior.coords) for p in polygons]
     for r, room in enumerate(rooms):
         close = tree.query(room, predicate="dwithin", distance=distance)
@@ -200,38 +206,56 @@ def _enclosure(point: np.ndarray, segments: list, facing: list[np.ndarray], offs
     return fronts / _RAYS, backs / _RAYS
 
 
-def _behind_a_face(cell: Polygon, lines: list[WallLine], config: FitConfig) -> bool:
-    """Whether a thin cell lies in a wall's own thickness: right behind a scanned face, with no face
-    nearer in front of it (a strip between a face and a network edge is part of the room)."""
-    point = np.asarray(cell.representative_point().coords[0])
-    behind, in_front = np.inf, np.inf
-    for line in lines:
-        t = float(point @ line.direction)
-        if not any(start - 0.05 <= t <= end + 0.05 for start, end in line.intervals):
-            continue
-        distance = float(line.normal @ point + line.offset)
-        if distance < 0:
-            behind = min(behind, -distance)
-        else:
-            in_front = min(in_front, distance)
-    return behind <= config.wall_cell_width_m and behind < in_front
+class _FaceLines:
+    """The wall lines as arrays, for asking of many thin cells whether they lie in a wall."""
+
+    def __init__(self, lines: list[WallLine]):
+        self.normals = np.array([line.normal for line in lines], dtype=np.float64).reshape(-1, 2)
+        self.directions = np.stack([-self.normals[:, 1], self.normals[:, 0]], axis=1)
+        self.offsets = np.array([line.offset for line in lines], dtype=np.float64)
+        self.interval_line = np.array([k for k, line in enumerate(lines) for _ in line.intervals], dtype=np.int64)
+        self.interval_ends = np.array([i for line in lines for i in line.intervals], dtype=np.float64).reshape(-1, 2)
+
+    def behind(self, cell: Polygon, width: float) -> bool:
+        """Whether a thin cell lies in a wall's own thickness: right behind a scanned face (within
+        ``width``), with no face nearer in front of it (a strip between a face and a network edge is
+        part of the room)."""
+        point = np.asarray(cell.representative_point().coords[0])
+        along = (self.directions @ point)[self.interval_line]
+        scanned = (self.interval_ends[:, 0] - 0.05 <= along) & (along <= self.interval_ends[:, 1] + 0.05)
+        facing = np.zeros(len(self.offsets), dtype=bool)
+        facing[self.interval_line[scanned]] = True
+        distance = (self.normals @ point + self.offsets)[facing]
+        behind = -distance[distance < 0].max(initial=-np.inf)
+        in_front = distance[distance >= 0].min(initial=np.inf)
+        return behind <= width and behind < in_front
 
 
-def _adjacency(polygons: list[Polygon], walls: shapely.Geometry) -> list[Adjacency]:
+def _adjacency(polygons: list[Polygon], tree: shapely.STRtree, walls: shapely.Geometry) -> list[Adjacency]:
     if not polygons:
         return []
-    tree = shapely.STRtree(polygons)
-    boundaries = [p.boundary for p in polygons]
-    pairs = []
     left, right = tree.query(polygons, predicate="touches")
-    for a, b in zip(left, right):
-        if a >= b:
-            continue
-        shared = boundaries[a].intersection(boundaries[b])
-        length = shared.length
-        if length > 1e-4:
-            pairs.append(Adjacency(int(a), int(b), length, shared.intersection(walls).length))
-    return pairs
+    left, right = left[left < right], right[left < right]
+    boundaries = shapely.boundary(tree.geometries)
+    shared = shapely.intersection(boundaries[left], boundaries[right])
+    length = shapely.length(shared)
+    keep = length > 1e-4
+    left, right, shared, length = left[keep], right[keep], shared[keep], length[keep]
+    on_wall = [length_on(line, walls) for line in shared]
+    return [Adjacency(int(a), int(b), float(n), w) for a, b, n, w in zip(left, right, length, on_wall)]
+
+
+def length_on(line: shapely.Geometry, walls: shapely.Geometry) -> float:
+    """The length of ``line`` on ``walls`` (the scanned faces, buffered), overlaid with just the part of
+    ``walls`` around it: an overlay with every wall of the scene costs several times more."""
+    if not walls.intersects(line):
+        return 0.0
+    x0, y0, x1, y1 = line.bounds
+    m = _CLIP_MARGIN_M
+    near = shapely.clip_by_rect(walls, x0 - m, y0 - m, x1 + m, y1 + m)
+    if not near.is_valid:  # the clip is fast but need not be valid; the whole overlay then
+        near = walls
+    return line.intersection(near).length
 
 
 def _mask_fractions(polygons: list[Polygon], transform: ImageTransform, evidence: SceneEvidence):
@@ -242,11 +266,10 @@ def _mask_fractions(polygons: list[Polygon], transform: ImageTransform, evidence
     free = np.zeros(len(polygons))
     seen_outside = evidence.seen & ~evidence.footprint if evidence.seen is not None else ~evidence.footprint
     height, width = evidence.footprint.shape
-    for index, polygon in enumerate(polygons):
-        pixel_polygon = shapely.transform(polygon, transform.world_to_pixel)  # holes included
-        ring = np.asarray(pixel_polygon.exterior.coords)
-        x0, y0 = np.floor(ring.min(axis=0)).astype(int)
-        x1, y1 = np.ceil(ring.max(axis=0)).astype(int)
+    pixel_polygons = shapely.transform(np.asarray(polygons, dtype=object), transform.world_to_pixel)  # holes too
+    for index, (pixel_polygon, bounds) in enumerate(zip(pixel_polygons, shapely.bounds(pixel_polygons))):
+        x0, y0 = np.floor(bounds[:2]).astype(int)
+        x1, y1 = np.ceil(bounds[2:]).astype(int)
         x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, width - 1), min(y1, height - 1)
         if x1 < x0 or y1 < y0:
             continue

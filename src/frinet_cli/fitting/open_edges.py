@@ -30,6 +30,7 @@ from frinet_cli.fitting.simplify import crossing
 _TALL = 0.6  # of the tallest face's height span: a face this tall is a wall (a partition or a sofa is not)
 _SWEPT_OVERLAP = 0.1  # an outward move that sweeps more of another network room than this is refused
 _EDGE_TRIM = 0.15  # the fraction of an edge left out at each end: its corners lie on the walls beside it
+_OFFSETS_AT_ONCE = 16
 
 
 def open_edges_to_footprint(
@@ -44,14 +45,26 @@ def open_edges_to_footprint(
     walls = [shapely.LineString([f.start, f.end]) for f, span in zip(faces, spans)
              if tallest == 0 or span >= _TALL * tallest]  # fmt: skip
     blockers = shapely.STRtree(walls)
-    moved = []
-    for index, room in enumerate(rooms):
-        others = shapely.union_all([other for k, other in enumerate(rooms) if k != index])
-        moved.append(_moved(room, others, blockers, lines, footprint, transform, config))
-    return moved
+    return [
+        _moved(room, _Others(rooms, index), blockers, lines, footprint, transform, config)
+        for index, room in enumerate(rooms)
+    ]
 
 
-def _moved(room: Polygon, others, blockers, lines, footprint: np.ndarray, transform: ImageTransform,
+class _Others:
+    """The union of every room but one, made only when an outward move needs it (most edges lie on
+    walls or stay where they are)."""
+
+    def __init__(self, rooms: list[Polygon], index: int):
+        self.rooms, self.index, self.union = rooms, index, None
+
+    def __call__(self):
+        if self.union is None:
+            self.union = shapely.union_all([other for k, other in enumerate(self.rooms) if k != self.index])
+        return self.union
+
+
+def _moved(room: Polygon, others: _Others, blockers, lines, footprint: np.ndarray, transform: ImageTransform,
            config: FitConfig) -> Polygon:
     ring = np.asarray(orient(room, 1.0).exterior.coords)[:-1]
     if len(ring) < 3:
@@ -68,7 +81,7 @@ def _moved(room: Polygon, others, blockers, lines, footprint: np.ndarray, transf
             shift = _footprint_edge(a, b, -inward, footprint, transform, config.open_edge_shift_m)
             if abs(shift) < config.open_edge_min_shift_m:
                 shift = 0.0  # the mask's edge holds a wall's thickness and a pixel: no better than the network
-            elif _sweeps(a, b, -shift * inward, others if shift > 0 else None, blockers):
+            elif _sweeps(a, b, -shift * inward, others() if shift > 0 else None, blockers):
                 shift = 0.0  # across a wall, or into the next room: the two share an open boundary
         moved |= shift != 0.0
         edge_lines.append((a - shift * inward, unit))  # shift > 0: outwards
@@ -105,7 +118,7 @@ def _footprint_edge(a: np.ndarray, b: np.ndarray, outward: np.ndarray, footprint
     height, width = footprint.shape
 
     def cover(offsets: np.ndarray) -> np.ndarray:
-        """The footprint's cover of the edge moved by each offset (all offsets in one pass)."""
+        """The footprint's cover of the edge moved by each offset."""
         points = along[None] + offsets[:, None, None] * outward
         px = np.rint(transform.world_to_pixel(points.reshape(-1, 2))).astype(int)
         ok = (px[:, 0] >= 0) & (px[:, 0] < width) & (px[:, 1] >= 0) & (px[:, 1] < height)
@@ -116,10 +129,10 @@ def _footprint_edge(a: np.ndarray, b: np.ndarray, outward: np.ndarray, footprint
     inside = cover(np.zeros(1))[0] >= 0.5
     direction = 1.0 if inside else -1.0  # inside the footprint: look outwards for its edge, else inwards
     offsets = direction * step * np.arange(1, int(max_shift / step) + 1)
-    if not len(offsets):
-        return 0.0
-    crossed = np.flatnonzero((cover(offsets) >= 0.5) != inside)
-    if not len(crossed):
-        return 0.0
-    offset = float(offsets[crossed[0]])
-    return offset - direction * step / 2 if inside else offset
+    for first in range(0, len(offsets), _OFFSETS_AT_ONCE):  # the edge is usually near: stop at the first crossing
+        chunk = offsets[first : first + _OFFSETS_AT_ONCE]
+        crossed = np.flatnonzero((cover(chunk) >= 0.5) != inside)
+        if len(crossed):
+            offset = float(chunk[crossed[0]])
+            return offset - direction * step / 2 if inside else offset
+    return 0.0

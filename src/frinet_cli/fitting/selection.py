@@ -38,7 +38,7 @@ from shapely import Polygon
 from shapely.errors import GEOSException
 
 from frinet_cli.core.rooms import subtract
-from frinet_cli.fitting.cells import Cells
+from frinet_cli.fitting.cells import Cells, length_on
 from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.simplify import simplify_outline
 
@@ -144,7 +144,7 @@ def _add(store: dict, part: frozenset[int], cells: Cells, walls, config: FitConf
     if width < config.strip_width_m and _free(cells, part) < config.strip_min_free:
         return  # the space behind or inside furniture along a wall, not a closet: its floor was not seen
     length = polygon.exterior.length
-    on_wall = polygon.exterior.intersection(walls).length
+    on_wall = length_on(polygon.exterior, walls)
     support = on_wall / length if length else 0.0
     members = list(part)
     # Each view's best-agreeing room. The network term is their mean, where another view's room counts only
