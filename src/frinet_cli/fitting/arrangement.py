@@ -113,14 +113,14 @@ def edge_supported(a: np.ndarray, b: np.ndarray, inward: np.ndarray, lines: list
     length = float(np.linalg.norm(b - a))
     if length == 0:
         return True
-    cos_limit = np.cos(np.radians(config.support_angle_deg))
-    middle = (a + b) / 2
-    for line in lines:
-        if line.normal @ inward < cos_limit:
-            continue
-        distance = line.normal @ middle + line.offset  # > 0: the edge lies in front of the face
-        if not -config.support_behind_m <= distance <= config.support_distance_m:
-            continue
+    if not lines:
+        return False
+    normals = np.array([line.normal for line in lines])
+    distance = normals @ ((a + b) / 2) + [line.offset for line in lines]  # > 0: the edge lies in front of the face
+    near = ((normals @ inward >= np.cos(np.radians(config.support_angle_deg)))
+            & (-config.support_behind_m <= distance) & (distance <= config.support_distance_m))  # fmt: skip
+    for index in np.flatnonzero(near):
+        line = lines[index]
         lo, hi = sorted((float(a @ line.direction), float(b @ line.direction)))
         covered = sum(max(0.0, min(hi, end) - max(lo, start)) for start, end in line.intervals)
         if covered >= config.support_overlap * (hi - lo):

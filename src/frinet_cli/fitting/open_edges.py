@@ -30,7 +30,7 @@ from frinet_cli.fitting.simplify import crossing
 _TALL = 0.6  # of the tallest face's height span: a face this tall is a wall (a partition or a sofa is not)
 _SWEPT_OVERLAP = 0.1  # an outward move that sweeps more of another network room than this is refused
 _EDGE_TRIM = 0.15  # the fraction of an edge left out at each end: its corners lie on the walls beside it
-_OFFSETS_AT_ONCE = 16
+_NEAR_OFFSETS = 16
 
 
 def open_edges_to_footprint(
@@ -129,8 +129,9 @@ def _footprint_edge(a: np.ndarray, b: np.ndarray, outward: np.ndarray, footprint
     inside = cover(np.zeros(1))[0] >= 0.5
     direction = 1.0 if inside else -1.0  # inside the footprint: look outwards for its edge, else inwards
     offsets = direction * step * np.arange(1, int(max_shift / step) + 1)
-    for first in range(0, len(offsets), _OFFSETS_AT_ONCE):  # the edge is usually near: stop at the first crossing
-        chunk = offsets[first : first + _OFFSETS_AT_ONCE]
+    for chunk in (offsets[:_NEAR_OFFSETS], offsets[_NEAR_OFFSETS:]):  # a near edge needs no look further
+        if not len(chunk):
+            break
         crossed = np.flatnonzero((cover(chunk) >= 0.5) != inside)
         if len(crossed):
             offset = float(chunk[crossed[0]])
