@@ -63,14 +63,13 @@ def describe_cells(
     # A cell the scan never saw (no point outside the footprint there) may still be a room's, if the
     # network puts one there: a shadow or an unscanned corner is not the outside.
     unknown = (outside <= config.max_outside_fraction) & ~inside
-    tree = shapely.STRtree(polygons)  # one for the adjacency and every view's overlaps
-    adjacency = _adjacency(polygons, tree, walls)
+    shapes = _Shapes(polygons, area)
+    adjacency = _adjacency(shapes.tree, walls)
     enclosure = _Enclosure(polygons, lines)
     measured = [
-        _view(polygons, tree, area, [room for room, _ in rooms], inside, in_wall, unknown, adjacency, enclosure,
-              config)
+        _view(shapes, [room for room, _ in rooms], inside, in_wall, unknown, adjacency, enclosure, config)
         for rooms in views or [[]]
-    ]  # fmt: skip
+    ]
     usable = np.logical_or.reduce([u for u, _, _ in measured])
     room_views = [RoomView(o, w, [score for _, score in rooms]) for (_, o, w), rooms in zip(measured, views or [[]])]
     return Cells(polygons, area, footprint, free, usable, adjacency, room_views)
@@ -97,24 +96,35 @@ class _Enclosure:
         return self.known[cell]
 
 
-def _view(polygons, tree, area, rooms, inside, in_wall, unknown, adjacency, enclosure, config: FitConfig):
+class _Shapes:
+    """The cells' geometry that every view asks about, worked out once."""
+
+    def __init__(self, polygons: list[Polygon], area: np.ndarray):
+        self.area = area
+        self.tree = shapely.STRtree(polygons)
+        self.rings = [np.asarray(p.exterior.coords) for p in polygons]
+
+
+def _view(shapes: _Shapes, rooms, inside, in_wall, unknown, adjacency, enclosure, config: FitConfig):
     """The usable cells, the overlaps and the owners for one pass's network rooms."""
+    cells, area = shapes.tree.geometries, shapes.area
     unknown = unknown.copy()
-    enclosed = np.zeros(len(polygons), dtype=bool)
-    overlap = np.zeros((len(polygons), len(rooms)), dtype=np.float64)
-    if rooms and polygons:
+    enclosed = np.zeros(len(cells), dtype=bool)
+    overlap = np.zeros((len(cells), len(rooms)), dtype=np.float64)
+    inside_room = np.zeros((len(cells), len(rooms)), dtype=bool)  # wholly, its boundary too
+    if rooms and len(cells):
         for r, room in enumerate(rooms):
-            touched = tree.query(room, predicate="intersects")
+            touched = shapes.tree.query(room, predicate="intersects")
             shapely.prepare(room)
-            within = shapely.contains_properly(room, tree.geometries[touched])  # most cells: no overlay needed
-            overlap[touched[within], r] = area[touched[within]]
-            cut = touched[~within]
-            overlap[cut, r] = shapely.area(shapely.intersection(tree.geometries[cut], room))
-    owner = np.full(len(polygons), -1, dtype=np.int64)
+            inside_room[touched, r] = shapely.contains_properly(room, cells[touched])  # no overlay for those
+            overlap[inside_room[:, r], r] = area[inside_room[:, r]]
+            cut = touched[~inside_room[touched, r]]
+            overlap[cut, r] = shapely.area(shapely.intersection(cells[cut], room))
+    owner = np.full(len(cells), -1, dtype=np.int64)
     usable = inside & ~in_wall
     if rooms:
         best = overlap.argmax(axis=1)
-        covered = overlap[np.arange(len(polygons)), best] >= config.assign_coverage * area
+        covered = overlap[np.arange(len(cells)), best] >= config.assign_coverage * area
         for c in np.flatnonzero(covered & ~inside & ~in_wall):
             fronts, backs = enclosure(c)
             # ...and so may a cell that walls looking into it enclose: a single scanner position sees a
@@ -124,7 +134,7 @@ def _view(polygons, tree, area, rooms, inside, in_wall, unknown, adjacency, encl
             unknown[c] &= fronts >= backs
         usable |= _reachable(usable, (unknown | enclosed) & covered & ~in_wall, adjacency)
         owner[covered & usable] = best[covered & usable]
-    _grow(owner, usable, adjacency, _near_rooms(polygons, tree, rooms, config.grow_m))
+    _grow(owner, usable, adjacency, _near_rooms(shapes, rooms, inside_room, config.grow_m))
     return usable, overlap, owner
 
 
@@ -147,14 +157,14 @@ def _reachable(seeds: np.ndarray, allowed: np.ndarray, adjacency: list[Adjacency
     return reached
 
 
-def _near_rooms(polygons: list[Polygon], tree: shapely.STRtree, rooms: list[Polygon], distance: float) -> np.ndarray:
-    """(cells, rooms) bool: every corner of the cell lies within ``distance`` of the network room."""
-    near = np.zeros((len(polygons), len(rooms)), dtype=bool)
-    if not polygons or not rooms:
-        return near
-    rings = [np.asarray(p.exterior.coords) for p in polygons]
+def _near_rooms(shapes: _Shapes, rooms: list[Polygon], inside_room: np.ndarray, distance: float) -> np.ndarray:
+    """(cells, rooms) bool: every corner of the cell lies within ``distance`` of the network room (as
+    every corner of a cell inside it does)."""
+    near = inside_room.copy()
+    rings = shapes.rings
     for r, room in enumerate(rooms):
-        close = tree.query(room, predicate="dwithin", distance=distance)
+        close = shapes.tree.query(room, predicate="dwithin", distance=distance)
+        close = close[~inside_room[close, r]]
         if not len(close):
             continue
         corners = np.concatenate([rings[c] for c in close])
@@ -231,10 +241,10 @@ class _FaceLines:
         return behind <= width and behind < in_front
 
 
-def _adjacency(polygons: list[Polygon], tree: shapely.STRtree, walls: shapely.Geometry) -> list[Adjacency]:
-    if not polygons:
+def _adjacency(tree: shapely.STRtree, walls: shapely.Geometry) -> list[Adjacency]:
+    if not len(tree.geometries):
         return []
-    left, right = tree.query(polygons, predicate="touches")
+    left, right = tree.query(tree.geometries, predicate="touches")
     left, right = left[left < right], right[left < right]
     boundaries = shapely.boundary(tree.geometries)
     shared = shapely.intersection(boundaries[left], boundaries[right])
