@@ -30,7 +30,6 @@ from frinet_cli.fitting.simplify import crossing
 _TALL = 0.6  # of the tallest face's height span: a face this tall is a wall (a partition or a sofa is not)
 _SWEPT_OVERLAP = 0.1  # an outward move that sweeps more of another network room than this is refused
 _EDGE_TRIM = 0.15  # the fraction of an edge left out at each end: its corners lie on the walls beside it
-_NEAR_OFFSETS = 16
 
 
 def open_edges_to_footprint(
@@ -118,7 +117,7 @@ def _footprint_edge(a: np.ndarray, b: np.ndarray, outward: np.ndarray, footprint
     height, width = footprint.shape
 
     def cover(offsets: np.ndarray) -> np.ndarray:
-        """The footprint's cover of the edge moved by each offset."""
+        """The footprint's cover of the edge moved by each offset (all offsets in one pass)."""
         points = along[None] + offsets[:, None, None] * outward
         px = np.rint(transform.world_to_pixel(points.reshape(-1, 2))).astype(int)
         ok = (px[:, 0] >= 0) & (px[:, 0] < width) & (px[:, 1] >= 0) & (px[:, 1] < height)
@@ -129,11 +128,10 @@ def _footprint_edge(a: np.ndarray, b: np.ndarray, outward: np.ndarray, footprint
     inside = cover(np.zeros(1))[0] >= 0.5
     direction = 1.0 if inside else -1.0  # inside the footprint: look outwards for its edge, else inwards
     offsets = direction * step * np.arange(1, int(max_shift / step) + 1)
-    for chunk in (offsets[:_NEAR_OFFSETS], offsets[_NEAR_OFFSETS:]):  # a near edge needs no look further
-        if not len(chunk):
-            break
-        crossed = np.flatnonzero((cover(chunk) >= 0.5) != inside)
-        if len(crossed):
-            offset = float(chunk[crossed[0]])
-            return offset - direction * step / 2 if inside else offset
-    return 0.0
+    if not len(offsets):
+        return 0.0
+    crossed = np.flatnonzero((cover(offsets) >= 0.5) != inside)
+    if not len(crossed):
+        return 0.0
+    offset = float(offsets[crossed[0]])
+    return offset - direction * step / 2 if inside else offset
