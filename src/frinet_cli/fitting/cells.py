@@ -115,7 +115,7 @@ def _view(shapes: _Shapes, rooms, inside, in_wall, unknown, adjacency, enclosure
     if rooms and len(cells):
         for r, room in enumerate(rooms):
             touched = shapes.tree.query(room, predicate="intersects")
-            shapely.prepare(room)
+            shapely.prepare(room)  # an index cached on the network's polygon; its geometry stays as it is
             inside_room[touched, r] = shapely.contains_properly(room, cells[touched])  # no overlay for those
             overlap[inside_room[:, r], r] = area[inside_room[:, r]]
             cut = touched[~inside_room[touched, r]]
@@ -245,7 +245,8 @@ def _adjacency(tree: shapely.STRtree, walls: shapely.Geometry) -> list[Adjacency
     if not len(tree.geometries):
         return []
     left, right = tree.query(tree.geometries, predicate="touches")
-    left, right = left[left < right], right[left < right]
+    once = left < right  # each pair is found from both sides
+    left, right = left[once], right[once]
     boundaries = shapely.boundary(tree.geometries)
     shared = shapely.intersection(boundaries[left], boundaries[right])
     length = shapely.length(shared)
