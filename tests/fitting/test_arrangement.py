@@ -6,7 +6,7 @@ from shapely import box
 
 from frinet_cli.core.evidence import WallFace
 from frinet_cli.fitting import FitConfig
-from frinet_cli.fitting.arrangement import cells_of, network_edges, two_faced, wall_lines
+from frinet_cli.fitting.arrangement import cells_of, network_edges, two_faced, wall_lines, walls_between_rooms
 
 CONFIG = FitConfig()
 
@@ -62,3 +62,16 @@ def test_a_wall_is_two_faced_only_with_a_full_height_face_a_wall_thickness_away(
     assert flag_at(2.0, 1.0) and flag_at(2.12, 1.0)  # the partition's two faces
     assert not any(flag_at(*p) for p in ((0.0, 1.0), (4.0, 1.0), (1.0, 0.0), (1.0, 3.0)))  # the outer walls
     assert not flag_at(1.0, 2.4) and not flag_at(3.0, 1.5) and not flag_at(3.2, 1.5)
+
+
+def test_a_wall_between_rooms_is_where_its_two_faces_run_side_by_side_only():
+    """One face runs 1.5 m on past the end of its wall (a plane fitted across a cupboard's front beyond
+    it): the wall between the rooms is the 2 m the other face shares, not the whole face."""
+    long_face = WallFace((0.0, 2.0), (3.5, 2.0), (0.0, 1.0), 0.0, 2.5, 300)
+    other_face = WallFace((2.0, 2.12), (0.0, 2.12), (0.0, -1.0), 0.0, 2.5, 200)
+    lone = WallFace((5.0, 0.0), (5.0, 3.0), (-1.0, 0.0), 0.0, 2.5, 200)  # an outer wall: no other face
+    low = [WallFace((6.0, 0.0), (6.0, 1.0), (-1.0, 0.0), 0.0, 0.9, 50),
+           WallFace((6.2, 1.0), (6.2, 0.0), (1.0, 0.0), 0.0, 0.9, 50)]  # a sideboard's two sides  # fmt: skip
+    stretches = walls_between_rooms([long_face, other_face, lone, *low], CONFIG)
+    spans = sorted((round(s.bounds[0], 6), round(s.bounds[2], 6), round(s.bounds[1], 6)) for s in stretches)
+    assert spans == [(0.0, 2.0, 2.0), (0.0, 2.0, 2.12)]

@@ -71,3 +71,42 @@ def test_rooms_on_slanted_walls_meeting_in_a_corner_are_made_disjoint_without_an
     assert disjoint[-1].area > polygons[-1].area - 0.1  # it overlapped one neighbour by 0.06 m²
     for i, a in enumerate(disjoint):
         assert all(a.intersection(b).area < 1e-6 for b in disjoint[i + 1 :])
+
+
+def _two_rooms_and_a_wall(between_rooms: bool) -> Cells:
+    """Rooms A and B, 4 x 2.9 m, either side of a wall whose two faces lie 2 cm apart (as those found in
+    the floor and ceiling a wall hides do), below a 5 cm strip along the outer wall (between its face and
+    a line just inside), cut by the wall's lines into three. The network drew one room over A, B and the
+    strip: A and B touch only through the strip, end to end, and no outline cuts it off."""
+    a, wall, b = box(0, 0, 4, 2.9), box(4, 0, 4.02, 2.9), box(4.02, 0, 8, 2.9)
+    strip_a, strip_wall, strip_b = box(0, 2.9, 4, 2.95), box(4, 2.9, 4.02, 2.95), box(4.02, 2.9, 8, 2.95)
+    polygons = [a, wall, b, strip_a, strip_wall, strip_b]
+    on_divider = 2.9 if between_rooms else 0.0
+    adjacency = [
+        Adjacency(0, 1, 2.9, 2.9, on_divider), Adjacency(1, 2, 2.9, 2.9, on_divider),  # the wall's two faces
+        Adjacency(0, 3, 4.0, 0.0), Adjacency(2, 5, 3.98, 0.0), Adjacency(1, 4, 0.02, 0.0),
+        Adjacency(3, 4, 0.05, 0.0), Adjacency(4, 5, 0.05, 0.0),  # the strip's pieces, end to end
+    ]  # fmt: skip
+    room = box(0, 0, 8, 2.95)
+    overlap = np.array([[p.intersection(room).area] for p in polygons])
+    owner = np.array([0, -1, 0, 0, 0, 0])  # the wall's own cell is no room's
+    usable = owner >= 0
+    ones = np.ones(len(polygons))
+    area = np.array([p.area for p in polygons])
+    return Cells(polygons, area, ones, ones, usable, adjacency, [RoomView(overlap, owner, [1.0])])
+
+
+def test_a_network_room_over_two_rooms_and_the_wall_between_is_the_two_rooms():
+    cells = _two_rooms_and_a_wall(between_rooms=True)
+    walls = MultiLineString([box(0, 0, 4, 2.95).exterior, box(4.02, 0, 8, 2.95).exterior])
+    found = [sorted(h.cells) for h in hypotheses(cells, walls, FitConfig())]
+    assert [0, 3, 4] in found and [2, 5] in found  # A and B (the strip's middle joins A: a tie)
+    for config in (FitConfig(divide_min_m=0), FitConfig(divide_min_m=3.0)):  # off; the wall too short
+        assert [sorted(h.cells) for h in hypotheses(cells, walls, config)] == [[0, 2, 3, 4, 5]]
+
+
+def test_a_face_with_no_other_face_beside_it_does_not_divide_a_network_room():
+    """One face and no other (a cupboard's front, a partition seen from one room) may be furniture."""
+    cells = _two_rooms_and_a_wall(between_rooms=False)
+    walls = MultiLineString([box(0, 0, 4, 2.95).exterior, box(4.02, 0, 8, 2.95).exterior])
+    assert [sorted(h.cells) for h in hypotheses(cells, walls, FitConfig())] == [[0, 2, 3, 4, 5]]  # one room

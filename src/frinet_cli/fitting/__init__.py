@@ -30,7 +30,15 @@ from shapely.errors import GEOSException
 
 from frinet_cli.core.evidence import SceneEvidence
 from frinet_cli.core.floorplan import Floorplan, Room
-from frinet_cli.fitting.arrangement import cells_of, network_edges, reach_out, two_faced, wall_lines, walls_top
+from frinet_cli.fitting.arrangement import (
+    cells_of,
+    network_edges,
+    reach_out,
+    two_faced,
+    wall_lines,
+    walls_between_rooms,
+    walls_top,
+)
 from frinet_cli.fitting.cells import describe_cells
 from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.footprint import footprint_room
@@ -76,7 +84,8 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     if plan.transform is None:
         return _fallback(plan, "the plan has no image transform to relate it to the evidence")
     faces = _full_height(evidence.faces, [r.polygon for r in plan.rooms], config)
-    faces = sorted(faces + _unscanned_walls(evidence, faces, config), key=lambda f: -f.length)
+    hidden = _unscanned_walls(evidence, faces, config)
+    faces = sorted(faces + hidden, key=lambda f: -f.length)
     warnings = []
     if len(faces) > config.max_faces:
         warnings.append(f"{len(faces)} wall faces: fitting to the longest {config.max_faces}")
@@ -108,6 +117,10 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     # each face buffered on its own, then merged: buffering the merged lines gives the same band ~7x slower
     walls = shapely.union_all(shapely.buffer([s for line in lines for s in line.scanned()], _WALL_TOLERANCE_M))
     shapely.prepare(walls)  # asked whether it meets each cell boundary and each room outline
+    # the walls between rooms: both faces scanned side by side, or found in the floor and ceiling they hide
+    between = walls_between_rooms(faces, config) + [shapely.LineString([f.start, f.end]) for f in hidden]
+    dividers = shapely.union_all(shapely.buffer(between, _WALL_TOLERANCE_M))
+    shapely.prepare(dividers)
     frame = _frame(evidence, plan, segments)
     cells = cells_of(segments, frame)
     if time.perf_counter() - start > config.time_limit_s:
@@ -115,7 +128,7 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     views = [list(zip(network, [room.score for room in plan.rooms]))]
     for rooms, moved in zip(other_views, moved_views):
         views.append(list(zip(moved, [room.score for room in rooms])))
-    described = describe_cells(cells, views, evidence, plan.transform, walls, lines, config)
+    described = describe_cells(cells, views, evidence, plan.transform, walls, lines, config, dividers)
     candidates = hypotheses(described, walls, config)
     left = config.time_limit_s - (time.perf_counter() - start)
     chosen = select(candidates, len(cells), max(left, 0.1)) if left > 0 else None
@@ -158,7 +171,7 @@ def _full_height(faces, network: list[Polygon], config: FitConfig):
 
 def _unscanned_walls(evidence: SceneEvidence, faces, config: FitConfig) -> list:
     """The hidden walls' faces (found in the floor and ceiling the wall hides) of ``hidden_wall_min_m``
-    or more, where no scanned face runs along them already."""
+    or more, where scanned faces run along less than half of them."""
     if config.hidden_wall_min_m <= 0:
         return []
     found = [f for f in evidence.hidden_faces if f.length >= config.hidden_wall_min_m]
@@ -170,10 +183,31 @@ def _unscanned_walls(evidence: SceneEvidence, faces, config: FitConfig) -> list:
     for face in found:
         segment = shapely.LineString([face.start, face.end])
         band = segment.buffer(_HIDDEN_SCANNED_M, cap_style="flat")
-        covered = shapely.unary_union([scanned[i] for i in tree.query(band, predicate="intersects")])
-        if covered.is_empty or band.intersection(covered).length < 0.5 * segment.length:
+        near = [scanned[i] for i in tree.query(band, predicate="intersects")]
+        if _covered_along(face, near, band) < 0.5 * segment.length:
             kept.append(face)
     return kept
+
+
+def _covered_along(face, segments, band) -> float:
+    """How much of ``face``'s length the parts of ``segments`` inside ``band`` cover, measured along the
+    face: the two faces of one wall, side by side, cover its stretch once."""
+    start = np.asarray(face.start, dtype=np.float64)
+    direction = (np.asarray(face.end, dtype=np.float64) - start) / max(face.length, 1e-12)
+    intervals = []
+    for piece in shapely.get_parts(shapely.intersection(segments, band)):
+        coords = shapely.get_coordinates(piece)
+        if len(coords) < 2:
+            continue
+        t = (coords - start) @ direction
+        intervals.append((max(float(t.min()), 0.0), min(float(t.max()), face.length)))
+    covered, reach = 0.0, -np.inf
+    for lo, hi in sorted(intervals):
+        if hi <= reach:
+            continue
+        covered += hi - max(lo, reach)
+        reach = hi
+    return covered
 
 
 def _frame(evidence: SceneEvidence, plan: Floorplan, segments) -> Polygon:

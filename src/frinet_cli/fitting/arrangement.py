@@ -173,10 +173,40 @@ def two_faced(lines: list[WallLine], faces: list[WallFace], config: FitConfig) -
     between two rooms; a building's outer wall, a partition seen from one side or a cupboard against a
     wall does not. Which way the other face looks is not asked: beside a barely visited room, too few
     floor points decide it, and it may come out turned."""
+    tall, _, paired = _face_pairs(faces, config)
+    faced = [f for f, hit in zip(tall, paired.any(axis=1)) if hit]
+    return [any(line.takes(f, config) for f in faced) for line in lines]
+
+
+def walls_between_rooms(faces: list[WallFace], config: FitConfig) -> list[LineString]:
+    """The stretches of the faces where the wall's other face was scanned alongside (as in
+    :func:`two_faced`): each face clipped to where a partner runs beside it, so that a face that runs on
+    past its wall's end (a plane fitted across a cupboard front beyond it) does not carry the wall on."""
+    tall, overlap, paired = _face_pairs(faces, config)
+    stretches = []
+    for i, face in enumerate(tall):
+        intervals = sorted(tuple(overlap[i, j]) for j in np.flatnonzero(paired[i]))
+        start = np.asarray(face.start, dtype=np.float64)
+        direction = face.direction
+        base = float(start @ direction)
+        merged: list[list[float]] = []
+        for lo, hi in intervals:
+            if merged and lo <= merged[-1][1]:
+                merged[-1][1] = max(merged[-1][1], hi)
+            else:
+                merged.append([lo, hi])
+        for lo, hi in merged:
+            stretches.append(LineString([start + (lo - base) * direction, start + (hi - base) * direction]))
+    return stretches
+
+
+def _face_pairs(faces: list[WallFace], config: FitConfig):
+    """The tall faces, each pair's shared interval along the first face's direction (i, j, 2), and which
+    pairs are the two faces of one wall."""
     top = walls_top(faces)
     tall = [f for f in faces if top is None or f.z_max <= f.z_min or f.z_max >= top - config.wall_top_margin_m]
     if not tall:
-        return [False] * len(lines)
+        return [], np.zeros((0, 0, 2)), np.zeros((0, 0), dtype=bool)
     cos_limit = np.cos(np.radians(config.merge_angle_deg))
     normals = np.array([f.normal for f in tall], dtype=np.float64)  # (n, 2)
     starts = np.array([f.start for f in tall], dtype=np.float64)
@@ -190,9 +220,11 @@ def two_faced(lines: list[WallLine], faces: list[WallFace], config: FitConfig) -
     thick = ((gap >= _WALL_THICKNESS_M[0]) & (gap <= _WALL_THICKNESS_M[1])).all(axis=2)
     own = np.sort(np.stack([(starts * directions).sum(1), (ends * directions).sum(1)], axis=1), axis=1)  # (n, 2)
     theirs = np.sort(np.einsum("id,jkd->ijk", directions, np.stack([starts, ends], axis=1)), axis=2)  # (i, j, 2)
-    shared = np.minimum(own[:, None, 1], theirs[..., 1]) - np.maximum(own[:, None, 0], theirs[..., 0])
-    paired = [f for f, hit in zip(tall, (parallel & thick & (shared >= _OTHER_FACE_MIN_M)).any(axis=1)) if hit]
-    return [any(line.takes(f, config) for f in paired) for line in lines]
+    overlap = np.stack(
+        [np.maximum(own[:, None, 0], theirs[..., 0]), np.minimum(own[:, None, 1], theirs[..., 1])], axis=2
+    )
+    paired = parallel & thick & (overlap[..., 1] - overlap[..., 0] >= _OTHER_FACE_MIN_M)
+    return tall, overlap, paired
 
 
 def reach_out(segments: list[LineString], others: list[LineString], reaches: list[float]) -> list[LineString]:

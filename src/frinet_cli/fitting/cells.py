@@ -26,6 +26,7 @@ class Adjacency:
     b: int
     length: float  # metres of shared boundary
     wall: float  # metres of it on a scanned wall face
+    divider: float = 0.0  # metres of it on a wall between two rooms (both faces scanned, or hidden)
 
 
 @dataclass
@@ -51,9 +52,11 @@ class Cells:
 def describe_cells(
     polygons: list[Polygon], views: list[list[tuple[Polygon, float]]], evidence: SceneEvidence,
     transform: ImageTransform, walls: shapely.Geometry, lines: list[WallLine], config: FitConfig,
+    dividers: shapely.Geometry | None = None,
 ) -> Cells:  # fmt: skip
     """``views``: the network's rooms with their scores, once per pass (the first is the plan's own);
-    ``walls``: the scanned face segments, slightly buffered (a boundary on it is a wall)."""
+    ``walls``: the scanned face segments, slightly buffered (a boundary on it is a wall); ``dividers``:
+    the walls between rooms among them, buffered alike (a boundary on it divides two rooms)."""
     area = np.array([p.area for p in polygons], dtype=np.float64)
     footprint, outside, free = _mask_fractions(polygons, transform, evidence)
     thin = 2 * area / np.maximum([p.length for p in polygons], 1e-9) < config.wall_cell_width_m
@@ -64,7 +67,7 @@ def describe_cells(
     # network puts one there: a shadow or an unscanned corner is not the outside.
     unknown = (outside <= config.max_outside_fraction) & ~inside
     shapes = _Shapes(polygons, area)
-    adjacency = _adjacency(shapes.tree, walls)
+    adjacency = _adjacency(shapes.tree, walls, dividers)
     enclosure = _Enclosure(polygons, lines)
     measured = [
         _view(shapes, [room for room, _ in rooms], inside, in_wall, unknown, adjacency, enclosure, config)
@@ -241,7 +244,7 @@ class _FaceLines:
         return behind <= width and behind < in_front
 
 
-def _adjacency(tree: shapely.STRtree, walls: shapely.Geometry) -> list[Adjacency]:
+def _adjacency(tree: shapely.STRtree, walls: shapely.Geometry, dividers: shapely.Geometry | None) -> list[Adjacency]:
     if not len(tree.geometries):
         return []
     left, right = tree.query(tree.geometries, predicate="touches")
@@ -253,7 +256,11 @@ def _adjacency(tree: shapely.STRtree, walls: shapely.Geometry) -> list[Adjacency
     keep = length > 1e-4
     left, right, shared, length = left[keep], right[keep], shared[keep], length[keep]
     on_wall = [length_on(line, walls) for line in shared]
-    return [Adjacency(int(a), int(b), float(n), w) for a, b, n, w in zip(left, right, length, on_wall)]
+    # a boundary on no wall is on no wall between rooms either
+    on_divider = [length_on(s, dividers) if dividers is not None and w > 0 else 0.0 for s, w in zip(shared, on_wall)]
+    return [
+        Adjacency(int(a), int(b), float(n), w, d) for a, b, n, w, d in zip(left, right, length, on_wall, on_divider)
+    ]
 
 
 def length_on(line: shapely.Geometry, walls: shapely.Geometry) -> float:

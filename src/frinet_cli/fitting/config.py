@@ -39,6 +39,7 @@ class FitConfig:
     grow_m: float = 1.0  # a network room takes in the uncovered cells up to its walls, within this distance
     assign_coverage: float = 0.3  # a cell belongs to the network room covering this much of it
     min_part_of_room: float = 0.25  # a connected part of a network room's cells proposes a room if it holds this much
+    divide_min_m: float = 1.0  # a part that walls between rooms cut over this length is its pieces (0: off)
     # Hypotheses
     min_room_area_m2: float = 0.8
     min_room_width_m: float = 0.5  # 2 area / perimeter: about the width of a long room (a wall's thickness is less)

@@ -3,7 +3,8 @@
 Two sources propose rooms, each a connected set of usable cells:
 
 * **network**: the cells assigned to one network room (each connected part of them that holds at least
-  ``min_part_of_room`` of it on its own, so a network room that spans a thick wall becomes two), for
+  ``min_part_of_room`` of it on its own, so a network room that spans a thick wall becomes two; a part
+  that walls between rooms cut into room-sized pieces over ``divide_min_m`` becomes those pieces), for
   the plan's own rooms and for each other view's (the network on a turned or mirrored image);
 * **scan**: the cells that walls enclose, joined across every boundary that is not a scanned wall.
 
@@ -38,7 +39,7 @@ from shapely import Polygon
 from shapely.errors import GEOSException
 
 from frinet_cli.core.rooms import subtract
-from frinet_cli.fitting.cells import Cells, length_on
+from frinet_cli.fitting.cells import Adjacency, Cells, length_on
 from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.simplify import simplify_outline
 
@@ -55,6 +56,12 @@ class Hypothesis:
 
 def hypotheses(cells: Cells, walls: shapely.Geometry, config: FitConfig) -> list[Hypothesis]:
     by_cells: dict[frozenset[int], Hypothesis] = {}
+    widths = 2 * cells.area / np.maximum([p.length for p in cells.polygons], 1e-9)
+
+    def along(adj: Adjacency) -> bool:
+        """Whether the boundary runs along each thin cell it joins, not across its end."""
+        return all(widths[c] >= config.wall_cell_width_m or adj.length >= 2 * widths[c] for c in (adj.a, adj.b))
+
     for view in cells.views:
         for room in range(view.overlap.shape[1]):
             members = set(np.flatnonzero(view.owner == room).tolist())
@@ -63,7 +70,8 @@ def hypotheses(cells: Cells, walls: shapely.Geometry, config: FitConfig) -> list
                 # a part that holds little of the network room is a stray strip (behind furniture, across a
                 # wall), not a room of its own; the walls' hypotheses may still claim it
                 if view.overlap[list(part), room].sum() >= config.min_part_of_room * room_area:
-                    _add(by_cells, part, cells, walls, config)
+                    for piece in _divided(part, cells, along, config) or [part]:
+                        _add(by_cells, piece, cells, walls, config)
     usable = set(np.flatnonzero(cells.usable).tolist())
     for part in _components(usable, cells, lambda adj: adj.wall < 0.5 * adj.length):
         _add(by_cells, part, cells, walls, config)
@@ -209,6 +217,49 @@ def outline(cells: Cells, part: frozenset[int], config: FitConfig) -> Polygon | 
 def _drawn(cells: Cells, part: frozenset[int], polygon: Polygon) -> frozenset[int]:
     """The cells of ``part`` that ``polygon`` covers (most of each)."""
     return frozenset(c for c in part if cells.polygons[c].intersection(polygon).area >= 0.5 * cells.area[c])
+
+
+def _divided(part: frozenset[int], cells: Cells, along, config: FitConfig) -> list[frozenset[int]]:
+    """The rooms that walls between rooms cut ``part`` into (none where they do not): a network room that
+    swallowed its neighbour, seen as one room in every view, across a wall that the scan shows. Cells
+    join across any other boundary, a thin cell only along its sides: a strip between the outer wall and
+    a line just inside it would otherwise join the two rooms around the end of the wall between them.
+    Pieces smaller than a room go to the room they share most other boundary with."""
+    if config.divide_min_m <= 0:
+        return []
+    pieces = _components(part, cells, lambda adj: adj.divider < 0.5 * adj.length and along(adj))
+    rooms = [p for p in pieces if cells.area[list(p)].sum() >= config.min_room_area_m2]
+    if len(rooms) < 2:
+        return []
+    piece_of = {c: i for i, p in enumerate(rooms) for c in p}
+    if _wall_between(rooms, piece_of, part, cells) < config.divide_min_m:
+        return []
+    grown = [set(p) for p in rooms]
+    for small in (p for p in pieces if p not in rooms):
+        shared = np.zeros(len(rooms))
+        for adj in cells.adjacency:
+            for cell, other in ((adj.a, adj.b), (adj.b, adj.a)):
+                if cell in small and other in piece_of:
+                    shared[piece_of[other]] += adj.length - adj.divider
+        if shared.max() > 0:
+            grown[int(shared.argmax())] |= small
+    return [frozenset(g) for g in grown]
+
+
+def _wall_between(rooms, piece_of: dict[int, int], part: frozenset[int], cells: Cells) -> float:
+    """Metres of wall between rooms that separate two of ``rooms``: on their shared boundary, or on a
+    cell outside ``part`` (the wall's own thickness) that touches both (counted on its shorter side)."""
+    direct, through = 0.0, {}
+    for adj in cells.adjacency:
+        if adj.divider < 0.5 * adj.length:
+            continue
+        a, b = piece_of.get(adj.a), piece_of.get(adj.b)
+        if a is not None and b is not None and a != b:
+            direct += adj.divider
+        for piece, other in ((a, adj.b), (b, adj.a)):
+            if piece is not None and other not in part:
+                through.setdefault(other, np.zeros(len(rooms)))[piece] += adj.divider
+    return direct + sum(float(np.sort(v)[-2]) for v in through.values() if (v > 0).sum() >= 2)
 
 
 def _components(members: Set[int], cells: Cells, joins) -> list[frozenset[int]]:
