@@ -233,22 +233,29 @@ def test_a_wall_missing_from_both_faces_splits_the_rooms_on_its_hidden_faces():
         assert len(fit_floorplan(plan_of([merged], transform), evidence, config).floorplan.rooms) == 1
 
 
+def two_rooms_with_the_wall_between_scanned_to(scanned_to: float, depth: float):
+    """Rooms A and B, 4 m wide and ``depth`` deep, side by side; the wall between them scanned on both
+    faces from y = 0 to ``scanned_to``; the network's two rooms drawn 0.2-0.3 m inside their walls."""
+    room_a, room_b = (0.0, 0.0, 4.0, depth), (4.0 + WALL, 0.0, 8.0, depth)
+    transform = ImageTransform.fit((-0.5, -0.5), (8.5, depth + 0.5), size=128)
+    faces = faces_of(room_a, skip=("right",)) + faces_of(room_b, skip=("left",))
+    faces += [WallFace((4.0, 0.0), (4.0, scanned_to), (-1.0, 0.0), 0.0, 2.5, 200),
+              WallFace((4.0 + WALL, scanned_to), (4.0 + WALL, 0.0), (1.0, 0.0), 0.0, 2.5, 200)]  # fmt: skip
+    evidence = evidence_for([box(*room_a), box(*room_b)], faces, transform)
+    network = plan_of([box(0.2, 0.2, 3.7, depth - 0.2), box(4.42, 0.2, 7.8, depth - 0.2)], transform)
+    return room_a, room_b, evidence, network
+
+
 def test_a_hidden_wall_counts_where_both_its_faces_were_scanned_along_less_than_half_of_it():
     """The wall between A and B, 8 m long, was scanned on both faces along its first 2.2 m only, and found
     all along in the floor and ceiling it hides. The two faces side by side cover 2.2 m of it, not 4.4:
     under half, so the hidden wall stands, and A and B end on it all along, not on the network's lines
     0.3 m short of it past the scanned stretch."""
-    room_a, room_b = (0.0, 0.0, 4.0, 8.0), (4.0 + WALL, 0.0, 8.0, 8.0)
-    transform = ImageTransform.fit((-0.5, -0.5), (8.5, 8.5), size=128)
-    faces = faces_of(room_a, skip=("right",)) + faces_of(room_b, skip=("left",))
-    faces += [WallFace((4.0, 0.0), (4.0, 2.2), (-1.0, 0.0), 0.0, 2.5, 200),
-              WallFace((4.0 + WALL, 2.2), (4.0 + WALL, 0.0), (1.0, 0.0), 0.0, 2.5, 200)]  # fmt: skip
-    evidence = evidence_for([box(*room_a), box(*room_b)], faces, transform)
+    room_a, room_b, evidence, network = two_rooms_with_the_wall_between_scanned_to(2.2, depth=8.0)
     evidence.hidden_faces = [
         WallFace((4.0, 0.05), (4.0, 7.95), (-1.0, 0.0), 0.0, 2.6, 0),
         WallFace((4.0 + WALL, 7.95), (4.0 + WALL, 0.05), (1.0, 0.0), 0.0, 2.6, 0),
     ]
-    network = plan_of([box(0.2, 0.2, 3.7, 7.8), box(4.42, 0.2, 7.8, 7.8)], transform)
     a, b = sorted(fit_floorplan(network, evidence).floorplan.rooms, key=lambda r: r.polygon.centroid.x)
     assert same(a.polygon, box(*room_a))
     assert same(b.polygon, box(*room_b))
@@ -259,13 +266,7 @@ def test_a_wall_scanned_from_both_sides_runs_on_across_its_missing_stretch():
     drew the two rooms 0.3 m short of it: the wall runs on to the far wall (2.8 m past its faces'
     extension, beyond the ``reach_m`` of a single face): A ends on its face all along, and B is a
     rectangle on the wall's line."""
-    room_a, room_b = (0.0, 0.0, 4.0, 6.0), (4.0 + WALL, 0.0, 8.0, 6.0)
-    transform = ImageTransform.fit((-0.5, -0.5), (8.5, 6.5), size=128)
-    faces = faces_of(room_a, skip=("right",)) + faces_of(room_b, skip=("left",))
-    faces += [WallFace((4.0, 0.0), (4.0, 2.6), (-1.0, 0.0), 0.0, 2.5, 200),
-              WallFace((4.0 + WALL, 2.6), (4.0 + WALL, 0.0), (1.0, 0.0), 0.0, 2.5, 200)]  # fmt: skip
-    evidence = evidence_for([box(*room_a), box(*room_b)], faces, transform)
-    network = plan_of([box(0.2, 0.2, 3.7, 5.8), box(4.42, 0.2, 7.8, 5.8)], transform)
+    room_a, room_b, evidence, network = two_rooms_with_the_wall_between_scanned_to(2.6, depth=6.0)
     rooms = fit_floorplan(network, evidence).floorplan.rooms
     assert len(rooms) == 2
     a, b = sorted(rooms, key=lambda r: r.polygon.centroid.x)
