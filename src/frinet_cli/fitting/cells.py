@@ -26,7 +26,8 @@ class Adjacency:
     b: int
     length: float  # metres of shared boundary
     wall: float  # metres of it on a scanned wall face
-    divider: float = 0.0  # metres of it on a wall between two rooms (both faces scanned, or hidden)
+    divider: float = 0.0  # metres of it on a wall between two rooms (both faces scanned, or hidden), where
+    # it is half on walls or more (0 elsewhere)
 
 
 @dataclass
@@ -256,8 +257,11 @@ def _adjacency(tree: shapely.STRtree, walls: shapely.Geometry, dividers: shapely
     keep = length > 1e-4
     left, right, shared, length = left[keep], right[keep], shared[keep], length[keep]
     on_wall = [length_on(line, walls) for line in shared]
-    # a boundary on no wall is on no wall between rooms either
-    on_divider = [length_on(s, dividers) if dividers is not None and w > 0 else 0.0 for s, w in zip(shared, on_wall)]
+    # only a boundary mostly on walls can be mostly on walls between rooms, all that the division asks
+    on_divider = [
+        length_on(s, dividers) if dividers is not None and w >= 0.5 * n else 0.0
+        for s, w, n in zip(shared, on_wall, length)
+    ]
     return [
         Adjacency(int(a), int(b), float(n), w, d) for a, b, n, w, d in zip(left, right, length, on_wall, on_divider)
     ]

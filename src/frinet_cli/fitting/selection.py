@@ -62,6 +62,8 @@ def hypotheses(cells: Cells, walls: shapely.Geometry, config: FitConfig) -> list
         """Whether the boundary runs along each thin cell it joins, not across its end."""
         return all(widths[c] >= config.wall_cell_width_m or adj.length >= 2 * widths[c] for c in (adj.a, adj.b))
 
+    on_dividers = {c for adj in cells.adjacency if adj.divider >= 0.5 * adj.length for c in (adj.a, adj.b)}
+
     for view in cells.views:
         for room in range(view.overlap.shape[1]):
             members = set(np.flatnonzero(view.owner == room).tolist())
@@ -70,7 +72,8 @@ def hypotheses(cells: Cells, walls: shapely.Geometry, config: FitConfig) -> list
                 # a part that holds little of the network room is a stray strip (behind furniture, across a
                 # wall), not a room of its own; the walls' hypotheses may still claim it
                 if view.overlap[list(part), room].sum() >= config.min_part_of_room * room_area:
-                    for piece in _divided(part, cells, along, config) or [part]:
+                    divided = _divided(part, cells, along, config) if on_dividers & part else []
+                    for piece in divided or [part]:
                         _add(by_cells, piece, cells, walls, config)
     usable = set(np.flatnonzero(cells.usable).tolist())
     for part in _components(usable, cells, lambda adj: adj.wall < 0.5 * adj.length):
