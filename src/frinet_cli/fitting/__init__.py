@@ -32,6 +32,7 @@ from frinet_cli.core.evidence import SceneEvidence
 from frinet_cli.core.floorplan import Floorplan, Room
 from frinet_cli.fitting.arrangement import (
     cells_of,
+    merged_intervals,
     network_edges,
     reach_out,
     two_faced,
@@ -118,7 +119,8 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     walls = shapely.union_all(shapely.buffer([s for line in lines for s in line.scanned()], _WALL_TOLERANCE_M))
     shapely.prepare(walls)  # asked whether it meets each cell boundary and each room outline
     # the walls between rooms: both faces scanned side by side, or found in the floor and ceiling they hide
-    between = walls_between_rooms(faces, config) + [shapely.LineString([f.start, f.end]) for f in hidden]
+    kept = set(faces)
+    between = walls_between_rooms(faces, config) + [shapely.LineString([f.start, f.end]) for f in hidden if f in kept]
     dividers = shapely.union_all(shapely.buffer(between, _WALL_TOLERANCE_M))
     shapely.prepare(dividers)
     frame = _frame(evidence, plan, segments)
@@ -201,13 +203,7 @@ def _covered_along(face, segments, band) -> float:
             continue
         t = (coords - start) @ direction
         intervals.append((max(float(t.min()), 0.0), min(float(t.max()), face.length)))
-    covered, reach = 0.0, -np.inf
-    for lo, hi in sorted(intervals):
-        if hi <= reach:
-            continue
-        covered += hi - max(lo, reach)
-        reach = hi
-    return covered
+    return sum(hi - lo for lo, hi in merged_intervals(intervals))
 
 
 def _frame(evidence: SceneEvidence, plan: Floorplan, segments) -> Polygon:

@@ -55,14 +55,7 @@ class WallLine:
         return any(start <= lo and hi <= end for start, end in self._extended(extend))
 
     def _extended(self, extend: float) -> list[list[float]]:
-        merged: list[list[float]] = []
-        for start, end in sorted(self.intervals):
-            start, end = start - extend, end + extend
-            if merged and start <= merged[-1][1]:
-                merged[-1][1] = max(merged[-1][1], end)
-            else:
-                merged.append([start, end])
-        return merged
+        return merged_intervals([(start - extend, end + extend) for start, end in self.intervals])
 
     def scanned(self) -> list[LineString]:
         return [LineString([self.point(a), self.point(b)]) for a, b in self.intervals]
@@ -73,6 +66,17 @@ class WallLine:
         middle = (np.asarray(face.start) + np.asarray(face.end)) / 2
         return (np.asarray(face.normal, dtype=np.float64) @ self.normal >= np.cos(np.radians(config.merge_angle_deg))
                 and abs(self.normal @ middle + self.offset) <= config.merge_offset_m)  # fmt: skip
+
+
+def merged_intervals(intervals) -> list[list[float]]:
+    """The union of (start, end) intervals on a line, as disjoint sorted [start, end] pairs."""
+    merged: list[list[float]] = []
+    for start, end in sorted(intervals):
+        if merged and start <= merged[-1][1]:
+            merged[-1][1] = max(merged[-1][1], end)
+        else:
+            merged.append([start, end])
+    return merged
 
 
 def wall_lines(faces: list[WallFace], config: FitConfig) -> list[WallLine]:
@@ -185,17 +189,10 @@ def walls_between_rooms(faces: list[WallFace], config: FitConfig) -> list[LineSt
     tall, overlap, paired = _face_pairs(faces, config)
     stretches = []
     for i, face in enumerate(tall):
-        intervals = sorted(tuple(overlap[i, j]) for j in np.flatnonzero(paired[i]))
         start = np.asarray(face.start, dtype=np.float64)
         direction = face.direction
         base = float(start @ direction)
-        merged: list[list[float]] = []
-        for lo, hi in intervals:
-            if merged and lo <= merged[-1][1]:
-                merged[-1][1] = max(merged[-1][1], hi)
-            else:
-                merged.append([lo, hi])
-        for lo, hi in merged:
+        for lo, hi in merged_intervals([tuple(overlap[i, j]) for j in np.flatnonzero(paired[i])]):
             stretches.append(LineString([start + (lo - base) * direction, start + (hi - base) * direction]))
     return stretches
 

@@ -53,7 +53,7 @@ class Cells:
 def describe_cells(
     polygons: list[Polygon], views: list[list[tuple[Polygon, float]]], evidence: SceneEvidence,
     transform: ImageTransform, walls: shapely.Geometry, lines: list[WallLine], config: FitConfig,
-    dividers: shapely.Geometry | None = None,
+    dividers: shapely.Geometry,
 ) -> Cells:  # fmt: skip
     """``views``: the network's rooms with their scores, once per pass (the first is the plan's own);
     ``walls``: the scanned face segments, slightly buffered (a boundary on it is a wall); ``dividers``:
@@ -245,7 +245,7 @@ class _FaceLines:
         return behind <= width and behind < in_front
 
 
-def _adjacency(tree: shapely.STRtree, walls: shapely.Geometry, dividers: shapely.Geometry | None) -> list[Adjacency]:
+def _adjacency(tree: shapely.STRtree, walls: shapely.Geometry, dividers: shapely.Geometry) -> list[Adjacency]:
     if not len(tree.geometries):
         return []
     left, right = tree.query(tree.geometries, predicate="touches")
@@ -258,10 +258,7 @@ def _adjacency(tree: shapely.STRtree, walls: shapely.Geometry, dividers: shapely
     left, right, shared, length = left[keep], right[keep], shared[keep], length[keep]
     on_wall = [length_on(line, walls) for line in shared]
     # only a boundary mostly on walls can be mostly on walls between rooms, all that the division asks
-    on_divider = [
-        length_on(s, dividers) if dividers is not None and w >= 0.5 * n else 0.0
-        for s, w, n in zip(shared, on_wall, length)
-    ]
+    on_divider = [length_on(s, dividers) if w >= 0.5 * n else 0.0 for s, w, n in zip(shared, on_wall, length)]
     return [
         Adjacency(int(a), int(b), float(n), w, d) for a, b, n, w, d in zip(left, right, length, on_wall, on_divider)
     ]
