@@ -6,7 +6,14 @@ from shapely import box
 
 from frinet_cli.core.evidence import WallFace
 from frinet_cli.fitting import FitConfig
-from frinet_cli.fitting.arrangement import cells_of, network_edges, two_faced, wall_lines, walls_between_rooms
+from frinet_cli.fitting.arrangement import (
+    cells_of,
+    face_pairs,
+    network_edges,
+    two_faced,
+    wall_lines,
+    walls_between_rooms,
+)
 
 CONFIG = FitConfig()
 
@@ -54,7 +61,7 @@ def test_a_wall_is_two_faced_only_with_a_full_height_face_a_wall_thickness_away(
                 WallFace((3.2, 2.0), (3.2, 1.0), (1.0, 0.0), 0.0, 0.9, 50)]  # a sideboard: both sides, 0.9 m
     faces = outer + wall + cupboard + low_pair
     lines = wall_lines(faces, CONFIG)
-    flags = two_faced(lines, faces, CONFIG)
+    flags = two_faced(lines, face_pairs(faces, CONFIG), CONFIG)
 
     def flag_at(x: float, y: float) -> bool:
         return next(f for line, f in zip(lines, flags) if abs(line.normal @ (x, y) + line.offset) < 1e-6)
@@ -72,6 +79,6 @@ def test_a_wall_between_rooms_is_where_its_two_faces_run_side_by_side_only():
     lone = WallFace((5.0, 0.0), (5.0, 3.0), (-1.0, 0.0), 0.0, 2.5, 200)  # an outer wall: no other face
     low = [WallFace((6.0, 0.0), (6.0, 1.0), (-1.0, 0.0), 0.0, 0.9, 50),
            WallFace((6.2, 1.0), (6.2, 0.0), (1.0, 0.0), 0.0, 0.9, 50)]  # a sideboard's two sides  # fmt: skip
-    stretches = walls_between_rooms([long_face, other_face, lone, *low], CONFIG)
+    stretches = walls_between_rooms(face_pairs([long_face, other_face, lone, *low], CONFIG))
     spans = sorted((round(s.bounds[0], 6), round(s.bounds[2], 6), round(s.bounds[1], 6)) for s in stretches)
     assert spans == [(0.0, 2.0, 2.0), (0.0, 2.0, 2.12)]

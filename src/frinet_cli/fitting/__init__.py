@@ -32,6 +32,7 @@ from frinet_cli.core.evidence import SceneEvidence
 from frinet_cli.core.floorplan import Floorplan, Room
 from frinet_cli.fitting.arrangement import (
     cells_of,
+    face_pairs,
     merged_intervals,
     network_edges,
     reach_out,
@@ -106,7 +107,8 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     # A wall between two rooms (both faces scanned) that stops short in the scan most likely goes on where
     # it lost a stretch; a single face (the outer wall, a furniture front) runs on only ``reach_m``.
     wall_segments, reaches = [], []
-    for line, both in zip(lines, two_faced(lines, faces, config)):
+    pairs = face_pairs(faces, config)
+    for line, both in zip(lines, two_faced(lines, pairs, config)):
         extended = line.segments(config.extend_m)
         wall_segments += extended
         reaches += [config.wall_reach_m if both else config.reach_m] * len(extended)
@@ -120,7 +122,7 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     shapely.prepare(walls)  # asked whether it meets each cell boundary and each room outline
     # the walls between rooms: both faces scanned side by side, or found in the floor and ceiling they hide
     kept = set(faces)
-    between = walls_between_rooms(faces, config) + [shapely.LineString([f.start, f.end]) for f in hidden if f in kept]
+    between = walls_between_rooms(pairs) + [shapely.LineString([f.start, f.end]) for f in hidden if f in kept]
     dividers = shapely.union_all(shapely.buffer(between, _WALL_TOLERANCE_M))
     shapely.prepare(dividers)
     frame = _frame(evidence, plan, segments)

@@ -169,7 +169,7 @@ def walls_top(faces: list[WallFace]) -> float | None:
     return float(np.percentile(tops, 90)) if tops else None
 
 
-def two_faced(lines: list[WallLine], faces: list[WallFace], config: FitConfig) -> list[bool]:
+def two_faced(lines: list[WallLine], pairs: FacePairs, config: FitConfig) -> list[bool]:
     """Whether each line carries one face of a wall whose other face was scanned too: a parallel face
     (within ``merge_angle_deg``) a wall's thickness behind or in front of it (``_WALL_THICKNESS_M``),
     alongside it for ``_OTHER_FACE_MIN_M`` at least, both reaching up to within ``wall_top_margin_m`` of the
@@ -177,33 +177,41 @@ def two_faced(lines: list[WallLine], faces: list[WallFace], config: FitConfig) -
     between two rooms; a building's outer wall, a partition seen from one side or a cupboard against a
     wall does not. Which way the other face looks is not asked: beside a barely visited room, too few
     floor points decide it, and it may come out turned."""
-    tall, _, paired = _face_pairs(faces, config)
-    faced = [f for f, hit in zip(tall, paired.any(axis=1)) if hit]
+    faced = [f for f, hit in zip(pairs.tall, pairs.paired.any(axis=1)) if hit]
     return [any(line.takes(f, config) for f in faced) for line in lines]
 
 
-def walls_between_rooms(faces: list[WallFace], config: FitConfig) -> list[LineString]:
+def walls_between_rooms(pairs: FacePairs) -> list[LineString]:
     """The stretches of the faces where the wall's other face was scanned alongside (as in
     :func:`two_faced`): each face clipped to where a partner runs beside it, so that a face that runs on
     past its wall's end (a plane fitted across a cupboard front beyond it) does not carry the wall on."""
-    tall, overlap, paired = _face_pairs(faces, config)
     stretches = []
-    for i, face in enumerate(tall):
+    for i, face in enumerate(pairs.tall):
         start = np.asarray(face.start, dtype=np.float64)
         direction = face.direction
         base = float(start @ direction)
-        for lo, hi in merged_intervals([tuple(overlap[i, j]) for j in np.flatnonzero(paired[i])]):
+        for lo, hi in merged_intervals([tuple(pairs.overlap[i, j]) for j in np.flatnonzero(pairs.paired[i])]):
             stretches.append(LineString([start + (lo - base) * direction, start + (hi - base) * direction]))
     return stretches
 
 
-def _face_pairs(faces: list[WallFace], config: FitConfig):
-    """The tall faces, each pair's shared interval along the first face's direction (i, j, 2), and which
-    pairs are the two faces of one wall."""
+@dataclass(frozen=True)
+class FacePairs:
+    """Which tall faces are the two faces of one wall, measured once for :func:`two_faced` and
+    :func:`walls_between_rooms`."""
+
+    tall: list[WallFace]  # the faces reaching to within ``wall_top_margin_m`` of the walls' tops
+    overlap: np.ndarray  # (i, j, 2): the interval face j shares with face i, along face i's direction
+    paired: np.ndarray  # (i, j) bool: faces i and j are the two faces of one wall
+
+
+def face_pairs(faces: list[WallFace], config: FitConfig) -> FacePairs:
+    """The two faces of each wall: parallel, a wall's thickness apart, side by side along
+    ``_OTHER_FACE_MIN_M`` or more, both tall (faces without heights count as tall)."""
     top = walls_top(faces)
     tall = [f for f in faces if top is None or f.z_max <= f.z_min or f.z_max >= top - config.wall_top_margin_m]
     if not tall:
-        return [], np.zeros((0, 0, 2)), np.zeros((0, 0), dtype=bool)
+        return FacePairs([], np.zeros((0, 0, 2)), np.zeros((0, 0), dtype=bool))
     cos_limit = np.cos(np.radians(config.merge_angle_deg))
     normals = np.array([f.normal for f in tall], dtype=np.float64)  # (n, 2)
     starts = np.array([f.start for f in tall], dtype=np.float64)
@@ -221,7 +229,7 @@ def _face_pairs(faces: list[WallFace], config: FitConfig):
         [np.maximum(own[:, None, 0], theirs[..., 0]), np.minimum(own[:, None, 1], theirs[..., 1])], axis=2
     )
     paired = parallel & thick & (overlap[..., 1] - overlap[..., 0] >= _OTHER_FACE_MIN_M)
-    return tall, overlap, paired
+    return FacePairs(tall, overlap, paired)
 
 
 def reach_out(segments: list[LineString], others: list[LineString], reaches: list[float]) -> list[LineString]:
