@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from shapely import box
+from shapely import LineString, box
 
 from frinet_cli.core.evidence import WallFace
 from frinet_cli.fitting import FitConfig
@@ -40,6 +40,17 @@ def test_a_network_outline_a_few_millimetres_inside_the_faces_cuts_no_sliver():
     room = [c for c in cells if c.intersects(box(1, 1, 3, 2))]
     assert len(room) == 1 and abs(room[0].area - 12.0) < 1e-6
     assert min(2 * c.area / c.length for c in cells) > 0.05  # nothing millimetres thin
+
+
+def test_two_lines_a_rounding_error_apart_are_one_boundary_not_a_gap():
+    """Two lines that meet at one end and lie 1e-12 m apart at the other (one wall line reached from two
+    sides) bound a sliver too thin to be a cell: the cells on either side must still share a boundary."""
+    frame = box(0, 0, 4, 3)
+    lines = [LineString([(2.0, 3.0), (2.0, 0.0)]), LineString([(2.0, 3.0), (2.0 + 1e-12, 0.0)])]
+    cells = cells_of(lines, frame)
+    assert sorted(round(c.area, 9) for c in cells) == [6.0, 6.0]
+    left, right = cells
+    assert abs(left.boundary.intersection(right.boundary).length - 3.0) < 1e-6
 
 
 def test_a_network_edge_away_from_a_wall_or_past_its_scanned_end_stays():

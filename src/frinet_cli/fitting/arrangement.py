@@ -26,6 +26,7 @@ _OVERSHOOT_M = 0.05
 _ON_LINE_M = 0.02  # a network edge this close to a wall line, all along, is on it
 _WALL_THICKNESS_M = (0.05, 0.4)  # between a wall's two faces
 _OTHER_FACE_MIN_M = 0.5  # of a line's scanned length that its wall's other face shares
+_GRID_M = 1e-6  # the lines are noded on this grid: two lines a rounding error apart are one, not a sliver
 
 
 @dataclass
@@ -267,6 +268,6 @@ def reach_out(segments: list[LineString], others: list[LineString], reaches: lis
 def cells_of(segments: list[LineString], frame: Polygon) -> list[Polygon]:
     """Polygonize the noded segments and the frame's outline; cells are returned largest first."""
     pieces = [*segments, frame.exterior]
-    noded = shapely.unary_union(shapely.MultiLineString([list(p.coords) for p in pieces]))
+    noded = shapely.unary_union(shapely.MultiLineString([list(p.coords) for p in pieces]), grid_size=_GRID_M)
     cells = [c for c in shapely.get_parts(shapely.polygonize(shapely.get_parts(noded))) if c.area > 1e-6]
     return sorted(cells, key=lambda c: -c.area)
