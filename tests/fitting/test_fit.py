@@ -298,6 +298,21 @@ def test_a_strip_behind_a_full_height_cupboard_is_no_room_unless_its_floor_was_s
         assert len(fit_floorplan(network, evidence, FitConfig(strip_width_m=0)).floorplan.rooms) == 2  # rule off
 
 
+@pytest.mark.parametrize("counter_y, is_wall", [(2.0, False), (0.2, True)])
+def test_a_low_face_across_a_narrow_room_is_furniture_and_one_along_its_wall_is_not(counter_y, is_wall):
+    """A counter's front, 1 m high against 2.5 m walls, runs across a 1.5 m wide room, and its fitted plane
+    runs 0.2 m on into the walls at both ends: furniture, though most of its length lies within 0.25 m of
+    the network's outline or beyond it. The same face 0.2 m from the room's bottom wall may be that wall,
+    seen only low."""
+    rect = (0.0, 0.0, 1.5, 4.0)
+    counter = WallFace((1.7, counter_y), (-0.2, counter_y), (0.0, -1.0), 0.0, 1.0, 80)
+    transform = ImageTransform.fit((-0.5, -0.5), (2.0, 4.5), size=128)
+    evidence = evidence_for([box(*rect)], faces_of(rect) + [counter], transform)
+    result = fit_floorplan(plan_of([shrunk(rect, 0.15)], transform), evidence)
+    assert result.stats["wall_faces"] == (5 if is_wall else 4)
+    assert len(result.floorplan.rooms) == 1
+
+
 def test_a_pathological_arrangement_is_bounded_in_time():
     rng = np.random.default_rng(0)
     faces = []

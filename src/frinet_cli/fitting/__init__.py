@@ -161,14 +161,18 @@ def _full_height(faces, network: list[Polygon], config: FitConfig):
     ceiling = walls_top(faces)
     if ceiling is None or not network:
         return list(faces)
+    rooms = shapely.unary_union(network)
     cores = shapely.unary_union([room.buffer(-config.furniture_inset_m) for room in network])
 
     def furniture(face) -> bool:
         if face.z_max <= face.z_min or face.z_max >= ceiling - config.wall_top_margin_m:
             return False
         segment = shapely.LineString([face.start, face.end])
-        # mostly inside: a shelf or a screen that runs across a room touches its walls at both ends
-        return segment.intersection(cores).length >= config.furniture_inside_fraction * segment.length
+        # mostly inside: a shelf or a screen that runs across a room touches its walls at both ends. Measured
+        # on the part inside the rooms: a plane fitted across a narrow room runs on into its walls.
+        in_rooms = segment.intersection(rooms).length
+        return (in_rooms >= config.furniture_inside_fraction * segment.length
+                and segment.intersection(cores).length >= config.furniture_inside_fraction * in_rooms)
 
     return [f for f in faces if not furniture(f)]
 

@@ -12,7 +12,8 @@ class FitConfig:
     # Wall faces -> lines of the arrangement
     wall_top_margin_m: float = 0.25  # a face whose top stays this far below the walls' tops...
     furniture_inset_m: float = 0.25  # ...and that lies this far inside a network room...
-    furniture_inside_fraction: float = 0.5  # ...over this fraction of its length is furniture
+    furniture_inside_fraction: float = 0.5  # ...over this fraction of its length in the rooms (itself this
+    # fraction of the face at least) is furniture
     hidden_wall_min_m: float = 1.0  # a wall found only in the floor and ceiling it hides, this long (0: off)
     merge_angle_deg: float = 2.0  # faces this parallel...
     merge_offset_m: float = 0.03  # ...and this close, facing the same way, are one wall line
