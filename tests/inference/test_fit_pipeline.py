@@ -56,7 +56,7 @@ def test_fitted_room_moves_onto_its_walls(rectangle_checkpoint, image, transform
     result = predict_file(source, [tmp_path / "plan.geojson"], None, PredictOptions(device="cpu"), predictor)
     rooms = read_geojson(tmp_path / "plan.geojson").rooms
     assert len(rooms) == 1 and rooms[0].source == "both" and rooms[0].support > 0.99
-    assert rooms[0].polygon.symmetric_difference(walls).area < 1e-6
+    assert rooms[0].polygon.hausdorff_distance(walls) < 1e-6  # on the walls to the arrangement's 1 µm grid
     assert rooms[0].polygon.area > plain.rooms[0].polygon.area
     assert result.timings["fit"] > 0 and not result.warnings
 
@@ -72,4 +72,4 @@ def test_the_fitting_draws_on_eight_views_unless_told_one(rectangle_checkpoint, 
         assert result.prediction.floorplan.provenance["fit"]["views"] == views
         assert ("other views" in result.timings) == timed
         rooms = read_geojson(out).rooms  # the views' mirrored rectangles lie off the walls and the building
-        assert len(rooms) == 1 and rooms[0].polygon.symmetric_difference(walls).area < 1e-6
+        assert len(rooms) == 1 and rooms[0].polygon.hausdorff_distance(walls) < 1e-6
