@@ -4,6 +4,7 @@ which network room covers it, and which of its boundaries are scanned wall."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import shapely
@@ -49,6 +50,15 @@ class Cells:
     adjacency: list[Adjacency]
     views: list[RoomView]  # views[0]: the plan's own rooms; the others: the network on turned or mirrored images
 
+    @cached_property
+    def widths(self) -> np.ndarray:
+        """Each cell's width, 2 area / perimeter (m)."""
+        return _widths(self.polygons, self.area)
+
+
+def _widths(polygons: list[Polygon], area: np.ndarray) -> np.ndarray:
+    return 2 * area / np.maximum([p.length for p in polygons], 1e-9)
+
 
 def describe_cells(
     polygons: list[Polygon], views: list[list[tuple[Polygon, float]]], evidence: SceneEvidence,
@@ -60,7 +70,7 @@ def describe_cells(
     the walls between rooms among them, buffered alike (a boundary on it divides two rooms)."""
     area = np.array([p.area for p in polygons], dtype=np.float64)
     footprint, outside, free = _mask_fractions(polygons, transform, evidence)
-    thin = 2 * area / np.maximum([p.length for p in polygons], 1e-9) < config.wall_cell_width_m
+    thin = _widths(polygons, area) < config.wall_cell_width_m
     faces = _FaceLines(lines)
     in_wall = np.array([t and faces.behind(p, config.wall_cell_width_m) for t, p in zip(thin, polygons)], dtype=bool)
     inside = footprint >= config.min_footprint_fraction

@@ -56,7 +56,7 @@ class Hypothesis:
 
 def hypotheses(cells: Cells, walls: shapely.Geometry, config: FitConfig) -> list[Hypothesis]:
     by_cells: dict[frozenset[int], Hypothesis] = {}
-    widths = 2 * cells.area / np.maximum([p.length for p in cells.polygons], 1e-9)
+    widths = cells.widths
 
     def along(adj: Adjacency) -> bool:
         """Whether the boundary runs along each thin cell it joins, not across its end."""
