@@ -118,6 +118,15 @@ def test_a_new_run_starts_from_a_checkpoint_on_two_folders_validating_on_the_fir
     continued, _, _ = load_checkpoint(out / "phase2.pt")
     # Zero epochs: the new run's weights are exactly the checkpoint's (random init would differ).
     assert all(torch.equal(a, b) for a, b in zip(started.state_dict().values(), continued.state_dict().values()))
+    larger = tmp_path / "larger"
+    result = frinet("train", "--data", dataset, "--out", larger, "--init", first / "best.pt", "--phases", "2",
+                    *base, "--epochs", "0", "--image-size", "256")
+    assert result.returncode == 0, result.stderr
+    grown, grown_config, _ = load_checkpoint(larger / "phase2.pt")
+    assert grown_config.model.image_size == 256 and started.config.image_size == 128
+    assert all(torch.equal(a, b) for a, b in zip(started.state_dict().values(), grown.state_dict().values()))
+    resized = frinet("train", "--data", dataset, "--out", larger, "--image-size", "128", "--resume")
+    assert resized.returncode == 2 and "--image-size" in resized.stderr
     clash = frinet("train", "--data", dataset, "--out", out, "--init", first / "best.pt", "--resume")
     assert clash.returncode == 2 and "--init" in clash.stderr
     rewarm = frinet("train", "--data", dataset, "--out", out, "--warmup-steps", "10", "--resume")

@@ -102,6 +102,11 @@ def train(
         help="Raise each phase's learning rate linearly over its first N steps (default: the preset's, 0), "
         "e.g. 500 to fine-tune an --init model with a fresh optimizer without a dip.",
     ),
+    image_size: int | None = typer.Option(
+        None, "--image-size", min=32,
+        help="Side of the square image the backbone sees (default: the preset's or the --init model's; "
+        "cpu: 128, paper: 256). With --init the weights carry over: nothing in the model depends on the size.",
+    ),
     seed: int | None = typer.Option(None, "--seed", help="Random seed (default: the preset's)."),
     query: str | None = typer.Option(
         None, "--query",
@@ -153,6 +158,10 @@ def train(
         raise UsageError("--lr-scale sets a new run's learning rates; a resumed run keeps its own")
     if warmup_steps is not None and resume and last.exists():
         raise UsageError("--warmup-steps sets a new run's schedule; a resumed run keeps its own")
+    if image_size is not None and resume and last.exists():
+        raise UsageError("--image-size sets a new run's model; a resumed run keeps its own")
+    if image_size is not None:
+        config = dataclasses.replace(config, model=dataclasses.replace(config.model, image_size=image_size))
     if resume and last.exists():
         # Continue with the run's own config; options given now override it explicitly.
         config = run_config(torch_archive(last))

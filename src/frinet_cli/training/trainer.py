@@ -220,7 +220,9 @@ class Trainer:
 
     def _initial_model(self, path: Path) -> FRINet:
         """A new run continuing from trained weights (e.g. the bundled model) with a fresh optimizer."""
-        model, stored = model_from_payload(read_checkpoint(path), path)
+        # The input size may change: the backbone is convolutional and every later stage works in
+        # normalised coordinates, so the weights mean the same at any size.
+        model, stored = model_from_payload(read_checkpoint(path), path, image_size=self.config.model.image_size)
         if stored.model != self.config.model:
             raise ConfigError("--init needs a checkpoint of the same model config as the run "
                               f"(it holds a '{stored.name}' model)", path)
