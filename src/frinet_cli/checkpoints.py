@@ -14,8 +14,6 @@ architecture, are refused with a one-line ConfigError naming the file (torch's o
 
 from __future__ import annotations
 
-import dataclasses
-
 import json
 import pickle
 import re
@@ -102,13 +100,9 @@ def run_config(path: str | Path) -> Preset:
     return checkpoint_config(read_checkpoint(path), path)[0]
 
 
-def model_from_payload(payload: dict, path: str | Path, device: str | torch.device = "cpu",
-                       image_size: int | None = None) -> tuple[FRINet, Preset]:
-    """The checkpoint's model with its weights; ``image_size`` builds it for another input size (the
-    weights do not depend on it), and the returned config says so."""
+def model_from_payload(payload: dict, path: str | Path, device: str | torch.device = "cpu"
+                       ) -> tuple[FRINet, Preset]:
     config, phase = checkpoint_config(payload, path)
-    if image_size is not None:
-        config = dataclasses.replace(config, model=dataclasses.replace(config.model, image_size=image_size))
     model = FRINet(config.model)
     model.set_phase(phase["lines"], phase["union"])
     state = payload["model"]

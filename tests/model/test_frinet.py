@@ -120,3 +120,25 @@ def test_query_space_is_resolution_independent(tiny_config):
         # The model resizes the 128^2 input back to its 64^2: box-downsampling recovers the image.
         big_codes = model.room_codes(big)
     torch.testing.assert_close(small_codes, big_codes, atol=1e-4, rtol=1e-4)
+
+
+def test_a_model_taken_to_space_to_depth_starts_where_it_was_and_then_sees_detail(tiny_config):
+    """From 64² to 128² input cut into 2 x 2 blocks: the same grid for the backbone, the same room codes
+    as the 64² model on the averaged image; yet two images with the same block means now differ."""
+    model = FRINet(tiny_config()).eval()
+    model.set_phase("all", "hard")
+    finer = model.with_input(tiny_config(image_size=128, space_to_depth=2)).eval()
+    assert finer.config.backbone_size == 64 and finer.backbone.conv1.in_channels == 4
+    assert finer.phase == model.phase
+    image = torch.rand(1, 1, 128, 128)
+    # Within every 2 x 2 block the top and bottom rows swap: the block means stay, the detail changes.
+    swapped = image.reshape(1, 1, 64, 2, 64, 2).flip(3).reshape(1, 1, 128, 128)
+    with torch.no_grad():
+        torch.testing.assert_close(finer.room_codes(image), model.room_codes(image), atol=1e-4, rtol=1e-4)
+        finer.backbone.conv1.weight.add_(torch.randn_like(finer.backbone.conv1.weight) * 0.1)  # as if trained
+        assert not torch.allclose(finer.room_codes(image), finer.room_codes(swapped), atol=1e-4)
+        assert torch.allclose(model.room_codes(image), model.room_codes(swapped), atol=1e-5)
+    with pytest.raises(ConfigError):
+        model.with_input(tiny_config(image_size=128, d_model=32))
+    with pytest.raises(ConfigError):
+        tiny_config(image_size=96, space_to_depth=5).validate()

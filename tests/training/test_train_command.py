@@ -127,6 +127,15 @@ def test_a_new_run_starts_from_a_checkpoint_on_two_folders_validating_on_the_fir
     assert all(torch.equal(a, b) for a, b in zip(started.state_dict().values(), grown.state_dict().values()))
     resized = frinet("train", "--data", dataset, "--out", larger, "--image-size", "128", "--resume")
     assert resized.returncode == 2 and "--image-size" in resized.stderr
+    blocks = tmp_path / "blocks"
+    result = frinet("train", "--data", dataset, "--out", blocks, "--init", first / "best.pt", "--phases", "2",
+                    *base, "--epochs", "0", "--image-size", "256", "--space-to-depth", "2")
+    assert result.returncode == 0, result.stderr
+    _, blocks_config, _ = load_checkpoint(blocks / "phase2.pt")
+    assert (blocks_config.model.image_size, blocks_config.model.space_to_depth) == (256, 2)
+    odd = frinet("train", "--data", dataset, "--out", tmp_path / "odd", "--init", first / "best.pt",
+                 "--phases", "2", *base, "--image-size", "256", "--space-to-depth", "3")
+    assert odd.returncode != 0 and "space_to_depth" in odd.stderr and "Traceback" not in odd.stderr
     clash = frinet("train", "--data", dataset, "--out", out, "--init", first / "best.pt", "--resume")
     assert clash.returncode == 2 and "--init" in clash.stderr
     rewarm = frinet("train", "--data", dataset, "--out", out, "--warmup-steps", "10", "--resume")

@@ -107,6 +107,13 @@ def train(
         help="Side of the square image the backbone sees (default: the preset's or the --init model's; "
         "cpu: 128, paper: 256). With --init the weights carry over: nothing in the model depends on the size.",
     ),
+    space_to_depth: int | None = typer.Option(
+        None, "--space-to-depth", min=1,
+        help="Cut the image into N x N blocks whose pixels become channels, so that the backbone sees an "
+        "image-size / N grid without averaging detail away (default: the preset's or the --init model's, 1). "
+        "E.g. '--image-size 256 --space-to-depth 2' from a 128² model: the same cost per step, and the "
+        "network starts where it was.",
+    ),
     seed: int | None = typer.Option(None, "--seed", help="Random seed (default: the preset's)."),
     query: str | None = typer.Option(
         None, "--query",
@@ -158,10 +165,12 @@ def train(
         raise UsageError("--lr-scale sets a new run's learning rates; a resumed run keeps its own")
     if warmup_steps is not None and resume and last.exists():
         raise UsageError("--warmup-steps sets a new run's schedule; a resumed run keeps its own")
-    if image_size is not None and resume and last.exists():
-        raise UsageError("--image-size sets a new run's model; a resumed run keeps its own")
-    if image_size is not None:
-        config = dataclasses.replace(config, model=dataclasses.replace(config.model, image_size=image_size))
+    geometry = {key: value for key, value in {"image_size": image_size, "space_to_depth": space_to_depth}.items()
+                if value is not None}
+    if geometry and resume and last.exists():
+        raise UsageError("--image-size and --space-to-depth set a new run's model; a resumed run keeps its own")
+    if geometry:
+        config = dataclasses.replace(config, model=dataclasses.replace(config.model, **geometry))
     if resume and last.exists():
         # Continue with the run's own config; options given now override it explicitly.
         config = run_config(torch_archive(last))

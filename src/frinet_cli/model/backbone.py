@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import torch
+import torch.nn.functional as F
 import torchvision
 from torch import nn
 from torchvision.ops import FrozenBatchNorm2d
@@ -32,7 +33,8 @@ class Backbone(nn.Module):
         norm = FrozenBatchNorm2d if config.backbone_norm == "frozen_bn" else nn.BatchNorm2d
         net = getattr(torchvision.models, config.backbone)(weights=None, norm_layer=norm)
         # The official stem is a fresh bias-free 7x7 conv with the input's channel count.
-        net.conv1 = nn.Conv2d(config.in_channels, 64, kernel_size=7, stride=2, padding=3, bias=False)
+        net.conv1 = nn.Conv2d(config.backbone_channels, 64, kernel_size=7, stride=2, padding=3, bias=False)
+        self.space_to_depth = config.space_to_depth
         self.conv1, self.bn1, self.relu, self.maxpool = net.conv1, net.bn1, net.relu, net.maxpool
         self.stages = nn.ModuleList(getattr(net, f"layer{s}") for s in range(1, max(config.feature_layers) + 1))
         self.feature_layers = tuple(config.feature_layers)
@@ -45,6 +47,8 @@ class Backbone(nn.Module):
         self.to(memory_format=torch.channels_last)
 
     def forward(self, images: torch.Tensor) -> list[torch.Tensor]:
+        if self.space_to_depth > 1:
+            images = F.pixel_unshuffle(images, self.space_to_depth)
         images = images.contiguous(memory_format=torch.channels_last)
         x = self.maxpool(self.relu(self.bn1(self.conv1(images))))
         features = []
@@ -53,6 +57,13 @@ class Backbone(nn.Module):
             if index in self.feature_layers:
                 features.append(x)
         return features
+
+
+def stem_for_space_to_depth(weight: torch.Tensor, factor: int) -> torch.Tensor:
+    """The first conv's weight [64, C, k, k] for input unshuffled by ``factor``: each channel's kernel
+    shared evenly by the ``factor``² channels its pixels become (channels c·factor² to
+    (c + 1)·factor² - 1), so that the response is the one to the image averaged down by ``factor``."""
+    return weight.repeat_interleave(factor**2, dim=1) / factor**2
 
 
 def load_backbone_weights(backbone: Backbone, path: str | Path) -> None:

@@ -27,7 +27,10 @@ class ModelConfig:
     """Architecture. Field names follow the paper: m = ``num_rooms``, k = ``queries_per_room``,
     l = ``lines_per_family``, u = ``convexes``."""
 
-    image_size: int = 256            # the backbone sees image_size x image_size (inputs are resized to it)
+    image_size: int = 256            # the model takes image_size x image_size (inputs are resized to it)
+    # Each f x f block of pixels becomes f^2 channels before the backbone (pixel unshuffle), so it sees
+    # an image_size / f grid without the detail that averaging down to that size would blur away.
+    space_to_depth: int = 1
     in_channels: int = 1             # 1 = fused max(density, height); 2 = [density, height]
     use_height: bool = True          # False = density alone (the paper's "w/o pre-processing" ablation)
     backbone: str = "resnet50"
@@ -58,6 +61,15 @@ class ModelConfig:
         return len(self.feature_layers) + self.extra_levels
 
     @property
+    def backbone_size(self) -> int:
+        """The side of the grid the backbone sees."""
+        return self.image_size // self.space_to_depth
+
+    @property
+    def backbone_channels(self) -> int:
+        return self.in_channels * self.space_to_depth**2
+
+    @property
     def num_queries(self) -> int:
         return self.num_rooms * self.queries_per_room
 
@@ -83,9 +95,14 @@ class ModelConfig:
             raise ConfigError(f"d_model {self.d_model} must be even and divisible by n_heads {self.n_heads}")
         if self.d_model % 32:
             raise ConfigError(f"d_model {self.d_model} must be a multiple of 32 (GroupNorm(32) projections)")
+        if self.space_to_depth < 1 or self.image_size % self.space_to_depth:
+            raise ConfigError(f"space_to_depth must be >= 1 and divide image_size {self.image_size}, "
+                              f"got {self.space_to_depth}")
         stride = 2 ** (max(self.feature_layers) + 1 + self.extra_levels)
-        if self.image_size < stride or self.image_size % 2 ** (max(self.feature_layers) + 1):
-            raise ConfigError(f"image_size {self.image_size} is too small or not divisible for stride {stride}")
+        size = self.backbone_size
+        if size < stride or size % 2 ** (max(self.feature_layers) + 1):
+            raise ConfigError(f"image_size {self.image_size} (the backbone's {size}) is too small or not divisible "
+                              f"for stride {stride}")
         for name in ("enc_layers", "n_points", "num_rooms", "queries_per_room", "lines_per_family",
                      "convexes", "line_mlp_hidden", "ffn_dim"):
             if getattr(self, name) < 1:

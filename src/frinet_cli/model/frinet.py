@@ -1,6 +1,7 @@
 """FRI-Net: backbone + deformable transformer -> m room codes -> room-wise implicit decoder.
 
-Resolution: the backbone always sees ``config.image_size``. A larger input is reduced by area averaging
+Resolution: the model always takes ``config.image_size`` (the backbone sees it, or with
+``space_to_depth`` f an image_size / f grid of f² channels per input channel). A larger input is reduced by area averaging
 (box filter: exact block means for integer factors such as 256 -> 128), a smaller one enlarged
 bilinearly with ``align_corners=False``; both keep the image extent [-0.5, W - 0.5] fixed, so pixel
 centres stay where the project's frame convention puts them. Query points are given in pixel coordinates of the *input*
@@ -16,7 +17,7 @@ from torch import nn
 
 from frinet_cli.core.transform import pixel_to_query
 from frinet_cli.errors import ConfigError
-from frinet_cli.model.backbone import Backbone
+from frinet_cli.model.backbone import Backbone, stem_for_space_to_depth
 from frinet_cli.model.config import LINE_SETS, ModelConfig
 from frinet_cli.model.position_encoding import sine_map_encoding
 from frinet_cli.model.room_decoder import RoomDecoder
@@ -75,6 +76,27 @@ class FRINet(nn.Module):
         self.lines, self.union = lines, union
         decoder.diagonal_line_mlp.requires_grad_(lines == "all")
         decoder.merge.requires_grad_(union.uses_merge)
+
+    def with_input(self, config: ModelConfig) -> FRINet:
+        """This network, weights and phase, for another input geometry (``image_size``,
+        ``space_to_depth``; nothing else may differ). Every stage after the backbone's first conv works
+        in normalised coordinates, so the weights carry over; the first conv is spread over the new
+        input channels so that, at the same backbone grid, the network computes what it did on the
+        image averaged down to that grid."""
+        from dataclasses import replace
+
+        if replace(self.config, image_size=config.image_size, space_to_depth=config.space_to_depth) != config:
+            raise ConfigError("only the input geometry (image_size, space_to_depth) can change with_input")
+        if self.config.space_to_depth not in (1, config.space_to_depth):
+            raise ConfigError("only a model without space_to_depth can take it up")
+        model = FRINet(config)
+        model.set_phase(self.lines, self.union.name)
+        state = self.state_dict()
+        if config.space_to_depth != self.config.space_to_depth:
+            state["backbone.conv1.weight"] = stem_for_space_to_depth(state["backbone.conv1.weight"],
+                                                                     config.space_to_depth)
+        model.load_state_dict(state)
+        return model.to(next(self.parameters()).device)
 
     @property
     def phase(self) -> dict:

@@ -219,14 +219,15 @@ class Trainer:
         return model
 
     def _initial_model(self, path: Path) -> FRINet:
-        """A new run continuing from trained weights (e.g. the bundled model) with a fresh optimizer."""
-        # The input size may change: the backbone is convolutional and every later stage works in
-        # normalised coordinates, so the weights mean the same at any size.
-        model, stored = model_from_payload(read_checkpoint(path), path, image_size=self.config.model.image_size)
-        if stored.model != self.config.model:
+        """A new run continuing from trained weights (e.g. the bundled model) with a fresh optimizer,
+        at the run's input geometry (:meth:`FRINet.with_input`)."""
+        model, stored = model_from_payload(read_checkpoint(path), path)
+        same_but_input = dataclasses.replace(stored.model, image_size=self.config.model.image_size,
+                                             space_to_depth=self.config.model.space_to_depth)
+        if same_but_input != self.config.model:
             raise ConfigError("--init needs a checkpoint of the same model config as the run "
                               f"(it holds a '{stored.name}' model)", path)
-        return model
+        return model if stored.model == self.config.model else model.with_input(self.config.model)
 
     def _save_last(self, model, optimizer, scaler, state: TrainState) -> None:
         if not self.ctx.is_main:
