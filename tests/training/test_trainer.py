@@ -4,7 +4,7 @@ import json
 import pytest
 import torch
 
-from frinet_cli.errors import UsageError
+from frinet_cli.errors import ConfigError, UsageError
 from frinet_cli.checkpoints import load_checkpoint
 from frinet_cli.training.distributed import DistContext
 from frinet_cli.training.run_log import read_records
@@ -120,3 +120,19 @@ def test_existing_run_needs_resume_and_bad_phases_are_refused(tmp_path, toy):
     options = TrainOptions(out=tmp_path, phases=[1, 2], resume=True)
     state = Trainer(config, scenes, None, toy.collate, options, CPU).run()
     assert state.phases_done == [0, 1, 2]
+
+
+def test_a_run_from_a_checkpoint_takes_a_new_input_size_but_not_another_model(tmp_path, toy):
+    config = toy.preset(epochs=1)
+    scenes = toy.scenes(count=2, size=64, grid=16)
+    Trainer(config, scenes, None, toy.collate, TrainOptions(out=tmp_path / "first", phases=[0]), CPU).run()
+    start = tmp_path / "first" / "phase0.pt"
+    larger = dataclasses.replace(config, model=dataclasses.replace(config.model, image_size=128, space_to_depth=2))
+    options = TrainOptions(out=tmp_path / "larger", phases=[0], init_from=start)
+    Trainer(larger, toy.scenes(count=2, size=128, grid=16), None, toy.collate, options, CPU).run()
+    model, stored, _ = load_checkpoint(tmp_path / "larger" / "phase0.pt")
+    assert (stored.model.image_size, model.backbone.conv1.in_channels) == (128, 4)
+    wider = dataclasses.replace(config, model=dataclasses.replace(config.model, d_model=128))
+    options = TrainOptions(out=tmp_path / "wider", phases=[0], init_from=start)
+    with pytest.raises(ConfigError, match="same model config"):
+        Trainer(wider, scenes, None, toy.collate, options, CPU).run()

@@ -104,7 +104,7 @@ def train(
     ),
     image_size: int | None = typer.Option(
         None, "--image-size", min=32,
-        help="Side of the square image the backbone sees (default: the preset's or the --init model's; "
+        help="Side of the square image the model takes (default: the preset's or the --init model's; "
         "cpu: 128, paper: 256). With --init the weights carry over: nothing in the model depends on the size.",
     ),
     space_to_depth: int | None = typer.Option(

@@ -1,7 +1,7 @@
 """FRI-Net: backbone + deformable transformer -> m room codes -> room-wise implicit decoder.
 
-Resolution: the model always takes ``config.image_size`` (the backbone sees it, or with
-``space_to_depth`` f an image_size / f grid of f² channels per input channel). A larger input is reduced by area averaging
+Resolution: the model always takes ``config.image_size`` (the backbone sees it, or with ``space_to_depth``
+f an image_size / f grid of f² channels per input channel). A larger input is reduced by area averaging
 (box filter: exact block means for integer factors such as 256 -> 128), a smaller one enlarged
 bilinearly with ``align_corners=False``; both keep the image extent [-0.5, W - 0.5] fixed, so pixel
 centres stay where the project's frame convention puts them. Query points are given in pixel coordinates of the *input*
@@ -10,6 +10,8 @@ the decoder's lines are the same whatever resolution the image came in at.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import torch
 import torch.nn.functional as F
@@ -83,9 +85,7 @@ class FRINet(nn.Module):
         in normalised coordinates, so the weights carry over; the first conv is spread over the new
         input channels so that, at the same backbone grid, the network computes what it did on the
         image averaged down to that grid."""
-        from dataclasses import replace
-
-        if replace(self.config, image_size=config.image_size, space_to_depth=config.space_to_depth) != config:
+        if dataclasses.replace(self.config, image_size=config.image_size, space_to_depth=config.space_to_depth) != config:
             raise ConfigError("only the input geometry (image_size, space_to_depth) can change with_input")
         if self.config.space_to_depth not in (1, config.space_to_depth):
             raise ConfigError("only a model without space_to_depth can take it up")

@@ -222,12 +222,13 @@ class Trainer:
         """A new run continuing from trained weights (e.g. the bundled model) with a fresh optimizer,
         at the run's input geometry (:meth:`FRINet.with_input`)."""
         model, stored = model_from_payload(read_checkpoint(path), path)
-        same_but_input = dataclasses.replace(stored.model, image_size=self.config.model.image_size,
-                                             space_to_depth=self.config.model.space_to_depth)
-        if same_but_input != self.config.model:
-            raise ConfigError("--init needs a checkpoint of the same model config as the run "
-                              f"(it holds a '{stored.name}' model)", path)
-        return model if stored.model == self.config.model else model.with_input(self.config.model)
+        if stored.model == self.config.model:
+            return model
+        try:
+            return model.with_input(self.config.model)
+        except ConfigError:
+            raise ConfigError("--init needs a checkpoint of the same model config as the run, but for its "
+                              f"input size (it holds a '{stored.name}' model)", path) from None
 
     def _save_last(self, model, optimizer, scaler, state: TrainState) -> None:
         if not self.ctx.is_main:
