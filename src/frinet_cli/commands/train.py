@@ -105,7 +105,9 @@ def train(
     image_size: int | None = typer.Option(
         None, "--image-size", min=32,
         help="Side of the square image the model takes (default: the preset's or the --init model's; "
-        "cpu: 128, paper: 256). With --init the weights carry over: nothing in the model depends on the size.",
+        "cpu: 128, paper: 256). With --init the weights carry over (their shapes do not depend on the size), but "
+        "at twice the size each convolution reaches half the floor it did, so the network must relearn its scale; "
+        "see --space-to-depth.",
     ),
     space_to_depth: int | None = typer.Option(
         None, "--space-to-depth", min=1,

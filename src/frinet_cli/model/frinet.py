@@ -85,7 +85,8 @@ class FRINet(nn.Module):
         in normalised coordinates, so the weights carry over; the first conv is spread over the new
         input channels so that, at the same backbone grid, the network computes what it did on the
         image averaged down to that grid."""
-        if dataclasses.replace(self.config, image_size=config.image_size, space_to_depth=config.space_to_depth) != config:
+        geometry = {"image_size": config.image_size, "space_to_depth": config.space_to_depth}
+        if dataclasses.replace(self.config, **geometry) != config:
             raise ConfigError("only the input geometry (image_size, space_to_depth) can change with_input")
         if self.config.space_to_depth not in (1, config.space_to_depth):
             raise ConfigError("only a model without space_to_depth can take it up")

@@ -227,8 +227,8 @@ class Trainer:
         try:
             return model.with_input(self.config.model)
         except ConfigError:
-            raise ConfigError("--init needs a checkpoint of the same model config as the run, but for its "
-                              f"input size (it holds a '{stored.name}' model)", path) from None
+            raise ConfigError("--init needs a checkpoint of the same model config as the run (only the input "
+                              f"size may differ; it holds a '{stored.name}' model)", path) from None
 
     def _save_last(self, model, optimizer, scaler, state: TrainState) -> None:
         if not self.ctx.is_main:
