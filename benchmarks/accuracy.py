@@ -29,11 +29,11 @@ from pathlib import Path
 
 import numpy as np
 from shapely import Polygon
-from shapely.ops import unary_union
 
 from frinet_cli.atomic import write_text
 from frinet_cli.errors import ConfigError
 from frinet_cli.evaluation.predictions import read_prediction
+from frinet_cli.evaluation.room_errors import GT_KINDS, PREDICTION_KINDS, lies_outside, total_room_errors
 from frinet_cli.evaluation.runner import evaluate_predictor
 from frinet_cli.evaluation.summary import summarize
 from frinet_cli.fitting import FIT_VIEWS, FitConfig
@@ -83,7 +83,7 @@ def main() -> None:
         raise SystemExit("no --checkpoint and no bundled model")
 
     tags = {}
-    results, table, errors_cm, seconds, outside = {}, {}, {}, {}, {}
+    results, table, errors_cm, seconds, outside, kinds = {}, {}, {}, {}, {}, {}
     predictor = _OncePerImage(Predictor.from_checkpoint(checkpoint, device=args.device))
     for mode in args.fit:
         start = time.perf_counter()
@@ -101,6 +101,7 @@ def main() -> None:
         results[mode] = result
         table[mode] = _subset_table(result, tags)
         errors_cm[mode] = result.corner_error_cm()
+        kinds[mode] = total_room_errors(r.metrics for r in result.scored).to_dict()
 
     print(f"accuracy of {checkpoint} on {args.data} ({args.split}), RoomFormer protocol, P / R / F1 in %")
     print(f"{'subset':<16}{'method':<14}{'scenes':>7}  {'room':>18}  {'corner':>18}  {'angle':>18}")
@@ -126,6 +127,7 @@ def main() -> None:
             + (f", of them {counts['walked_out']} in the {counts['walked_out_scenes']} where the operator walked out"
                " onto the entrance patch" if counts["walked_out_known"] and counts["exterior_clutter_scenes"] else "")
         )
+    _print_room_errors(kinds)
     # The network runs once per image (the first mode); later modes' per-scene seconds are what they add:
     # reading the evidence and fitting.
     scene_seconds = {}
@@ -161,6 +163,7 @@ def main() -> None:
                 "corner_error_cm": errors_cm,
                 "fit_fallbacks": fallbacks,
                 "rooms_outside_building": outside,
+                "room_errors": kinds,
                 "missing": {m: [r.scene_id for r in res.missing] for m, res in results.items()},
                 "failed": {m: [r.scene_id for r in res.failed] for m, res in results.items()},
                 "paper_structured3d_reference": PAPER_STRUCTURED3D,
@@ -249,6 +252,16 @@ def _scene_tags(gt_path: Path) -> dict:
     return {**gt["tags"], "walked_out": exterior.get("walked_out")}
 
 
+def _print_room_errors(kinds: dict) -> None:
+    """What became of the rooms the metric did not match (``frinet_cli.evaluation.room_errors``)."""
+    sides = (("gt", GT_KINDS, "ground-truth rooms"), ("predictions", PREDICTION_KINDS, "predicted rooms"))
+    for side, names, title in sides:
+        print(f"{title:<18}{'all':>7}" + "".join(f"{name:>12}" for name in names))
+        for mode, counts in kinds.items():
+            row = counts[side]
+            print(f"{METHOD_NAMES[mode]:<18}{sum(row.values()):>7}" + "".join(f"{row[name]:>12}" for name in names))
+
+
 def _rooms_outside(result, tags: dict) -> dict:
     """Predicted rooms lying mostly (over half their area) outside the building: the ground truth's rooms
     grown by 8 pixels (a wall's thickness and then some). Those in scenes where the operator walked out
@@ -256,9 +269,9 @@ def _rooms_outside(result, tags: dict) -> dict:
     counts = {"all": 0, "exterior_clutter": 0, "exterior_clutter_scenes": 0, "walked_out": 0,
               "walked_out_scenes": 0, "walked_out_known": True}
     for record in result.scored:
-        building = unary_union([Polygon(p) for p in record.gt.polygons if len(p) >= 3]).buffer(8.0)
+        gt_rooms = [Polygon(p) for p in record.gt.polygons if len(p) >= 3]
         rooms = [Polygon(p) for p in read_prediction(record.prediction_path) if len(p) >= 3]
-        n = sum(1 for room in rooms if room.is_valid and room.difference(building).area > 0.5 * room.area)
+        n = sum(1 for room in rooms if room.is_valid and lies_outside(room, gt_rooms))
         counts["all"] += n
         scene = tags.get(record.scene_id, {})
         if scene.get("exterior_clutter"):

@@ -35,6 +35,18 @@ def test_synthetic_predictions_table_json_and_report(tmp_path, monkeypatch, caps
     assert (tmp_path / "rep" / "index.html").is_file()
 
 
+def test_the_unmatched_rooms_are_sorted_by_kind(tmp_path, monkeypatch, capsys, coco_dataset, predictions_folder):
+    beyond = [[20, 210], [120, 210], [120, 250], [20, 250]]  # under the building's south wall and past it
+    data = coco_dataset(tmp_path / "data", {1: [ROOM_1, ROOM_2]})
+    preds = predictions_folder(tmp_path / "preds", {1: [ROOM_1, beyond]})
+    code, out, err = _run(monkeypatch, capsys, "evaluate", "-d", "synthetic", "--data-root", data,
+                          "--predictions", preds, "--json", tmp_path / "scores.json")
+    assert code == 0, err
+    assert "GT rooms not matched: 1 missed" in out and "predictions not matched: 1 outside" in out
+    errors = json.loads((tmp_path / "scores.json").read_text())["room_errors"]
+    assert errors["gt"]["matched"] == errors["predictions"]["matched"] == 1
+
+
 def test_structured3d_without_data_explains_where_to_get_it(tmp_path, monkeypatch, capsys):
     code, out, err = _run(monkeypatch, capsys, "evaluate", "-d", "structured3d", "--predictions", tmp_path)
     assert code == 2  # a missing option is a usage error

@@ -10,6 +10,7 @@ Typical use from Python::
 
 from frinet_cli.evaluation.metrics import SceneMetrics, evaluate_scene
 from frinet_cli.evaluation.protocol import SCENECAD, STRUCTURED3D, SYNTHETIC, Protocol, get_protocol
+from frinet_cli.evaluation.room_errors import RoomErrors, room_errors
 from frinet_cli.evaluation.runner import (
     EvaluationResult,
     SceneRecord,
@@ -26,6 +27,7 @@ __all__ = [
     "SYNTHETIC",
     "EvaluationResult",
     "Protocol",
+    "RoomErrors",
     "SceneMetrics",
     "SceneRecord",
     "Summary",
@@ -34,5 +36,6 @@ __all__ = [
     "evaluate_predictor",
     "evaluate_scene",
     "get_protocol",
+    "room_errors",
     "summarize",
 ]
