@@ -5,8 +5,10 @@ Walls are the pixels the height map marks (any wall point above them) and the de
 surfaces project many points onto few pixels. Wall lines are found by sequential RANSAC
 on the wall pixels (pairs drawn among near neighbours, so that short walls in a large flat are found
 too), each refined by total least squares and cut where its pixels stop for more than a few pixels. A
-wall band has a face on each side where free space is seen next to it, at the band's outer pixel edge:
-pixel precision, where the point cloud gives millimetres.
+wall band has a face on each side where free space is seen next to it, through the centre of the band's
+outermost pixels: a face's points fall in the pixel around it, so the pixel's centre is its position to
+half a pixel either way (its outer edge would draw each room half a pixel small). Pixel precision, where
+the point cloud gives millimetres.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from frinet_cli.core.evidence import SceneEvidence, WallFace
 from frinet_cli.core.transform import ImageTransform
 
 _INLIER_PX = 0.8
+_BAND_PX = 2.5  # a wall's pixels lie this close to its line: both faces of a thin wall, and their spread
 _MAX_GAP_PX = 3.0
 _MIN_RUN_PX = 8.0
 _MIN_PIXELS = 10
@@ -107,10 +110,15 @@ def _refined_run(pixels: np.ndarray, normal: np.ndarray, offset: float, seed_poi
     residual = pixels @ normal + offset
     direction = np.array([-normal[1], normal[0]])
     t = pixels @ direction
-    band_members = (np.abs(residual) <= 2.5) & (t >= t[run].min() - 0.5) & (t <= t[run].max() + 0.5)
+    t0, t1 = float(t[run].min()), float(t[run].max())
+    band_members = (np.abs(residual) <= _BAND_PX) & (t >= t0 - 0.5) & (t <= t1 + 0.5)
     members = band_members | run
-    band = (float(residual[band_members].min()), float(residual[band_members].max()))
-    return normal, offset, float(t[run].min()), float(t[run].max()), members, band
+    # The band's width is measured away from the run's ends, where the walls that meet it at a corner
+    # lie within the band too and would put its faces their thickness into the room.
+    middle = band_members & (t > t0 + _BAND_PX) & (t < t1 - _BAND_PX)
+    measured = residual[middle] if middle.any() else residual[band_members]
+    band = (float(measured.min()), float(measured.max()))
+    return normal, offset, t0, t1, members, band
 
 
 def _run_around(t: np.ndarray, close: np.ndarray, t_seed: float) -> np.ndarray | None:
@@ -132,13 +140,14 @@ def _run_around(t: np.ndarray, close: np.ndarray, t_seed: float) -> np.ndarray |
 
 
 def _faces(normal, offset, t0, t1, count, band, free: np.ndarray, transform: ImageTransform) -> list[WallFace]:
-    """A face on each side of the band that looks onto free space, at the band's outer pixel edge."""
+    """A face on each side of the band that looks onto free space (probed beyond the band's outer pixel
+    edge), through the centre of the band's outermost pixels."""
     direction = np.array([-normal[1], normal[0]])
     foot = -offset * normal
     along = foot + np.linspace(t0, t1, max(2, int(t1 - t0)))[:, None] * direction
     faces = []
-    for sign, edge in ((1.0, band[1] + 0.5), (-1.0, band[0] - 0.5)):
-        probes = np.concatenate([along + (edge + sign * d) * normal for d in _FREE_PROBE_PX])
+    for sign, edge in ((1.0, band[1]), (-1.0, band[0])):
+        probes = np.concatenate([along + (edge + sign * (0.5 + d)) * normal for d in _FREE_PROBE_PX])
         cols, rows = np.rint(probes).astype(int).T
         inside = (cols >= 0) & (cols < free.shape[1]) & (rows >= 0) & (rows < free.shape[0])
         if not inside.any() or free[rows[inside], cols[inside]].mean() < 0.3:
