@@ -15,7 +15,8 @@ depend on the checkpoint; ``--openings-only`` prints it alone. It is written to
 ``benchmarks/results/openings.json`` (``--openings-out``: elsewhere, as for generator 2's split).
 
 Run: ``.venv/bin/python benchmarks/accuracy.py --data /path/to/synth --checkpoint CKPT`` (default:
-the bundled model). Prints a table and writes ``benchmarks/results/accuracy.json``.
+the bundled model). Prints a table and writes ``benchmarks/results/accuracy.json``. ``--evidence image``
+fits to the walls the images show instead of the scan's (the path of Structured3D and density PNGs).
 """
 
 from __future__ import annotations
@@ -68,6 +69,11 @@ def main() -> None:
         help='fitting parameters to change, as JSON, e.g. \'{"grow_m": 2.0}\' (fields of frinet_cli.fitting.FitConfig)',
     )
     parser.add_argument(
+        "--evidence", choices=("auto", "image"), default="auto",
+        help="what the fitting fits to: auto (the scan's saved evidence) or image (the walls the density and "
+             "height images show, as for Structured3D)",
+    )
+    parser.add_argument(
         "--views", type=int, default=FIT_VIEWS, choices=range(1, 9), metavar="1-8",
         help=f"network passes (turned and mirrored images) the fitted output draws on (default {FIT_VIEWS})",
     )
@@ -90,7 +96,7 @@ def main() -> None:
         with tempfile.TemporaryDirectory() as saved:
             result = evaluate_predictor(
                 predictor, "synthetic", args.data, split=args.split, fit=mode, save_predictions=saved,
-                fit_config=args.fit_config, views=args.views,
+                fit_config=args.fit_config, views=args.views, evidence=args.evidence,
             )
             seconds[mode] = time.perf_counter() - start
             for record in result.scenes:
@@ -159,6 +165,7 @@ def main() -> None:
                 "methods": {m: METHOD_NAMES[m] for m in args.fit},
                 "fit_config": args.fit_config.to_dict(),
                 "views": args.views,
+                "evidence": args.evidence,
                 "subsets": table,
                 "corner_error_cm": errors_cm,
                 "fit_fallbacks": fallbacks,
