@@ -34,7 +34,7 @@ from shapely import Polygon
 from frinet_cli.atomic import write_text
 from frinet_cli.errors import ConfigError
 from frinet_cli.evaluation.predictions import read_prediction
-from frinet_cli.evaluation.room_errors import GT_KINDS, PREDICTION_KINDS, lies_outside, total_room_errors
+from frinet_cli.evaluation.room_errors import GT_KINDS, PREDICTION_KINDS, lies_outside
 from frinet_cli.evaluation.runner import evaluate_predictor
 from frinet_cli.evaluation.summary import summarize
 from frinet_cli.fitting import FIT_VIEWS, FitConfig
@@ -107,7 +107,7 @@ def main() -> None:
         results[mode] = result
         table[mode] = _subset_table(result, tags)
         errors_cm[mode] = result.corner_error_cm()
-        kinds[mode] = total_room_errors(r.metrics for r in result.scored).to_dict()
+        kinds[mode] = result.room_errors.to_dict()
 
     print(f"accuracy of {checkpoint} on {args.data} ({args.split}), RoomFormer protocol, P / R / F1 in %")
     print(f"{'subset':<16}{'method':<14}{'scenes':>7}  {'room':>18}  {'corner':>18}  {'angle':>18}")

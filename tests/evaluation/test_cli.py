@@ -42,7 +42,7 @@ def test_the_unmatched_rooms_are_sorted_by_kind(tmp_path, monkeypatch, capsys, c
     code, out, err = _run(monkeypatch, capsys, "evaluate", "-d", "synthetic", "--data-root", data,
                           "--predictions", preds, "--json", tmp_path / "scores.json")
     assert code == 0, err
-    assert "GT rooms not matched: 1 missed" in out and "predictions not matched: 1 outside" in out
+    assert "rooms not matched: GT: 1 missed; predictions: 1 outside" in out
     errors = json.loads((tmp_path / "scores.json").read_text())["room_errors"]
     assert errors["gt"]["matched"] == errors["predictions"]["matched"] == 1
 

@@ -23,8 +23,8 @@ def test_report_overlays_and_worst_first_index(tmp_path, coco_dataset, predictio
     # 3 has no prediction (worst), 2 is imperfect, 1 is perfect
     assert page.index("<td>00003</td>") < page.index("<td>00002</td>") < page.index("<td>00001</td>")
     assert "no prediction file" in page and "all scenes" in page
-    assert "<td>pred: 1 outside</td>" in page  # scene 2: the junk room beyond the building
-    assert "<b>rooms not matched</b>: pred: 1 outside" in page  # over the scored scenes (3 has no prediction)
+    assert "<td>predictions: 1 outside</td>" in page  # scene 2: the junk room beyond the building
+    assert "<b>rooms not matched</b>: predictions: 1 outside" in page  # over the scored scenes (3 has no prediction)
     overlay = np.asarray(Image.open(index.parent / "scene_00002.png"))
     assert overlay.shape == (512, 512, 3)
     colours = {tuple(c) for c in overlay.reshape(-1, 3)}

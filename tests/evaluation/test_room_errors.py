@@ -86,6 +86,9 @@ def test_totals_add_scene_by_scene_and_keep_every_kind():
         "gt": {**dict.fromkeys(GT_KINDS, 0), "matched": 2, "missed": 1},
         "predictions": {**dict.fromkeys(PREDICTION_KINDS, 0), "matched": 2, "outside": 1},
     }
+    assert total.unmatched() == "GT: 1 missed; predictions: 1 outside"
+    assert room_errors(scenes[0]).unmatched() == "GT: 1 missed" and room_errors(
+        evaluate_scene([LEFT], [LEFT], STRUCTURED3D)).unmatched() == ""
 
 
 def test_outside_means_more_than_half_beyond_the_grown_building():

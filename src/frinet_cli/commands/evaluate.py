@@ -189,11 +189,9 @@ def _print_result(result) -> None:
         if cm is not None and cm["n"]:
             line += f"; median {cm['median']:.1f} cm, mean {cm['mean']:.1f} cm, p90 {cm['p90']:.1f} cm"
         stdout.print(line)
-    errors = result.room_errors()
-    for side, title in ((errors.gt, "GT rooms not matched"), (errors.predictions, "predictions not matched")):
-        kinds = [f"{count} {kind}" for kind, count in side.items() if kind != "matched" and count]
-        if kinds:
-            stdout.print(f"{title}: {', '.join(kinds)}")
+    unmatched = result.room_errors.unmatched()
+    if unmatched:
+        stdout.print(f"rooms not matched: {unmatched}")
     seconds = result.inference_seconds()
     if seconds is not None:
         stdout.print(f"inference: median {seconds['median']:.3f} s per scene over {seconds['n']} scenes")

@@ -13,7 +13,7 @@ from frinet_cli.atomic import atomic_path, write_text
 from frinet_cli.errors import OutputError
 from frinet_cli.data.folders import read_gray
 from frinet_cli.evaluation.openings import openings_html
-from frinet_cli.evaluation.room_errors import RoomErrors, room_errors
+from frinet_cli.evaluation.room_errors import room_errors
 from frinet_cli.evaluation.runner import EvaluationResult, SceneRecord
 from frinet_cli.evaluation.summary import Summary, f1_score
 
@@ -125,21 +125,11 @@ def _scene_row(record: SceneRecord, image_name: str | None) -> str:
         cells.append(f"{m.n_pred} / {m.n_gt}")
         errors = record.corner_errors_cm
         cells.append(f"{np.median(errors):.1f}" if errors is not None and len(errors) else "")
-        cells.append(html.escape(_unmatched(room_errors(m))))
+        cells.append(html.escape(room_errors(m).unmatched()))
     else:
         cells += ["", "", "", "", "", ""]
     cells.append(html.escape(record.reason or ""))
     return "<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>"
-
-
-def _unmatched(errors: RoomErrors) -> str:
-    """The kinds of the unmatched rooms, e.g. "GT: 1 missed; pred: 1 outside" (empty when all matched)."""
-    parts = []
-    for title, counts in (("GT", errors.gt), ("pred", errors.predictions)):
-        kinds = [f"{n} {kind}" for kind, n in counts.items() if kind != "matched" and n]
-        if kinds:
-            parts.append(f"{title}: {', '.join(kinds)}")
-    return "; ".join(parts)
 
 
 def _summary_header(summary: Summary) -> str:
@@ -175,7 +165,7 @@ def write_report(result: EvaluationResult, out_dir: str | Path) -> Path:
     if cm is not None and cm["n"]:
         lists.append(f"<p><b>corner error</b> over {cm['n']} matched corners: median {cm['median']:.1f} cm, "
                      f"mean {cm['mean']:.1f} cm, 90th percentile {cm['p90']:.1f} cm</p>")
-    unmatched = _unmatched(result.room_errors())
+    unmatched = result.room_errors.unmatched()
     if unmatched:
         lists.append(f"<p><b>rooms not matched</b>: {html.escape(unmatched)}</p>")
     if result.openings is not None:

@@ -52,6 +52,15 @@ class RoomErrors:
     def to_dict(self) -> dict:
         return {"gt": dict(self.gt), "predictions": dict(self.predictions)}
 
+    def unmatched(self) -> str:
+        """The kinds that occur, e.g. "GT: 1 missed; predictions: 1 outside" (empty when all matched)."""
+        parts = []
+        for title, counts in (("GT", self.gt), ("predictions", self.predictions)):
+            kinds = [f"{n} {kind}" for kind, n in counts.items() if kind != "matched" and n]
+            if kinds:
+                parts.append(f"{title}: {', '.join(kinds)}")
+        return "; ".join(parts)
+
 
 def total_room_errors(scenes: Iterable[SceneMetrics]) -> RoomErrors:
     return sum((room_errors(m) for m in scenes), RoomErrors())

@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -21,10 +22,10 @@ from frinet_cli.evaluation.groundtruth import DATA_HELP, CocoGroundTruth, Ground
 from frinet_cli.data.folders import read_gray
 from frinet_cli.evaluation.inputs import model_input, scene_image_paths
 from frinet_cli.evaluation.metrics import SceneMetrics, evaluate_scene
-from frinet_cli.evaluation.room_errors import RoomErrors, total_room_errors
 from frinet_cli.evaluation.openings import score_split_openings
 from frinet_cli.evaluation.predictions import find_prediction_files, read_prediction, write_prediction
 from frinet_cli.evaluation.protocol import Protocol, get_protocol
+from frinet_cli.evaluation.room_errors import RoomErrors, total_room_errors
 from frinet_cli.evaluation.structured3d import MonteFloorGroundTruth
 from frinet_cli.evaluation.summary import Summary, f1_score, scene_score, summarize
 from frinet_cli.fitting import FIT_MODES, FIT_VIEWS, FitConfig, fit_floorplan
@@ -140,8 +141,9 @@ class EvaluationResult:
         parts = [s.corner_errors_cm for s in self.scored if s.corner_errors_cm is not None]
         return _stats(np.concatenate(parts)) if parts else None
 
+    @cached_property
     def room_errors(self) -> RoomErrors:
-        """What became of the rooms the metric did not match, over the scored scenes."""
+        """What became of the rooms the metric did not match, over the scored scenes (worked out once)."""
         return total_room_errors(s.metrics for s in self.scored)
 
     def inference_seconds(self) -> dict | None:
@@ -179,7 +181,7 @@ class EvaluationResult:
             "unused_predictions": self.unused_predictions,
             "corner_error_px": self.corner_error_px(),
             "corner_error_cm": self.corner_error_cm(),
-            "room_errors": self.room_errors().to_dict(),
+            "room_errors": self.room_errors.to_dict(),
             "inference_seconds": self.inference_seconds(),
             "openings": self.openings,
             "scenes": [s.to_dict() for s in self.scenes],
