@@ -34,7 +34,7 @@ from shapely import Polygon
 from frinet_cli.atomic import write_text
 from frinet_cli.errors import ConfigError
 from frinet_cli.evaluation.predictions import read_prediction
-from frinet_cli.evaluation.room_errors import GT_KINDS, PREDICTION_KINDS, lies_outside
+from frinet_cli.evaluation.room_errors import GT_KINDS, PREDICTION_KINDS, building_outline, lies_outside
 from frinet_cli.evaluation.runner import evaluate_predictor
 from frinet_cli.evaluation.summary import summarize
 from frinet_cli.fitting import FIT_VIEWS, FitConfig
@@ -276,9 +276,9 @@ def _rooms_outside(result, tags: dict) -> dict:
     counts = {"all": 0, "exterior_clutter": 0, "exterior_clutter_scenes": 0, "walked_out": 0,
               "walked_out_scenes": 0, "walked_out_known": True}
     for record in result.scored:
-        gt_rooms = [Polygon(p) for p in record.gt.polygons if len(p) >= 3]
+        building = building_outline([Polygon(p) for p in record.gt.polygons if len(p) >= 3])
         rooms = [Polygon(p) for p in read_prediction(record.prediction_path) if len(p) >= 3]
-        n = sum(1 for room in rooms if room.is_valid and lies_outside(room, gt_rooms))
+        n = sum(1 for room in rooms if room.is_valid and lies_outside(room, building))
         counts["all"] += n
         scene = tags.get(record.scene_id, {})
         if scene.get("exterior_clutter"):

@@ -10,9 +10,10 @@ from frinet_cli.evaluation.protocol import STRUCTURED3D
 from frinet_cli.evaluation.room_errors import (
     GT_KINDS,
     PREDICTION_KINDS,
+    RoomErrors,
+    building_outline,
     lies_outside,
     room_errors,
-    total_room_errors,
 )
 
 
@@ -81,7 +82,7 @@ def test_two_overlapping_predictions_of_one_room():
 
 def test_totals_add_scene_by_scene_and_keep_every_kind():
     scenes = [evaluate_scene([LEFT, RIGHT], [LEFT], STRUCTURED3D), evaluate_scene([LEFT], [LEFT, FAR], STRUCTURED3D)]
-    total = total_room_errors(scenes)
+    total = sum((room_errors(m) for m in scenes), RoomErrors())
     assert total.to_dict() == {
         "gt": {**dict.fromkeys(GT_KINDS, 0), "matched": 2, "missed": 1},
         "predictions": {**dict.fromkeys(PREDICTION_KINDS, 0), "matched": 2, "outside": 1},
@@ -92,7 +93,7 @@ def test_totals_add_scene_by_scene_and_keep_every_kind():
 
 
 def test_outside_means_more_than_half_beyond_the_grown_building():
-    rooms = [box(0, 0, 100, 100)]
-    assert not lies_outside(box(90, 0, 120, 100), rooms)  # 18 of its 30 px within the wall + 8 px of growth
-    assert lies_outside(box(100, 0, 140, 100), rooms)
-    assert not lies_outside(box(10, 10, 50, 50), rooms)
+    building = building_outline([box(0, 0, 100, 100)])
+    assert not lies_outside(box(90, 0, 120, 100), building)  # 18 of its 30 px within the wall + 8 px of growth
+    assert lies_outside(box(100, 0, 140, 100), building)
+    assert not lies_outside(box(10, 10, 50, 50), building)

@@ -13,7 +13,6 @@ from frinet_cli.atomic import atomic_path, write_text
 from frinet_cli.errors import OutputError
 from frinet_cli.data.folders import read_gray
 from frinet_cli.evaluation.openings import openings_html
-from frinet_cli.evaluation.room_errors import room_errors
 from frinet_cli.evaluation.runner import EvaluationResult, SceneRecord
 from frinet_cli.evaluation.summary import Summary, f1_score
 
@@ -125,7 +124,7 @@ def _scene_row(record: SceneRecord, image_name: str | None) -> str:
         cells.append(f"{m.n_pred} / {m.n_gt}")
         errors = record.corner_errors_cm
         cells.append(f"{np.median(errors):.1f}" if errors is not None and len(errors) else "")
-        cells.append(html.escape(room_errors(m).unmatched()))
+        cells.append(html.escape(record.room_errors.unmatched()))
     else:
         cells += ["", "", "", "", "", ""]
     cells.append(html.escape(record.reason or ""))

@@ -19,7 +19,7 @@ The counts add up: matched + the kinds = the scene's rooms, on either side.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -62,10 +62,6 @@ class RoomErrors:
         return "; ".join(parts)
 
 
-def total_room_errors(scenes: Iterable[SceneMetrics]) -> RoomErrors:
-    return sum((room_errors(m) for m in scenes), RoomErrors())
-
-
 def room_errors(metrics: SceneMetrics) -> RoomErrors:
     """The kinds of the scene's rooms (see the module)."""
     gt = [_polygon(p) for p in metrics.gt_polygons]
@@ -74,27 +70,31 @@ def room_errors(metrics: SceneMetrics) -> RoomErrors:
     cover = np.array([[_share(g, p) for g in gt] for p in predictions]).reshape(len(predictions), len(gt))
     matched_gt = {metrics.pred_to_gt[p] for p, tp in enumerate(metrics.pred_room_tp) if tp}
     dropped_gt = {metrics.pred_to_gt[p] for p, tp in enumerate(metrics.pred_room_tp) if not tp} - {-1}
+    drawn = shapely.union_all(predictions) if predictions else Polygon()
     errors = RoomErrors()
     for g in range(len(gt)):
-        kind = "overlapping" if g in dropped_gt else _gt_kind(g, gt, predictions, cover, matched_gt)
+        kind = "overlapping" if g in dropped_gt else _gt_kind(g, gt, drawn, cover, matched_gt)
         errors.gt[kind] += 1
-    building = shapely.union_all(gt).buffer(OUTSIDE_GROWTH_PX) if gt else Polygon()
+    building = building_outline(gt)
     for p in range(len(predictions)):
         errors.predictions[_prediction_kind(p, metrics, gt, predictions, cover, building)] += 1
     return errors
 
 
-def lies_outside(room: Polygon, gt_rooms: Sequence[Polygon]) -> bool:
-    """Whether more than half of ``room`` lies outside the ground truth's rooms grown by
-    ``OUTSIDE_GROWTH_PX`` (all in pixels)."""
-    building = shapely.union_all([g for g in gt_rooms if not g.is_empty]).buffer(OUTSIDE_GROWTH_PX)
-    return _outside(room, building)
+def building_outline(gt_rooms: Sequence[Polygon]) -> shapely.Geometry:
+    """The ground truth's rooms grown by ``OUTSIDE_GROWTH_PX`` (pixels): what counts as the building."""
+    return shapely.union_all([g for g in gt_rooms if not g.is_empty]).buffer(OUTSIDE_GROWTH_PX)
 
 
-def _gt_kind(g: int, gt, predictions, cover: np.ndarray, matched_gt: set[int]) -> str:
+def lies_outside(room: Polygon, building: shapely.Geometry) -> bool:
+    """Whether more than half of ``room`` lies outside ``building`` (:func:`building_outline`)."""
+    return not room.is_empty and room.area > 0 and room.difference(building).area > _MOSTLY * room.area
+
+
+def _gt_kind(g: int, gt, drawn, cover: np.ndarray, matched_gt: set[int]) -> str:
     if g in matched_gt:
         return "matched"
-    if not predictions or _share(gt[g], shapely.union_all(predictions)) < _COVERED:
+    if _share(gt[g], drawn) < _COVERED:
         return "missed"
     widest = int(cover[:, g].argmax())
     if any(cover[widest, k] >= _COVERED for k in range(len(gt)) if k != g):
@@ -110,7 +110,7 @@ def _prediction_kind(p: int, metrics: SceneMetrics, gt, predictions, cover: np.n
     if metrics.pred_to_gt[p] >= 0:
         return "overlapping"
     room = predictions[p]
-    if _outside(room, building):
+    if lies_outside(room, building):
         return "outside"
     if (cover[p] >= _COVERED).sum() >= 2:
         return "merging"
@@ -138,7 +138,3 @@ def _share(of: Polygon, under: shapely.Geometry) -> float:
     if of.is_empty or of.area == 0 or under.is_empty:
         return 0.0
     return float(of.intersection(under).area / of.area)
-
-
-def _outside(room: Polygon, building: shapely.Geometry) -> bool:
-    return not room.is_empty and room.area > 0 and room.difference(building).area > _MOSTLY * room.area

@@ -25,7 +25,7 @@ from frinet_cli.evaluation.metrics import SceneMetrics, evaluate_scene
 from frinet_cli.evaluation.openings import score_split_openings
 from frinet_cli.evaluation.predictions import find_prediction_files, read_prediction, write_prediction
 from frinet_cli.evaluation.protocol import Protocol, get_protocol
-from frinet_cli.evaluation.room_errors import RoomErrors, total_room_errors
+from frinet_cli.evaluation.room_errors import RoomErrors, room_errors
 from frinet_cli.evaluation.structured3d import MonteFloorGroundTruth
 from frinet_cli.evaluation.summary import Summary, f1_score, scene_score, summarize
 from frinet_cli.fitting import FIT_MODES, FIT_VIEWS, FitConfig, fit_floorplan
@@ -52,6 +52,11 @@ class SceneRecord:
     def score(self) -> float:
         """Mean of the scene's room/corner/angle F1; -1 for missing and failed scenes (worst of all)."""
         return scene_score(self.metrics) if self.metrics is not None else -1.0
+
+    @cached_property
+    def room_errors(self) -> RoomErrors | None:
+        """What became of the scene's unmatched rooms (None for missing and failed scenes)."""
+        return room_errors(self.metrics) if self.metrics is not None else None
 
     def to_dict(self) -> dict:
         out: dict = {"scene_id": self.scene_id, "status": self.status}
@@ -144,7 +149,7 @@ class EvaluationResult:
     @cached_property
     def room_errors(self) -> RoomErrors:
         """What became of the rooms the metric did not match, over the scored scenes (worked out once)."""
-        return total_room_errors(s.metrics for s in self.scored)
+        return sum((s.room_errors for s in self.scored), RoomErrors())
 
     def inference_seconds(self) -> dict | None:
         times = [s.inference_seconds for s in self.scenes if s.inference_seconds is not None]
