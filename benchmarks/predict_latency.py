@@ -31,8 +31,8 @@ import numpy as np
 import torch
 
 from frinet_cli.inference import Predictor
-from frinet_cli.inference.predictor import bundled_checkpoint
 from frinet_cli.inference.pipeline import PredictOptions, predict_file
+from frinet_cli.inference.predictor import bundled_checkpoint
 from frinet_cli.model.config import get_preset
 from frinet_cli.model.frinet import FRINet
 from frinet_cli.model.union import HardUnion
@@ -171,7 +171,8 @@ def main() -> None:
     print(header)
     for row in rows:
         if "median_s" in row:
-            print(f"{row['preset']:<{width}}{row['points']:>9}" + "".join(f"{row['median_s'][s]:>12.3f}" for s in STAGES))
+            stages = "".join(f"{row['median_s'][s]:>12.3f}" for s in STAGES)
+            print(f"{row['preset']:<{width}}{row['points']:>9}" + stages)
     for row in rows:
         if "dense_grid_decoder_s" in row:
             print(

@@ -50,7 +50,6 @@ try:
 except ImportError:  # a tree from before training/step.py: its trainer's step, float32, written out here
     from types import SimpleNamespace
 
-    from frinet_cli.model.matcher import match_rooms, matched_target
 
     step_module = sys.modules[__name__]
 

@@ -64,7 +64,10 @@ def scan_rates(points: list[int], scans: int) -> list[dict]:
     for n in points:
         walls, cpus, sizes = [], [], []
         for seed, layout in enumerate(layouts):
-            scan, wall, cpu = timed(lambda: synthesize_scan(layout, ScanConfig(points=n), np.random.default_rng(seed)))
+            run = lambda layout=layout, n=n, seed=seed: synthesize_scan(  # noqa: E731
+                layout, ScanConfig(points=n), np.random.default_rng(seed)
+            )
+            scan, wall, cpu = timed(run)
             walls.append(wall)
             cpus.append(cpu)
             sizes.append(len(scan.points))

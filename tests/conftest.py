@@ -39,22 +39,22 @@ def rectangle_model(rect_px=RECT_PX):
     model = FRINet(preset.model)
     model.set_phase("all", "hard")
     decoder = model.room_decoder
-    l = preset.model.lines_per_family
+    nl = preset.model.lines_per_family
     q = lambda p: (p + 0.5) / IMAGE - 0.5  # noqa: E731
     x0, y0, x1, y1 = map(q, rect_px)
     with torch.no_grad():
         for mlp, (low, high) in ((decoder.x_line_mlp, (x0, x1)), (decoder.y_line_mlp, (y0, y1))):
             last = mlp[-1]
             last.weight.zero_()
-            coef, offset = torch.zeros(l), torch.full((l,), -1.0)  # 0 x - 1 <= 0: always true
+            coef, offset = torch.zeros(nl), torch.full((nl,), -1.0)  # 0 x - 1 <= 0: always true
             coef[0], offset[0] = -1.0, low   # coordinate >= low
             coef[1], offset[1] = 1.0, -high  # coordinate <= high
             last.bias.copy_(torch.cat([coef, offset]))
         diagonal = decoder.diagonal_line_mlp[-1]
         diagonal.weight.zero_()
-        diagonal.bias.copy_(torch.cat([torch.zeros(2 * l), torch.full((l,), -1.0)]))
+        diagonal.bias.copy_(torch.cat([torch.zeros(2 * nl), torch.full((nl,), -1.0)]))
         decoder.selection.zero_()
-        for row in (0, 1, l, l + 1):
+        for row in (0, 1, nl, nl + 1):
             decoder.selection[row, 0] = 1.0
     return model, preset
 

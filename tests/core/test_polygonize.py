@@ -28,7 +28,7 @@ def halfplanes(polygon_px: np.ndarray) -> np.ndarray:
 
 def room_from_convexes(*convexes):
     lines = [halfplanes(c) for c in convexes]
-    selection = np.zeros((sum(len(l) for l in lines), len(lines)), dtype=bool)
+    selection = np.zeros((sum(len(block) for block in lines), len(lines)), dtype=bool)
     row = 0
     for column, block in enumerate(lines):
         selection[row : row + len(block), column] = True

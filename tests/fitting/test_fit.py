@@ -175,7 +175,10 @@ L_ROOM = Polygon([(0, 0), (6, 0), (6, 3), (3, 3), (3, 1.5), (0, 1.5)])
 
 def test_a_room_whose_walls_were_not_scanned_comes_from_the_footprint():
     """No closed cell and no network room: the footprint's outline is the room, not an empty plan."""
-    faces = [WallFace((0.0, 0.0), (3.0, 0.0), (0.0, 1.0), 0.0, 2.5, 200), WallFace((6.0, 0.5), (6.0, 2.0), (-1.0, 0.0), 0.0, 2.5, 200)]
+    faces = [
+        WallFace((0.0, 0.0), (3.0, 0.0), (0.0, 1.0), 0.0, 2.5, 200),
+        WallFace((6.0, 0.5), (6.0, 2.0), (-1.0, 0.0), 0.0, 2.5, 200),
+    ]
     evidence = evidence_for([L_ROOM], faces, TRANSFORM)
     result = fit_floorplan(plan_of([], TRANSFORM), evidence)
     rooms = result.floorplan.rooms
@@ -183,7 +186,8 @@ def test_a_room_whose_walls_were_not_scanned_comes_from_the_footprint():
     building = L_ROOM.buffer(WALL, join_style="mitre")  # the footprint holds the walls' thickness
     pixel = TRANSFORM.metres_per_pixel
     assert L_ROOM.difference(rooms[0].polygon).area < 1e-9  # no less than the room...
-    assert rooms[0].polygon.difference(building.buffer(pixel, join_style="mitre")).area < 1e-9  # ...no more than its walls
+    # ...no more than its walls
+    assert rooms[0].polygon.difference(building.buffer(pixel, join_style="mitre")).area < 1e-9
     assert len(rooms[0].polygon.exterior.coords) - 1 == 6  # the L's corners, no pixel staircase
     xs, ys = np.asarray(rooms[0].polygon.exterior.coords).T
     assert np.isclose(ys, 0.0).any() and np.isclose(xs, 6.0).any()  # on the two scanned faces, exactly

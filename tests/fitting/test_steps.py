@@ -79,7 +79,8 @@ def test_a_turned_room_is_stepped_the_same_way():
         return tuple(float(v) for v in rotation @ np.asarray(p, dtype=float))
 
     faces = [
-        WallFace(turned(f.start), turned(f.end), turned(f.normal)) for f in _STEPPED_SOUTH + _JOINING_WALL + _OTHER_SIDES
+        WallFace(turned(f.start), turned(f.end), turned(f.normal))
+        for f in _STEPPED_SOUTH + _JOINING_WALL + _OTHER_SIDES
     ]
     room = Polygon([turned(p) for p in _ROOM.exterior.coords[:-1]])
     stepped = on_their_faces(room, faces, FitConfig())

@@ -4,10 +4,10 @@ import dataclasses
 
 import pytest
 
+from frinet_cli.checkpoints import save_checkpoint
 from frinet_cli.inference.predictor import PhaseSwitchWarning, Predictor
 from frinet_cli.model.config import cpu_preset
 from frinet_cli.model.frinet import FRINet
-from frinet_cli.checkpoints import save_checkpoint
 
 
 def test_soft_phase_checkpoint_warns_and_decodes_with_the_hard_union(tmp_path):

@@ -2,11 +2,10 @@ import numpy as np
 import pytest
 from shapely import Polygon, box
 
+from frinet_cli.data.augment import augment_image, restore_points
 from frinet_cli.errors import ConfigError, InputError, UsageError
 from frinet_cli.inference import Predictor
-from frinet_cli.data.augment import augment_image, restore_points
 from frinet_cli.inference.predictor import SYMMETRIES
-
 
 
 def test_known_rectangle_comes_back_exactly_in_pixels_and_metres(rectangle_checkpoint, rect_px, image, transform):

@@ -1,9 +1,9 @@
 import pytest
 import torch
 
+from frinet_cli.core.transform import pixel_to_query
 from frinet_cli.errors import ConfigError
 from frinet_cli.model.config import cpu_preset, paper_preset
-from frinet_cli.core.transform import pixel_to_query
 from frinet_cli.model.frinet import FRINet
 
 
@@ -55,9 +55,9 @@ def test_line_families_and_inside_convention(tiny_config):
     model.set_phase("all", "soft")
     codes = torch.randn(2, model.config.num_rooms, model.config.room_code_dim)
     lines = model.room_decoder.line_params(codes)
-    l = model.config.lines_per_family
-    assert torch.all(lines[:, :, :l, 1] == 0)          # x-lines: b = 0
-    assert torch.all(lines[:, :, l:2 * l, 0] == 0)     # y-lines: a = 0
+    nl = model.config.lines_per_family
+    assert torch.all(lines[:, :, :nl, 1] == 0)          # x-lines: b = 0
+    assert torch.all(lines[:, :, nl:2 * nl, 0] == 0)     # y-lines: a = 0
     query = torch.rand(5, 2) - 0.5
     convex = model.room_decoder.convex_distances(lines, query)
     h1 = torch.relu(query[:, 0, None] * lines[..., None, :, 0] + query[:, 1, None] * lines[..., None, :, 1]
@@ -91,15 +91,15 @@ def test_phase_transition_keeps_learned_weights(tiny_config):
     before_t, before_w = decoder.selection.detach().clone(), decoder.merge.detach().clone()
     mlp_before = decoder.x_line_mlp[0].weight.detach().clone()
     model.set_phase("all", "soft")
-    l, u = model.config.lines_per_family, model.config.convexes
-    assert decoder.selection.shape == (3 * l, u) and decoder.merge.shape == (2 * u, 1)
+    nl, u = model.config.lines_per_family, model.config.convexes
+    assert decoder.selection.shape == (3 * nl, u) and decoder.merge.shape == (2 * u, 1)
     assert decoder.selection.dtype == torch.float64 and decoder.merge.dtype == torch.float64
-    torch.testing.assert_close(decoder.selection[: 2 * l], before_t)
+    torch.testing.assert_close(decoder.selection[: 2 * nl], before_t)
     torch.testing.assert_close(decoder.merge[:u], before_w)
     torch.testing.assert_close(decoder.x_line_mlp[0].weight, mlp_before)
-    assert decoder.selection[2 * l:].abs().max() < 0.2  # new rows ~ N(0, 0.02)
+    assert decoder.selection[2 * nl:].abs().max() < 0.2  # new rows ~ N(0, 0.02)
     model.set_phase("all", "hard")  # growing again is a no-op
-    assert decoder.selection.shape == (3 * l, u)
+    assert decoder.selection.shape == (3 * nl, u)
     assert not decoder.merge.requires_grad
     with pytest.raises(ConfigError):
         model.set_phase("axis", "soft")

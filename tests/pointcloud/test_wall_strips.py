@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from frinet_cli.core.evidence import WallFace
 from frinet_cli.pointcloud.wall_strips import hidden_wall_faces
 
 WALL = (4.0, 4.12)  # x of the hidden wall's two faces between rooms A (x < 4) and B (x > 4.12)

@@ -237,7 +237,7 @@ def test_missing_wall_segments_leave_both_faces_of_the_wall():
     cut = _missing_walls(np.random.default_rng(0), layout, spec)
     one_face = _missing_walls(np.random.default_rng(0), layout, dataclasses.replace(spec, both_faces=False))
     assert set(one_face) < set(cut)  # the same draws, plus the other faces
-    for (room, k), stretches in cut.items():
+    for room, k in cut:
         if (room, k) in one_face:
             continue
         ax, ay, bx, by = np.asarray(layout.rooms[room].polygon.exterior.coords)[[k, k + 1]].ravel()

@@ -4,9 +4,9 @@ import os
 import pytest
 import torch
 
+from frinet_cli.checkpoints import load_checkpoint, save_checkpoint
 from frinet_cli.errors import ConfigError
 from frinet_cli.model.frinet import FRINet
-from frinet_cli.checkpoints import load_checkpoint, save_checkpoint
 
 
 def trained_looking_model(config):

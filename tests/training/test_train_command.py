@@ -11,8 +11,8 @@ import pytest
 import torch
 from PIL import Image
 
-from frinet_cli.data.coco import CocoImage, write_coco
 from frinet_cli.checkpoints import load_checkpoint
+from frinet_cli.data.coco import CocoImage, write_coco
 from frinet_cli.training.run_log import read_records
 
 
@@ -22,7 +22,9 @@ def frinet(*args, **kwargs):
 
 
 def rooms_of(index: int) -> list[np.ndarray]:
-    r = lambda x0, y0, x1, y1: np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=np.float64)
+    def r(x0, y0, x1, y1):
+        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=np.float64)
+
     plans = [[r(20, 20, 60, 100), r(62, 20, 108, 100)], [r(16, 16, 110, 60), r(16, 62, 110, 112)]]
     return plans[index % 2]
 

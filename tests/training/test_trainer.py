@@ -4,8 +4,8 @@ import json
 import pytest
 import torch
 
-from frinet_cli.errors import ConfigError, UsageError
 from frinet_cli.checkpoints import load_checkpoint
+from frinet_cli.errors import ConfigError, UsageError
 from frinet_cli.training.distributed import DistContext
 from frinet_cli.training.run_log import read_records
 from frinet_cli.training.trainer import Reporter, Trainer, TrainOptions

@@ -16,9 +16,9 @@ from PIL import Image
 from frinet_cli.data.augment import augment_image, augment_points, sample_augmentation
 from frinet_cli.data.coco import CocoImage, read_coco
 from frinet_cli.data.folders import DatasetFolder, read_gray
-from frinet_cli.pointcloud.result import model_channels
 from frinet_cli.data.occupancy import grid_queries, occupancy, random_queries
 from frinet_cli.errors import ConfigError, FormatError, InputError
+from frinet_cli.pointcloud.result import model_channels
 
 
 class FloorplanDataset(torch.utils.data.Dataset):

@@ -10,8 +10,8 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from frinet_cli.atomic import atomic_path, write_text
-from frinet_cli.errors import OutputError
 from frinet_cli.data.folders import read_gray
+from frinet_cli.errors import OutputError
 from frinet_cli.evaluation.openings import openings_html
 from frinet_cli.evaluation.runner import EvaluationResult, SceneRecord
 from frinet_cli.evaluation.summary import Summary, f1_score

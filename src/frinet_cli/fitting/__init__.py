@@ -49,9 +49,8 @@ from frinet_cli.fitting.selection import hypotheses, select, without_overlaps
 from frinet_cli.fitting.steps import on_their_faces
 from frinet_cli.fitting.view_edges import agreed_open_edges
 
-__all__ = ["FIT_MODES", "FIT_VIEWS", "FitConfig", "FitResult", "fit_floorplan"]
+__all__ = ["FIT_VIEWS", "FitConfig", "FitResult", "fit_floorplan"]
 
-FIT_MODES = ("evidence", "none", "cells")  # fitted (default) | FRI-Net alone | the walls' rooms alone
 FIT_VIEWS = 8  # the network's passes (the image and its turned or mirrored copies) a fitted plan draws on
 _WALL_TOLERANCE_M = 0.01
 _HIDDEN_SCANNED_M = 0.35  # a hidden wall with a scanned face this close along half its length is that wall
@@ -116,7 +115,8 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     segments += edges
     crossings = len(shapely.STRtree(segments).query(segments, predicate="crosses")[0]) // 2
     if crossings > config.max_crossings:
-        return _fallback(plan, f"{crossings} wall-line crossings (more than {config.max_crossings})", warnings, evidence, config)
+        reason = f"{crossings} wall-line crossings (more than {config.max_crossings})"
+        return _fallback(plan, reason, warnings, evidence, config)
     # each face buffered on its own, then merged: buffering the merged lines gives the same band ~7x slower
     walls = shapely.union_all(shapely.buffer([s for line in lines for s in line.scanned()], _WALL_TOLERANCE_M))
     shapely.prepare(walls)  # asked whether it meets each cell boundary and each room outline
@@ -137,7 +137,8 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     left = config.time_limit_s - (time.perf_counter() - start)
     chosen = select(candidates, len(cells), max(left, 0.1)) if left > 0 else None
     if chosen is None:
-        return _fallback(plan, f"room selection did not finish within {config.time_limit_s:g} s", warnings, evidence, config)
+        reason = f"room selection did not finish within {config.time_limit_s:g} s"
+        return _fallback(plan, reason, warnings, evidence, config)
 
     if evidence.source == "scan":  # faces found in an image hold a pixel, not the centimetres of a step
         chosen = [replace(h, polygon=on_their_faces(h.polygon, faces, config)) for h in chosen]

@@ -21,7 +21,6 @@ from shapely import LineString, Polygon
 from frinet_cli.core.evidence import WallFace
 from frinet_cli.fitting.config import FitConfig
 
-
 _OVERSHOOT_M = 0.05
 _ON_LINE_M = 0.02  # a network edge this close to a wall line, all along, is on it
 _WALL_THICKNESS_M = (0.05, 0.4)  # between a wall's two faces
@@ -141,7 +140,7 @@ def network_edges(rooms: list[Polygon], lines: list[WallLine], config: FitConfig
     of whose sides would count as that wall."""
     edges = []
     for polygon in rooms:
-        for a, b, length, unit, inward in room_edges(polygon):
+        for a, b, _length, unit, inward in room_edges(polygon):
             if any(line.carries(a, b, config.extend_m) for line in lines):
                 continue
             # A supported edge still runs on a little: corners must be crossings, which noding finds

@@ -15,7 +15,6 @@ from frinet_cli.core.transform import ImageTransform
 from frinet_cli.fitting.arrangement import WallLine
 from frinet_cli.fitting.config import FitConfig
 
-
 _RAYS = 16
 _RAY_LENGTH_M = 12.0
 _CLIP_MARGIN_M = 0.05

@@ -83,16 +83,16 @@ class RoomDecoder(nn.Module):
     def line_params(self, room_codes: torch.Tensor) -> torch.Tensor:
         """[B, R, code] -> [B, R, lines, 3] (a, b, c) in query space; no query point is evaluated."""
         b, r, _ = room_codes.shape
-        l = self.lines_per_family
-        x_lines = self.x_line_mlp(room_codes).view(b, r, 2, l)
-        y_lines = self.y_line_mlp(room_codes).view(b, r, 2, l)
+        n = self.lines_per_family
+        x_lines = self.x_line_mlp(room_codes).view(b, r, 2, n)
+        y_lines = self.y_line_mlp(room_codes).view(b, r, 2, n)
         zeros = torch.zeros_like(x_lines[:, :, 0])
         families = [
             torch.stack([x_lines[:, :, 0], zeros, x_lines[:, :, 1]], -1),
             torch.stack([zeros, y_lines[:, :, 0], y_lines[:, :, 1]], -1),
         ]
         if self.uses_diagonals:
-            families.append(self.diagonal_line_mlp(room_codes).view(b, r, 3, l).transpose(2, 3))
+            families.append(self.diagonal_line_mlp(room_codes).view(b, r, 3, n).transpose(2, 3))
         return torch.cat(families, 2)
 
     def convex_distances(self, lines: torch.Tensor, query: torch.Tensor) -> torch.Tensor:

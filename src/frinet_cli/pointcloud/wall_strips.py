@@ -7,8 +7,8 @@ scanner never faced, a stretch the operator skipped). Furniture hides the floor 
 above it, and a scanner's shadow on the floor has its ceiling seen, so a gap in both at once, straight
 and with seen surface on either side, is a wall's footprint.
 
-The search runs along the walls' own directions (:func:`~frinet_cli.pointcloud.walls.wall_directions`): the floor and ceiling
-points are binned in windows along a direction and in centimetres across it, and a window's run of
+The search runs along the walls' own directions (:func:`~frinet_cli.pointcloud.walls.wall_directions`): the floor and
+ceiling points are binned in windows along a direction and in centimetres across it, and a window's run of
 (nearly) empty bins, where the density on either side would have put enough points that the emptiness
 is no chance, is a piece of strip. Pieces at the same offset in successive windows chain into a strip;
 the ceiling alone carries one on over a door (its floor is seen, its lintel hides the ceiling). Each
@@ -131,8 +131,16 @@ def _tracks(seen_by_both: list, seen_by_ceiling: list, min_length_m: float):
         still_open = []
         for track in open_tracks:
             _, (lo, hi, *_), _ = track[-1]
-            match = next((k for k, ((l2, h2, *_), _) in enumerate(candidates) if k not in taken
-                          and abs(l2 - lo) * _BIN_M <= _CHAIN_OFFSET_M and abs(h2 - hi) * _BIN_M <= _CHAIN_OFFSET_M), None)  # fmt: skip
+            match = next(
+                (
+                    k
+                    for k, ((l2, h2, *_), _) in enumerate(candidates)
+                    if k not in taken
+                    and abs(l2 - lo) * _BIN_M <= _CHAIN_OFFSET_M
+                    and abs(h2 - hi) * _BIN_M <= _CHAIN_OFFSET_M
+                ),
+                None,
+            )
             if match is None:
                 done.append(track)
                 continue
@@ -161,9 +169,12 @@ def _with_floor_seen(pieces: list[list[tuple]], floor: np.ndarray) -> list[list[
     """The pieces, each marked whether the floor was seen on both of its sides (4th element)."""
     wide = int(round(_DENSITY_M / _BIN_M))
     return [
-        [(lo, hi, e, min(row[lo - wide : lo].mean(), row[hi : hi + wide].mean()) >= _FLOOR_DENSITY) for lo, hi, e in found]
+        [
+            (lo, hi, e, min(row[lo - wide : lo].mean(), row[hi : hi + wide].mean()) >= _FLOOR_DENSITY)
+            for lo, hi, e in found
+        ]
         for row, found in zip(floor, pieces)
-    ]  # fmt: skip
+    ]
 
 
 def _pieces(windows: np.ndarray) -> list[list[tuple[int, int]]]:
@@ -192,7 +203,7 @@ def _pieces(windows: np.ndarray) -> list[list[tuple[int, int]]]:
             & (density >= _FLANK_DENSITY)
             & (inside <= _STRAY * expected)
             & left_filled[:, :count]
-            & ((filled[:, wide + width + flank : wide + width + flank + count] - filled[:, hi]) >= _FLANK_FILLED * flank)
+            & (filled[:, wide + width + flank : wide + width + flank + count] - filled[:, hi] >= _FLANK_FILLED * flank)
         )
         covered[:, lo] += ok
         covered[:, hi] -= ok

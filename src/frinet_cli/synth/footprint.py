@@ -9,8 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from shapely import Polygon, box
-from shapely import affinity
+from shapely import Polygon, affinity, box
 from shapely.geometry.polygon import orient
 
 SHAPES = ("rect", "L", "T", "U", "Z")

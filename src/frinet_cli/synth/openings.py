@@ -11,7 +11,6 @@ from dataclasses import dataclass
 import numpy as np
 from shapely import Polygon
 
-
 _END_CLEARANCE = 0.3  # metres kept between an opening and the wall's ends (room corners, crossing walls)
 _LIVING = {"living room", "dining room", "kitchen", "corridor", "studio"}
 _WINDOWS = {  # label: (min count, max count, min width, max width)

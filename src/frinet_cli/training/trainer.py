@@ -28,12 +28,12 @@ from torch import nn
 from torch.utils.data import DataLoader, Dataset, Subset
 
 from frinet_cli.atomic import write_text
+from frinet_cli.checkpoints import model_from_payload, read_checkpoint, save_checkpoint
 from frinet_cli.errors import ConfigError, InputError, UsageError
 from frinet_cli.memory import reuse_freed_memory
 from frinet_cli.model.backbone import load_backbone_weights
 from frinet_cli.model.config import PhaseConfig, Preset
 from frinet_cli.model.frinet import FRINet
-from frinet_cli.checkpoints import model_from_payload, read_checkpoint, save_checkpoint
 from frinet_cli.training.data_order import EpochBatches, SeededSamples, batches_per_epoch
 from frinet_cli.training.distributed import (
     DistContext,
@@ -46,7 +46,6 @@ from frinet_cli.training.run_log import RunLog
 from frinet_cli.training.schedule import LRSchedule, build_optimizer, phase_budgets_s
 from frinet_cli.training.step import StepOptions, train_step
 from frinet_cli.training.validation import validate
-
 
 EPOCH_ID_STRIDE = 100_000  # epoch ids handed to datasets: phase * stride + epoch
 
