@@ -15,8 +15,6 @@ architecture, are refused with a one-line ConfigError naming the file (torch's o
 from __future__ import annotations
 
 import json
-import pickle
-import re
 from pathlib import Path
 
 import torch
@@ -25,30 +23,10 @@ from frinet_cli.atomic import atomic_path
 from frinet_cli.errors import ConfigError
 from frinet_cli.model.config import Preset
 from frinet_cli.model.frinet import FRINet
+from frinet_cli.model.tensor_file import load_tensors
 
 FORMAT = "frinet-checkpoint"
 VERSION = 1
-_BLOCKED_GLOBAL = re.compile(r"GLOBAL ([\w.]+)", re.IGNORECASE)
-
-
-def load_tensors(path: str | Path, what: str = "torch file") -> object:
-    """``torch.load(weights_only=True)`` on the CPU, its failures as one-line ConfigErrors.
-
-    The only place a torch file is unpickled: checkpoints and backbone weights both come through here.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"{what} does not exist" if not path.exists() else f"{what} is not a file", path)
-    try:
-        return torch.load(path, map_location="cpu", weights_only=True)
-    except pickle.UnpicklingError as exc:
-        blocked = _BLOCKED_GLOBAL.search(str(exc))
-        if blocked:
-            raise ConfigError(f"refused to load: the file holds more than tensors and plain data "
-                              f"({blocked.group(1)[:60]})", path) from None
-        raise ConfigError(f"not a readable {what} (corrupt, truncated or another format)", path) from None
-    except Exception:  # a corrupt or foreign file fails in many ways inside the unpickler
-        raise ConfigError(f"not a readable {what} (corrupt, truncated or another format)", path) from None
 
 
 def save_checkpoint(path: str | Path, model: FRINet, config: Preset, training: dict | None = None,

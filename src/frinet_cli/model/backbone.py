@@ -16,6 +16,7 @@ from torchvision.ops import FrozenBatchNorm2d
 
 from frinet_cli.errors import ConfigError
 from frinet_cli.model.config import ModelConfig
+from frinet_cli.model.tensor_file import load_tensors
 
 _STAGE_CHANNELS = {
     "resnet18": (64, 128, 256, 512),
@@ -73,8 +74,6 @@ def load_backbone_weights(backbone: Backbone, path: str | Path) -> None:
     had to a grey RGB image; for 2-channel input that sum is split evenly over both channels. The
     fully connected head is ignored. A file of another architecture is refused with a ConfigError.
     """
-    from frinet_cli.checkpoints import load_tensors  # here: the checkpoints module imports the model
-
     path = Path(path)
     state = load_tensors(path, "backbone weights file")
     if isinstance(state, dict) and "state_dict" in state and isinstance(state["state_dict"], dict):

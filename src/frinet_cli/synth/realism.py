@@ -25,7 +25,7 @@ import numpy as np
 from frinet_cli.data.categories import room_category_id
 from frinet_cli.synth.exterior import ExteriorConfig
 from frinet_cli.synth.layout import Layout, LayoutConfig
-from frinet_cli.synth.scan import ScanConfig
+from frinet_cli.synth.scan_config import ScanConfig
 from frinet_cli.synth.scene import MissingWalls
 
 
