@@ -129,10 +129,44 @@ def detect_openings(
     above = points[:, 2] - floor_z
     height = ceiling_z - floor_z
     frames = [_FaceFrame.of(face) for face in _wall_lines(faces)]
+    index = _PlanIndex(points[:, :2])
     gaps: list[_Gap] = []
-    for index, frame in enumerate(frames):
-        gaps.extend(_FaceScan(index, frame, points[:, :2], above, height, tolerance).gaps())
+    for number, frame in enumerate(frames):
+        rows = index.rows_near(frame, _DEPTH, _FRONT[1])
+        gaps.extend(_FaceScan(number, frame, points[rows, :2], above[rows], height, tolerance).gaps())
     return _merged(gaps, frames)
+
+
+class _PlanIndex:
+    """The points binned on a coarse plan grid, so that each wall line reads only the points around it:
+    projecting every point on every line made the stage grow with walls times points (a whole floor's
+    hundreds of wall lines over millions of points)."""
+
+    cell = 0.25  # metres
+
+    def __init__(self, xy: np.ndarray):
+        self.origin = xy.min(axis=0) if len(xy) else np.zeros(2)
+        cells = np.floor((xy - self.origin) / self.cell).astype(np.int64)
+        self.shape = (int(cells[:, 0].max()) + 1, int(cells[:, 1].max()) + 1) if len(xy) else (1, 1)
+        keys = cells[:, 1] * self.shape[0] + cells[:, 0]
+        self.order = np.argsort(keys, kind="stable")
+        self.starts = np.searchsorted(keys[self.order], np.arange(self.shape[0] * self.shape[1] + 1))
+
+    def rows_near(self, frame: _FaceFrame, behind: float, ahead: float) -> np.ndarray:
+        """Indices, ascending, of a superset of the points with ``u`` in [0, length] and ``w`` in
+        [-behind, ahead]: the cells of that rectangle's bounding box. Ascending
+        rows keep every later sum in the order of the whole cloud, so the results are those of a scan of
+        all points."""
+        corners = np.array([frame.world(u, w) for u in (0.0, frame.face.length) for w in (-behind, ahead)])
+        lo = np.floor((corners.min(axis=0) - self.origin) / self.cell).astype(np.int64)
+        hi = np.floor((corners.max(axis=0) - self.origin) / self.cell).astype(np.int64)
+        x0, x1 = max(int(lo[0]), 0), min(int(hi[0]), self.shape[0] - 1)
+        y0, y1 = max(int(lo[1]), 0), min(int(hi[1]), self.shape[1] - 1)
+        if x0 > x1 or y0 > y1:
+            return np.zeros(0, dtype=np.int64)
+        runs = [self.order[self.starts[y * self.shape[0] + x0] : self.starts[y * self.shape[0] + x1 + 1]]
+                for y in range(y0, y1 + 1)]  # fmt: skip
+        return np.sort(np.concatenate(runs))
 
 
 def _wall_lines(faces: list[WallFace]) -> list[WallFace]:
