@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from shapely import Polygon
@@ -11,8 +12,43 @@ from shapely.geometry.polygon import orient
 from frinet_cli.core.openings import Opening
 from frinet_cli.core.transform import ImageTransform
 
+if TYPE_CHECKING:  # walls are made from rooms (core.walls imports this module)
+    from frinet_cli.core.walls import Wall
+
 UNITS = "m"
 ROOM_SOURCES = ("network", "scan", "both")  # who proposed a room: FRI-Net, the scan's walls, or both
+# Where a room's height came from: its own wall faces stop under the storey's ceiling (a dropped ceiling),
+# the storey's floor and ceiling levels, the z range of its wall faces alone, or the stated default.
+HEIGHT_SOURCES = ("room", "storey", "faces", "default")
+MEASURED_HEIGHTS = ("room", "storey", "faces")
+
+
+@dataclass(frozen=True)
+class StoreyLevels:
+    """A storey's floor and ceiling in the scan's z (metres); ``measured`` when both are horizontal surfaces
+    the preprocess found, not its percentile fallback for a scan without a clear floor or ceiling."""
+
+    floor_z: float
+    ceiling_z: float
+    measured: bool = True
+
+    @property
+    def height_m(self) -> float:
+        return self.ceiling_z - self.floor_z
+
+    @classmethod
+    def from_meta(cls, meta: dict | None) -> StoreyLevels | None:
+        """The levels the preprocess records in its meta (``floor_z``, ``ceiling_z`` and their sources);
+        None for an input without them (an image)."""
+        meta = meta or {}
+        try:
+            floor_z, ceiling_z = float(meta["floor_z"]), float(meta["ceiling_z"])
+        except (KeyError, TypeError, ValueError):
+            return None
+        if not (np.isfinite(floor_z) and np.isfinite(ceiling_z)) or ceiling_z <= floor_z:
+            return None
+        surfaces = meta.get("floor_source") == meta.get("ceiling_source") == "horizontal surface"
+        return cls(floor_z, ceiling_z, surfaces)
 
 
 @dataclass
@@ -25,6 +61,8 @@ class Room:
     score: float = 1.0
     source: str = "network"  # network | scan | both: who proposed the room (the fitting stage decides)
     support: float | None = None  # fraction of the outline on scanned walls; None when never fitted
+    height_m: float | None = None  # floor to ceiling; None until walls are attached (core.walls)
+    height_source: str | None = None  # one of HEIGHT_SOURCES
 
     def __post_init__(self) -> None:
         self.polygon = orient(self.polygon, sign=1.0)
@@ -46,6 +84,10 @@ class Room:
         """Exterior vertices ``(k, 2)`` without the closing repeat."""
         return np.asarray(self.polygon.exterior.coords, dtype=np.float64)[:-1]
 
+    @property
+    def height_measured(self) -> bool:
+        return self.height_source in MEASURED_HEIGHTS
+
 
 @dataclass
 class Floorplan:
@@ -53,7 +95,9 @@ class Floorplan:
 
     ``transform`` (when known) maps these metres to the pixels of the image the plan was predicted on;
     ``provenance`` is free-form JSON-able metadata (input file, checkpoint, software version);
-    ``openings`` are the doors and windows, attached to these rooms (:mod:`frinet_cli.core.openings`).
+    ``openings`` are the doors and windows, attached to these rooms (:mod:`frinet_cli.core.openings`);
+    ``walls`` the walls between and around the rooms and ``levels`` the storey's floor and ceiling, both
+    from :func:`frinet_cli.core.walls.attach_walls`.
     """
 
     rooms: list[Room] = field(default_factory=list)
@@ -61,6 +105,8 @@ class Floorplan:
     transform: ImageTransform | None = None
     provenance: dict = field(default_factory=dict)
     openings: list[Opening] = field(default_factory=list)
+    walls: list[Wall] = field(default_factory=list)
+    levels: StoreyLevels | None = None
 
     def bounds(self) -> tuple[float, float, float, float]:
         """``(min_x, min_y, max_x, max_y)`` of all rooms; a unit box at the origin for an empty plan."""
