@@ -1,0 +1,395 @@
+"""The storeys of a scan: floor and ceiling slabs found from its horizontal surfaces.
+
+A scan of a building shows its storeys as horizontal surfaces that span much of the footprint: floors
+(walls stand on them) and ceilings (walls end under them), a floor's ceiling 1.8-8 m above it and the
+next floor a slab's thickness above that ceiling. A storey is a floor with its ceiling or, where the
+ceiling was not scanned, with the next floor's underside.
+
+The cloud is counted once into voxels (``voxel``) and the voxels into columns (``cell`` x ``cell`` in
+plan, one voxel per layer), so the cost is one pass and one sort over the points and then the size of
+that grid. In every column a layer is *horizontal* when it holds many more voxels than the layers a
+little above or below it (a wall has the same count in every layer; a floor piles up in one). A level
+is a height at which horizontal columns cover a large part of the building in a solid patch: the patch
+must survive an erosion by one column, which a wall's top edge or a shelf does not, and cover
+``min_area_fraction`` of the largest level, which stair treads, a landing, a gallery's edge or
+furniture tops do not. Each level faces up (a floor: the wall voxels are above it) or down (a ceiling:
+they are below it).
+
+Floors closer together than ``min_storey_height`` are one storey; when they are more than
+``split_level_offset`` apart, each over its own part of the plan, the storey is a split level: it is
+reported (``StoreyReport.split_levels`` and a warning) and kept as one storey from its lowest floor to
+its highest ceiling, not guessed into two. A double-height hall is the part of a storey's floor whose
+ceiling is the next storey's; it makes no storey of its own.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from frinet_cli.errors import InputError
+
+
+@dataclass(frozen=True)
+class StoreyConfig:
+    """How storeys are found. Lengths in metres."""
+
+    voxel: float = 0.05  # voxel edge; also the height of one layer of the column grid
+    cell: float = 0.5  # plan size of a column
+    spike_ratio: float = 2.0  # a horizontal layer holds this many times the voxels of the quieter side
+    min_voxels: int = 3  # and at least this many more voxels than that side
+    min_area_fraction: float = 0.2  # of the largest level's area: smaller levels are furniture, stairs
+    min_core_area: float = 2.0  # m^2 left after eroding the level's columns by one (a solid patch)
+    min_storey_height: float = 1.8  # floor to ceiling; floors closer than this are one storey
+    max_storey_height: float = 8.0  # a double-height hall of a one-storey building still fits
+    split_level_offset: float = 0.3  # floors of one storey further apart than this: a split level
+    max_slab: float = 0.6  # a ceiling and the floor above it are at most this far apart
+    facing_margin: float = 0.2  # a level faces up when above/(above+below) >= 0.5 + margin
+    unseen_slab: float = 0.25  # ceiling = next floor minus this, for a storey whose ceiling was not scanned
+    crop_margin: float = 0.1  # storey_points keeps this much below the floor and above the ceiling
+    max_grid_cells: int = 40_000_000  # the column grid's size; the cell grows for a larger scan
+
+    def __post_init__(self) -> None:
+        for name in ("voxel", "cell", "min_storey_height", "max_storey_height", "max_slab"):
+            if getattr(self, name) <= 0:
+                raise InputError(f"storey setting {name} must be positive, got {getattr(self, name)}")
+        if self.max_storey_height <= self.min_storey_height:
+            raise InputError("storey setting max_storey_height must exceed min_storey_height")
+
+
+@dataclass(frozen=True)
+class Storey:
+    """One storey: z in metres, in the frame of the points given to :func:`find_storeys`."""
+
+    index: int  # 0 = the lowest
+    floor_z: float  # the floor's level (the lowest floor of a split level)
+    ceiling_z: float  # the ceiling over the largest part of the storey
+    area_m2: float  # the floor's area, counted in columns of ``StoreyConfig.cell``
+    point_count: int  # input points between bottom_z and top_z
+    ceiling_source: str = "ceiling"  # "ceiling" | "next floor" (not scanned) | "top of walls" (no ceiling)
+    bottom_z: float = 0.0  # the slab storey_points keeps: the floor minus a margin ...
+    top_z: float = 0.0  # ... to the highest ceiling plus a margin, never into the next storey's slab
+
+    @property
+    def height(self) -> float:
+        return self.ceiling_z - self.floor_z
+
+
+@dataclass(frozen=True)
+class Level:
+    """A horizontal surface spanning a large part of the scan."""
+
+    z: float
+    area_m2: float
+    facing: str | None  # "up" (a floor), "down" (a ceiling); None: neither, and dropped
+    up_share: float  # wall voxels above / (above + below); 0.5 is undecided
+
+
+@dataclass(frozen=True)
+class SplitLevel:
+    """Floors of one storey at different heights over different parts of its plan."""
+
+    storey: int
+    floors_z: tuple[float, ...]
+    areas_m2: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class StoreyReport:
+    storeys: tuple[Storey, ...]
+    levels: tuple[Level, ...]  # every floor and ceiling found, lowest first
+    split_levels: tuple[SplitLevel, ...] = ()
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+
+def storey_points(points: np.ndarray, storey: Storey) -> np.ndarray:
+    """Mask of the points in ``storey``'s slab (its floor to its ceiling, with the report's margin)."""
+    z = np.asarray(points)[:, 2]
+    return (z >= storey.bottom_z) & (z <= storey.top_z)
+
+
+def find_storeys(
+    points: np.ndarray, normals: np.ndarray | None = None, config: StoreyConfig = StoreyConfig()
+) -> StoreyReport:
+    """The storeys of an (N, 3) cloud in metres with z up, lowest first.
+
+    ``normals`` (N, 3), when given, decide which points lie on horizontal surfaces (within about 25
+    degrees); without them a column's layer is horizontal by its voxel count alone. Raises
+    :class:`InputError` when no storey can be found (an outdoor scan, a single wall).
+    """
+    points = np.asarray(points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise InputError(f"points must be (N, 3), got {points.shape}")
+    keep = np.isfinite(points).all(axis=1)
+    horizontal = None
+    if normals is not None:
+        normals = np.asarray(normals, dtype=np.float64)
+        if normals.shape != points.shape:
+            raise InputError(f"normals must be {points.shape}, got {normals.shape}")
+        horizontal = np.abs(normals[:, 2]) >= np.cos(np.radians(25.0))
+        horizontal = horizontal[keep]
+    points = points[keep]
+    if len(points) < 100:
+        raise InputError(f"no storey found: {len(points)} finite points is too few for a building scan")
+    grid = _ColumnGrid.build(points, config, horizontal)
+    levels = _levels(grid, points, config)
+    return _storeys(levels, grid, points, config)
+
+
+class _ColumnGrid:
+    """Voxel counts per plan column and layer: ``count[cx, cy, layer]``."""
+
+    def __init__(self, count, lower, cell, config, flat_count=None):
+        self.count = count  # (nx, ny, nz) int32: occupied voxels
+        self.flat_count = flat_count  # the same, of the points on horizontal surfaces (normals given)
+        self.lower = lower  # (3,) grid origin
+        self.cell = cell
+        self.layer = config.voxel
+
+    @classmethod
+    def build(cls, points: np.ndarray, config: StoreyConfig, horizontal: np.ndarray | None) -> _ColumnGrid:
+        # A robust box: a few stray returns far away must not blow up the grid.
+        sample = points[:: max(1, len(points) // 1_000_000)]
+        lower = np.percentile(sample, 0.05, axis=0) - 1.0
+        upper = np.percentile(sample, 99.95, axis=0) + 1.0
+        voxel = config.voxel
+        extent = upper - lower
+        cell = max(config.cell, voxel)
+        nz = int(extent[2] / voxel) + 1
+        while (extent[0] / cell + 1) * (extent[1] / cell + 1) * nz > config.max_grid_cells:
+            cell *= 1.5
+        per_cell = max(1, int(round(cell / voxel)))
+        cell = per_cell * voxel  # whole voxels per column, so a voxel lies in exactly one column
+        shape_v = (np.floor(extent / voxel).astype(np.int64) + 1)
+        keys, inside = _voxel_keys(points, lower, shape_v, voxel)
+        count = cls._counts(keys, shape_v, per_cell)
+        flat = None
+        if horizontal is not None:
+            flat = cls._counts(keys[horizontal[inside]], shape_v, per_cell)
+        return cls(count, lower, cell, config, flat)
+
+    @staticmethod
+    def _counts(keys: np.ndarray, shape_v: np.ndarray, per_cell: int) -> np.ndarray:
+        voxels = np.unique(keys)
+        iz = voxels % shape_v[2]
+        rest = voxels // shape_v[2]
+        iy = rest % shape_v[1]
+        ix = rest // shape_v[1]
+        nx, ny = int(shape_v[0] // per_cell) + 1, int(shape_v[1] // per_cell) + 1
+        nz = int(shape_v[2])
+        column = (ix // per_cell) * ny + iy // per_cell
+        count = np.bincount(column * nz + iz, minlength=nx * ny * nz)
+        return count.astype(np.int32).reshape(nx, ny, nz)
+
+    def layer_z(self, k: int) -> float:
+        return float(self.lower[2] + (k + 0.5) * self.layer)
+
+
+def _voxel_keys(points, lower, shape_v, voxel):
+    index = np.floor((points - lower) / voxel).astype(np.int64)
+    inside = np.all((index >= 0) & (index < shape_v), axis=1)
+    index = index[inside]
+    return (index[:, 0] * shape_v[1] + index[:, 1]) * shape_v[2] + index[:, 2], inside
+
+
+def _shift(a: np.ndarray, k: int) -> np.ndarray:
+    """``a`` moved by ``k`` layers along its last axis: out[..., i] = a[..., i + k], zero past the ends."""
+    out = np.zeros_like(a)
+    if k > 0:
+        out[..., :-k] = a[..., k:]
+    elif k < 0:
+        out[..., -k:] = a[..., :k]
+    else:
+        out[...] = a
+    return out
+
+
+def _horizontal_layers(grid: _ColumnGrid, config: StoreyConfig) -> np.ndarray:
+    """(nx, ny, nz) bool: the layer of a column where a horizontal surface lies."""
+    c = grid.count
+    if grid.flat_count is not None:
+        f = grid.flat_count
+        window = _shift(f, -1) + f + _shift(f, 1)
+        peak = (f > 0) & (f >= _shift(f, -1)) & (f > _shift(f, 1))
+        return peak & (window >= config.min_voxels)
+    window = _shift(c, -1) + c + _shift(c, 1)
+    # The quieter side, two layers each, scaled to the window's three: a wall is as dense on both sides.
+    above = _shift(c, 2) + _shift(c, 3)
+    below = _shift(c, -2) + _shift(c, -3)
+    quiet = np.minimum(above, below) * 1.5
+    peak = (c > 0) & (c >= _shift(c, -1)) & (c > _shift(c, 1))
+    return peak & (window >= config.spike_ratio * quiet + config.min_voxels)
+
+
+def _erode(mask: np.ndarray) -> np.ndarray:
+    """A 2-D mask eroded by one column (3 x 3)."""
+    padded = np.pad(mask, 1)
+    out = mask.copy()
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            out &= padded[1 + dx : padded.shape[0] - 1 + dx, 1 + dy : padded.shape[1] - 1 + dy]
+    return out
+
+
+def _dilate(mask: np.ndarray) -> np.ndarray:
+    padded = np.pad(mask, 1)
+    out = mask.copy()
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            out |= padded[1 + dx : padded.shape[0] - 1 + dx, 1 + dy : padded.shape[1] - 1 + dy]
+    return out
+
+
+@dataclass
+class _Found:
+    level: Level
+    layer: int
+    mask: np.ndarray  # (nx, ny) columns of the level
+
+
+def _levels(grid: _ColumnGrid, points: np.ndarray, config: StoreyConfig) -> list[_Found]:
+    flags = _horizontal_layers(grid, config)
+    cell_area = grid.cell**2
+    profile = flags.sum(axis=(0, 1)).astype(np.float64)
+    # A surface's columns peak in neighbouring layers (noise, and where in its layer the surface lies).
+    smooth = profile + _shift(profile, -1) + _shift(profile, 1)
+    candidates = []
+    for k in np.argsort(-smooth, kind="stable"):
+        if smooth[k] * cell_area < config.min_core_area:
+            break
+        if any(abs(int(k) - j) <= 2 for j in candidates):
+            continue  # one level per 10 cm: the thinnest slab is thicker than that
+        candidates.append(int(k))
+    near = flags | _shift(flags, -1) | _shift(flags, 1)
+    found = []
+    for k in candidates:
+        mask = near[:, :, k]
+        core = _erode(mask)
+        if core.sum() * cell_area < config.min_core_area:
+            continue
+        found.append((k, mask, float(mask.sum() * cell_area)))
+    if not found:
+        return []
+    largest = max(area for _, _, area in found)
+    vertical = np.where(flags | _shift(flags, -1) | _shift(flags, 1), 0, grid.count)
+    levels = []
+    for k, mask, area in found:
+        if area < config.min_area_fraction * largest:
+            continue
+        around = _dilate(mask)
+        column = vertical[around]  # (m, nz)
+        above = int(column[:, k + 2 : k + 5].sum())
+        below = int(column[:, max(k - 4, 0) : max(k - 1, 0)].sum())
+        share = above / (above + below) if above + below else 0.5
+        facing = "up" if share >= 0.5 else "down"
+        z = _refined_z(points, grid, mask, k)
+        levels.append(_Found(Level(z, area, facing, round(share, 3)), k, mask))
+    levels.sort(key=lambda f: f.level.z)
+    return levels
+
+
+def _refined_z(points: np.ndarray, grid: _ColumnGrid, mask: np.ndarray, k: int) -> float:
+    """The median height of the points within 7.5 cm of layer ``k`` over the level's columns."""
+    centre = grid.layer_z(k)
+    sample = points[:: max(1, len(points) // 2_000_000)]
+    near = np.abs(sample[:, 2] - centre) <= 1.5 * grid.layer
+    xy = sample[near]
+    cx = np.floor((xy[:, 0] - grid.lower[0]) / grid.cell).astype(np.int64)
+    cy = np.floor((xy[:, 1] - grid.lower[1]) / grid.cell).astype(np.int64)
+    ok = (cx >= 0) & (cx < mask.shape[0]) & (cy >= 0) & (cy < mask.shape[1])
+    on = np.zeros(len(xy), dtype=bool)
+    on[ok] = mask[cx[ok], cy[ok]]
+    return float(np.median(xy[on, 2])) if on.any() else centre
+
+
+def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config: StoreyConfig) -> StoreyReport:
+    undecided = [f for f in levels if abs(f.level.up_share - 0.5) < config.facing_margin]
+    decided = [f for f in levels if f not in undecided]
+    for f in undecided:  # the slab decides: a ceiling has a floor just above it, a floor a ceiling just below
+        below = [g for g in decided if 0 < f.level.z - g.level.z <= config.max_slab and g.level.facing == "down"]
+        above = [g for g in decided if 0 < g.level.z - f.level.z <= config.max_slab and g.level.facing == "up"]
+        facing = "up" if below and not above else "down" if above and not below else None
+        f.level = Level(f.level.z, f.level.area_m2, facing, f.level.up_share)
+    # Walls on both sides and no slab: a stretch of furniture tops or a half-height partition, not a level.
+    levels = [f for f in levels if f.level.facing is not None]
+    floors = [f for f in levels if f.level.facing == "up"]
+    ceilings = [f for f in levels if f.level.facing == "down"]
+    groups: list[list[_Found]] = []
+    for f in floors:
+        if groups and f.level.z - groups[-1][0].level.z < config.min_storey_height:
+            groups[-1].append(f)
+        else:
+            groups.append([f])
+    drafts, warnings, splits = [], [], []
+    z_all = points[:, 2]
+    for g, group in enumerate(groups):
+        low = group[0].level.z
+        high = max(f.level.z for f in group)
+        next_floor = groups[g + 1][0].level.z if g + 1 < len(groups) else np.inf
+        own = [
+            c for c in ceilings
+            if low + config.min_storey_height <= c.level.z < next_floor
+            and c.level.z - high >= config.min_storey_height / 2
+            and c.level.z - low <= config.max_storey_height
+        ]  # fmt: skip
+        if own:
+            ceiling = max(own, key=lambda c: c.level.area_m2).level.z
+            top = max(c.level.z for c in own)
+            source = "ceiling"
+        elif np.isfinite(next_floor):
+            ceiling = top = next_floor - config.unseen_slab
+            source = "next floor"
+        else:
+            ceiling = _top_of_walls(grid, group, low)
+            if ceiling is None or not (
+                config.min_storey_height <= ceiling - low <= config.max_storey_height
+            ):
+                continue  # ground under an open sky, or a floor with nothing built on it
+            top = ceiling
+            source = "top of walls"
+        if ceiling - low < config.min_storey_height:
+            continue
+        area = float(np.logical_or.reduce([f.mask for f in group]).sum() * grid.cell**2)
+        drafts.append((low, ceiling, top, area, source, group))
+    if not drafts:
+        raise InputError(
+            "no storey found: the scan has no floor with a ceiling or walls above it "
+            "(an outdoor scan, a single wall, or a scan in the wrong units or with another axis up?)"
+        )
+    storeys = []
+    for i, (low, ceiling, top, area, source, group) in enumerate(drafts):
+        prev_top = drafts[i - 1][2] if i else -np.inf
+        next_low = drafts[i + 1][0] if i + 1 < len(drafts) else np.inf
+        bottom_z = max(low - config.crop_margin, (prev_top + low) / 2)
+        top_z = min(top + config.crop_margin, (top + next_low) / 2)
+        count = int(np.count_nonzero((z_all >= bottom_z) & (z_all <= top_z)))
+        storeys.append(
+            Storey(i, round(low, 4), round(ceiling, 4), round(area, 2), count, source, round(bottom_z, 4),
+                   round(top_z, 4))
+        )  # fmt: skip
+        offsets = [f.level.z for f in group]
+        if len(group) > 1 and max(offsets) - min(offsets) > config.split_level_offset:
+            splits.append(SplitLevel(i, tuple(round(z, 3) for z in offsets),
+                                     tuple(round(f.level.area_m2, 1) for f in group)))  # fmt: skip
+            floors_text = ", ".join(f"{f.level.z:.2f} m ({f.level.area_m2:.0f} m²)" for f in group)
+            warnings.append(
+                f"storey {i} is a split level: floors at {floors_text}; kept as one storey from "
+                f"{low:.2f} m to {top:.2f} m"
+            )
+        if source == "next floor":
+            warnings.append(f"storey {i}: no ceiling seen; its top is taken {config.unseen_slab} m under the next floor")
+        elif source == "top of walls":
+            warnings.append(f"storey {i}: no ceiling seen; its top is taken at the top of its walls")
+    return StoreyReport(tuple(storeys), tuple(f.level for f in levels), tuple(splits), tuple(warnings))
+
+
+def _top_of_walls(grid: _ColumnGrid, group: list[_Found], low: float) -> float | None:
+    """The height under which 99 % of the voxels over the floor lie: the top of its walls."""
+    mask = _dilate(np.logical_or.reduce([f.mask for f in group]))
+    k0 = min(f.layer for f in group) + 3
+    profile = grid.count[mask][:, k0:].sum(axis=0)
+    if profile.sum() == 0:
+        return None
+    k = int(np.searchsorted(np.cumsum(profile), 0.99 * profile.sum()))
+    return grid.layer_z(k0 + k)
