@@ -23,8 +23,8 @@ from __future__ import annotations
 
 import argparse
 import hashlib
-import tempfile
 import json
+import tempfile
 import time
 from pathlib import Path
 
@@ -38,13 +38,13 @@ from frinet_cli.evaluation.room_errors import GT_KINDS, PREDICTION_KINDS, buildi
 from frinet_cli.evaluation.runner import evaluate_predictor
 from frinet_cli.evaluation.summary import summarize
 from frinet_cli.fitting import FIT_VIEWS, FitConfig
-from frinet_cli.inference import Predictor, bundled_checkpoint
+from frinet_cli.inference import FitMode, PlanConfig, Predictor, bundled_checkpoint
 from frinet_cli.synth.ground_truth import TAGS, read_ground_truth
 
 RESULTS = Path(__file__).resolve().parent / "results" / "accuracy.json"
 OPENINGS_RESULTS = Path(__file__).resolve().parent / "results" / "openings.json"
 SUBSETS = TAGS  # generator 1's five scene kinds, then generator 2's capture switches
-METHOD_NAMES = {"none": "FRI-Net alone", "evidence": "fitted", "cells": "cells alone"}
+METHOD_NAMES = {FitMode.none: "FRI-Net alone", FitMode.evidence: "fitted", FitMode.cells: "cells alone"}
 PAPER_STRUCTURED3D = {"room": (99.5, 98.7, 99.1), "corner": (90.8, 84.9, 87.8), "angle": (89.6, 84.3, 86.9)}
 
 
@@ -58,8 +58,10 @@ def main() -> None:
     parser.add_argument(
         "--fit",
         nargs="+",
+        type=FitMode,
         default=list(METHOD_NAMES),
         choices=list(METHOD_NAMES),
+        metavar="{none,evidence,cells}",
         help="which outputs to score: none (FRI-Net alone), evidence (fitted), cells (walls alone)",
     )
     parser.add_argument("--openings-only", action="store_true", help="only the doors and windows table")
@@ -94,9 +96,10 @@ def main() -> None:
     for mode in args.fit:
         start = time.perf_counter()
         with tempfile.TemporaryDirectory() as saved:
+            plan = PlanConfig(fit=mode, fit_config=args.fit_config, views=args.views, evidence=args.evidence,
+                              openings=False)
             result = evaluate_predictor(
-                predictor, "synthetic", args.data, split=args.split, fit=mode, save_predictions=saved,
-                fit_config=args.fit_config, views=args.views, evidence=args.evidence,
+                predictor, "synthetic", args.data, split=args.split, save_predictions=saved, plan=plan,
             )
             seconds[mode] = time.perf_counter() - start
             for record in result.scenes:
@@ -145,11 +148,11 @@ def main() -> None:
             what = "network + its polygons"
             if index > 0:
                 what = "evidence + fitting, the network's output reused"
-                if mode == "evidence" and args.views > 1:
+                if mode is FitMode.evidence and args.views > 1:
                     what += f", + the network on {args.views - 1} more views"
             print(f"{METHOD_NAMES[mode]}: seconds per scene ({what}): median {np.median(times):.3f}, "
                   f"p95 {np.percentile(times, 95):.3f}, max {times.max():.3f}")
-    fallbacks = sum(1 for r in results.get("evidence", next(iter(results.values()))).scenes if r.fit_note)
+    fallbacks = sum(1 for r in results.get(FitMode.evidence, next(iter(results.values()))).scenes if r.fit_note)
     print(f"scenes where fitting fell back to the network's rooms: {fallbacks}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     write_text(

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import importlib.util
 import json
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from frinet_cli.core import Floorplan
+from frinet_cli.core import Floorplan, Room
 from frinet_cli.core.transform import ImageTransform
 from frinet_cli.errors import ConfigError, InputError
 from frinet_cli.evaluation.runner import evaluate_predictions, evaluate_predictor
+from frinet_cli.inference import Prediction
 from frinet_cli.writers.geojson import write_geojson
 
 ROOM_1 = [[20, 20], [120, 20], [120, 200], [20, 200]]
@@ -112,7 +112,12 @@ class FakePredictor:
         index = len(self.seen)
         if index in self.fail_on:
             raise RuntimeError("CUDA out of memory")
-        return SimpleNamespace(pixel_polygons=[np.array(p, float) for p in self.answers[index]], floorplan=None)
+        pixels = [np.array(p, float) for p in self.answers[index]]
+        rooms = [Room.from_coords(transform.pixel_to_world(p) if transform else p, id=i) for i, p in enumerate(pixels)]
+        return Prediction(Floorplan(rooms, transform=transform), pixels, {})
+
+    def other_views(self, image, transform, views):
+        return []
 
 
 def test_predictor_path_builds_inputs_scores_and_saves(tmp_path, coco_dataset):

@@ -7,7 +7,7 @@ import shapely
 from shapely import Polygon
 
 from frinet_cli.core.evidence import SceneEvidence, WallFace
-from frinet_cli.inference import Predictor
+from frinet_cli.inference import FitMode, PlanConfig, Predictor
 from frinet_cli.inference.pipeline import PredictOptions, predict_file
 from frinet_cli.pointcloud.result import PreprocessResult
 from frinet_cli.writers import read_geojson
@@ -38,9 +38,8 @@ def test_fit_none_is_frinets_own_output(rectangle_checkpoint, image, transform, 
     plain = predictor.predict_image(image, transform).floorplan
     evidence, _ = _walls_around(plain.rooms[0].polygon, transform)
     source = _npz(tmp_path, image, transform, evidence)
-    result = predict_file(
-        source, [tmp_path / "plan.geojson"], None, PredictOptions(device="cpu", fit="none"), predictor
-    )
+    options = PredictOptions(device="cpu", plan=PlanConfig(fit=FitMode.none))
+    result = predict_file(source, [tmp_path / "plan.geojson"], None, options, predictor)
     rooms = read_geojson(tmp_path / "plan.geojson").rooms
     assert len(rooms) == len(plain.rooms) == 1
     np.testing.assert_allclose(rooms[0].coords, plain.rooms[0].coords, atol=1e-9)
@@ -68,7 +67,8 @@ def test_the_fitting_draws_on_eight_views_unless_told_one(rectangle_checkpoint, 
     source = _npz(tmp_path, image, transform, evidence)
     for views, timed in ((8, True), (1, False)):
         out = tmp_path / f"plan{views}.geojson"
-        result = predict_file(source, [out], None, PredictOptions(device="cpu", views=views), predictor)
+        options = PredictOptions(device="cpu", plan=PlanConfig(views=views))
+        result = predict_file(source, [out], None, options, predictor)
         assert result.prediction.floorplan.provenance["fit"]["views"] == views
         assert ("other views" in result.timings) == timed
         rooms = read_geojson(out).rooms  # the views' mirrored rectangles lie off the walls and the building

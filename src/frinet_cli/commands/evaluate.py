@@ -8,6 +8,7 @@ from pathlib import Path
 
 import typer
 
+from frinet_cli.choices import FitMode
 from frinet_cli.commands.common import info, progress, quiet_option, stdout, verbose_option, views_option, warn
 from frinet_cli.errors import InputError, UsageError
 
@@ -43,8 +44,8 @@ def evaluate(
     report: Path | None = typer.Option(
         None, "--report", help="Write per-scene PNG overlays and an index.html sorted worst first to this folder."
     ),
-    fit: str = typer.Option(
-        "evidence", "--fit",
+    fit: FitMode = typer.Option(
+        FitMode.evidence, "--fit",
         help="With --checkpoint: evidence fits the rooms to each scene's walls (the scan's evidence saved "
         "beside the images, else the walls the images show); none scores FRI-Net alone; cells the walls alone.",
     ),
@@ -76,11 +77,7 @@ def evaluate(
     from frinet_cli.checks import readable_folder, torch_archive
     from frinet_cli.evaluation.inputs import check_data_root
     from frinet_cli.evaluation.runner import evaluate_checkpoint, evaluate_predictions
-
-    from frinet_cli.fitting import FIT_MODES
-
-    if fit not in FIT_MODES:
-        raise UsageError(f"--fit must be one of {', '.join(FIT_MODES)}, got {fit!r}")
+    from frinet_cli.inference.plan_config import PlanConfig
     if predictions is not None and checkpoint is not None:
         raise UsageError("give exactly one of --predictions DIR or --checkpoint CKPT")
     bundled = predictions is None and checkpoint is None
@@ -125,8 +122,8 @@ def evaluate(
             result = evaluate_predictions(dataset.value, data_root, predictions, split, on_scene)
         else:
             result = evaluate_checkpoint(
-                checkpoint, dataset.value, data_root, split, device, images, save_predictions, on_scene, fit=fit,
-                views=views,
+                checkpoint, dataset.value, data_root, split, device, images, save_predictions, on_scene,
+                plan=PlanConfig(fit=fit, views=views, openings=False),
             )
     finally:
         bar.stop()

@@ -9,6 +9,7 @@ from pathlib import Path
 import typer
 from rich.markup import escape
 
+from frinet_cli.choices import FitMode
 from frinet_cli.commands.common import (
     ScanUnits,
     UpAxis,
@@ -56,8 +57,8 @@ def predict(
         True, "--align/--no-align", help="Axis-align the main walls before the model sees the scan."
     ),
     workers: int = typer.Option(1, "--workers", min=1, help="Batch mode: parallel processes."),
-    fit: str = typer.Option(
-        "evidence", "--fit",
+    fit: FitMode = typer.Option(
+        FitMode.evidence, "--fit",
         help="evidence: fit the rooms to the scan's wall faces (the default); none: FRI-Net's own output, "
         "unchanged; cells: the rooms the scan's walls alone enclose (no network).",
     ),
@@ -88,13 +89,11 @@ def predict(
     """
     from frinet_cli.checks import torch_archive
     from frinet_cli.inference.inputs import check_input
-    from frinet_cli.fitting import FIT_MODES
     from frinet_cli.inference.pipeline import PredictOptions
+    from frinet_cli.inference.plan_config import PlanConfig
     from frinet_cli.writers.units import check_out_units
 
     check_out_units(out_units)
-    if fit not in FIT_MODES:
-        raise UsageError(f"--fit must be one of {', '.join(FIT_MODES)}, got {fit!r}")
     if checkpoint is not None:
         torch_archive(checkpoint)  # before any input is read, so a wrong file fails in a second
     options = PredictOptions(
@@ -105,11 +104,9 @@ def predict(
         units=units.value,
         up=up.value,
         align=align,
-        openings=openings,
         dimensions=dimensions,
         out_units=out_units,
-        fit=fit,
-        views=views,
+        plan=PlanConfig(fit=fit, views=views, openings=openings),
     )
     batch = _batch_inputs(input)
     if batch is not None:

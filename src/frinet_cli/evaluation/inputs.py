@@ -5,24 +5,32 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from frinet_cli.checks import readable_folder
+from frinet_cli.core.evidence import read_evidence
+from frinet_cli.core.transform import ImageTransform
 from frinet_cli.data.folders import read_gray
 from frinet_cli.errors import FormatError, InputError, UsageError
-from frinet_cli.pointcloud.result import model_channels
+from frinet_cli.inference.scene import SceneInput
 
 
-def model_input(density_path: str | Path, height_path: str | Path | None, channels: int,
-                use_height: bool = True) -> np.ndarray:
-    """``[C, H, W]`` float32 input of a scene, as :func:`model_channels` builds it."""
-    if channels == 2 and height_path is None:
+def dataset_scene(
+    density_path: str | Path, height_path: str | Path | None, transform: ImageTransform | None, split: str,
+    needs_height: bool = False, with_evidence: bool = True,
+) -> SceneInput:
+    """A dataset scene as the pipeline's input: its density and wall-height images, its transform, and
+    (``with_evidence``) the scan's evidence saved beside the images (``<root>/evidence/<split>/<id>.npz``,
+    as ``frinet synth`` writes it), where there is one."""
+    if needs_height and height_path is None:
         raise InputError("the model needs a wall-height map (2 channels) and this scene has none", density_path)
     density = read_gray(density_path)
-    height = read_gray(height_path) if height_path is not None and use_height else None
+    height = read_gray(height_path) if height_path is not None else None
     if height is not None and height.shape != density.shape:
         raise FormatError(f"height map is {height.shape}, the density map is {density.shape}", height_path)
-    return model_channels(density, height, channels, use_height)
+    evidence = None
+    path = Path(density_path).parent.parent / "evidence" / split / f"{Path(density_path).stem}.npz"
+    if with_evidence and transform is not None and path.is_file():
+        evidence = read_evidence(path, (transform.height, transform.width))
+    return SceneInput(density, height, transform, evidence)
 
 
 def scene_image_paths(

@@ -9,18 +9,16 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
-from frinet_cli.core.evidence import read_evidence
 from frinet_cli.core.transform import ImageTransform
-from frinet_cli.errors import ConfigError, FrinetError, InputError, OutputError
+from frinet_cli.errors import FrinetError, InputError, OutputError
 from frinet_cli.evaluation.groundtruth import DATA_HELP, CocoGroundTruth, GroundTruthScene
-from frinet_cli.data.folders import read_gray
-from frinet_cli.evaluation.inputs import model_input, scene_image_paths
+from frinet_cli.evaluation.inputs import dataset_scene, scene_image_paths
 from frinet_cli.evaluation.metrics import SceneMetrics, evaluate_scene
 from frinet_cli.evaluation.openings import score_split_openings
 from frinet_cli.evaluation.predictions import find_prediction_files, read_prediction, write_prediction
@@ -28,8 +26,9 @@ from frinet_cli.evaluation.protocol import Protocol, get_protocol
 from frinet_cli.evaluation.room_errors import RoomErrors, room_errors
 from frinet_cli.evaluation.structured3d import MonteFloorGroundTruth
 from frinet_cli.evaluation.summary import Summary, f1_score, scene_score, summarize
-from frinet_cli.fitting import FIT_MODES, FIT_VIEWS, FitConfig, fit_floorplan
-from frinet_cli.fitting.image_evidence import image_evidence
+from frinet_cli.inference.pipeline import Pipeline
+from frinet_cli.inference.plan_config import EvidenceSource, FitMode, PlanConfig
+from frinet_cli.inference.predictor import RoomPredictor
 
 SCORED, MISSING, FAILED = "scored", "missing", "failed"
 
@@ -314,34 +313,28 @@ def evaluate_predictions(
 
 
 def evaluate_predictor(
-    predictor,
+    predictor: RoomPredictor,
     dataset: str,
     data_root: str | Path | None,
     split: str | None = None,
     images: str | Path | None = None,
     save_predictions: str | Path | None = None,
     on_scene: OnScene | None = None,
-    fit: str = "evidence",
-    fit_config: FitConfig = FitConfig(),
-    evidence: str = "auto",
-    views: int = FIT_VIEWS,
+    plan: PlanConfig = PlanConfig(),
 ) -> EvaluationResult:
-    """Run ``predictor`` (``input_channels`` and ``predict_image(image, transform)``) on every scene and score it.
+    """Run ``predictor`` through the pipeline (:class:`frinet_cli.inference.pipeline.Pipeline`, as
+    ``frinet predict`` does) on every scene and score the plans.
 
     Images come from ``images`` (COCO layout) when given, else from the dataset itself. A scene whose
-    inference raises is recorded as failed with the error, not dropped. ``fit`` is one of
-    :data:`~frinet_cli.fitting.FIT_MODES`: ``evidence`` fits the rooms to each scene's evidence
-    (``evidence/<split>/<id>.npz`` beside the images, as ``frinet synth`` writes it), ``none`` scores the
-    network's own rooms, ``cells`` the rooms the walls alone enclose (the scan-only baseline).
-    ``evidence="image"`` fits to the walls the images show even where the scan's evidence is saved.
-    ``views``: how many turned or mirrored copies of each image the network proposes rooms on for the
-    fitting (``predictor.other_views``; 1: the image alone, and FRI-Net alone never uses more).
+    inference raises is recorded as failed with the error, not dropped. ``plan.fit``: ``evidence`` fits the
+    rooms to each scene's evidence (``evidence/<split>/<id>.npz`` beside the images, as ``frinet synth``
+    writes it; ``plan.evidence=image`` fits to the walls the images show even where it is saved), ``none``
+    scores the network's own rooms, ``cells`` the rooms the walls alone enclose (the scan-only baseline).
     """
     protocol, split, source = _open(dataset, data_root, split)
-    return _run_predictor(
-        predictor, protocol, split, source, images, save_predictions, on_scene, "predictor", fit, fit_config, evidence,
-        views,
-    )  # fmt: skip
+    return _run_pipeline(
+        Pipeline(predictor, plan), protocol, split, source, images, save_predictions, on_scene, "predictor"
+    )
 
 
 def evaluate_checkpoint(
@@ -353,10 +346,7 @@ def evaluate_checkpoint(
     images: str | Path | None = None,
     save_predictions: str | Path | None = None,
     on_scene: OnScene | None = None,
-    fit: str = "evidence",
-    fit_config: FitConfig = FitConfig(),
-    evidence: str = "auto",
-    views: int = FIT_VIEWS,
+    plan: PlanConfig = PlanConfig(),
 ) -> EvaluationResult:
     """Load a checkpoint with :class:`frinet_cli.inference.Predictor` and score it on the split."""
     protocol, split, source = _open(dataset, data_root, split)  # bad data fails before the model loads
@@ -364,59 +354,40 @@ def evaluate_checkpoint(
         raise InputError("checkpoint not found", checkpoint)
     from frinet_cli.inference import Predictor  # torch and the model load only on this path
 
-    predictor = Predictor.from_checkpoint(checkpoint, device=device)
-    return _run_predictor(
-        predictor, protocol, split, source, images, save_predictions, on_scene, str(checkpoint), fit, fit_config,
-        evidence, views,
-    )  # fmt: skip
+    pipeline = Pipeline(Predictor.from_checkpoint(checkpoint, device=device), plan)
+    return _run_pipeline(pipeline, protocol, split, source, images, save_predictions, on_scene, str(checkpoint))
 
 
-def _run_predictor(
-    predictor, protocol, split, source, images, save_predictions, on_scene, name, fit: str, fit_config: FitConfig,
-    evidence: str = "auto", views: int = FIT_VIEWS,
+def _run_pipeline(
+    pipeline: Pipeline, protocol, split, source, images, save_predictions, on_scene, name
 ) -> EvaluationResult:
-    if fit not in FIT_MODES:
-        raise ConfigError(f"fit must be one of {', '.join(FIT_MODES)}, got {fit!r}")
-    channels = getattr(predictor, "input_channels", None)
-    if channels not in (1, 2):
-        raise ConfigError(f"predictor reports input_channels={channels!r}; expected 1 or 2")
-    uses_height = getattr(predictor, "uses_height", True)
     out_dir = Path(save_predictions) if save_predictions is not None else None
     if out_dir is not None:
         try:
             out_dir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise OutputError(f"cannot create the predictions folder ({exc.strerror})", out_dir) from None
+    predictor = pipeline.predictor
+    needs_evidence = pipeline.config.fit is not FitMode.none and pipeline.config.evidence is EvidenceSource.auto
+    notes: dict[int, str | None] = {}
 
     def predict(gt: GroundTruthScene):
         density, height = scene_image_paths(gt.scene_id, gt.file_name, split, gt.image_path, gt.height_path, images)
-        image = model_input(density, height, channels, uses_height)
         start = time.perf_counter()
+        scene = dataset_scene(density, height, gt.transform, split, predictor.input_channels == 2, needs_evidence)
         try:
-            result = predictor.predict_image(image, gt.transform)
+            result = pipeline.run(scene)
         except (RuntimeError, ValueError) as exc:  # a model error on one scene: recorded, never swallowed
             raise InputError(f"inference failed ({exc.__class__.__name__}: {exc})", density) from exc
-        polygons = result.pixel_polygons
-        if fit != "none" and getattr(result, "floorplan", None) is None:
-            notes[gt.scene_id] = "the predictor gives pixel polygons only: nothing to fit"
-        elif fit != "none":
-            plan = result.floorplan if fit == "evidence" else replace(result.floorplan, rooms=[])
-            turn = getattr(predictor, "other_views", None)  # a predictor of pixel polygons alone has no views
-            others = turn(image, gt.transform, views) if turn is not None and fit == "evidence" and views > 1 else []
-            fitted = fit_floorplan(
-                plan, _scene_evidence(density, height, split, plan.transform, evidence), fit_config, others
-            )
-            notes[gt.scene_id] = "; ".join(fitted.warnings) or None
-            if fitted.floorplan.transform is not None:
-                polygons = [fitted.floorplan.transform.world_to_pixel(r.coords) for r in fitted.floorplan.rooms]
+        if pipeline.config.fit is not FitMode.none:
+            notes[gt.scene_id] = "; ".join(result.warnings) or None
         seconds = time.perf_counter() - start
-        polygons = [np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in polygons]
+        polygons = [np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in result.prediction.pixel_polygons]
         path = None
         if out_dir is not None:
             path = write_prediction(out_dir / f"{gt.scene_id:05d}.json", polygons)
         return polygons, path, seconds
 
-    notes: dict[int, str | None] = {}
     records = _score_split(source, protocol, predict, on_scene)
     for record in records:
         record.fit_note = notes.get(record.scene_id)
@@ -437,14 +408,3 @@ def _openings(source, split: str, records: list[SceneRecord]) -> dict | None:
     if not isinstance(source, CocoGroundTruth):
         return None
     return score_split_openings(source.root, split, [r.gt for r in records if r.status == SCORED])
-
-
-def _scene_evidence(density: Path, height: Path | None, split: str, transform, source: str):
-    """The scene's evidence: the scan's, saved beside its image (``<root>/evidence/<split>/<id>.npz``), when
-    there is one and ``source`` is ``auto``; else what the density and height images show."""
-    if transform is None:
-        return None
-    path = density.parent.parent / "evidence" / split / f"{density.stem}.npz"
-    if source == "auto" and path.is_file():
-        return read_evidence(path, (transform.height, transform.width))
-    return image_evidence(read_gray(density), read_gray(height) if height is not None else None, transform)

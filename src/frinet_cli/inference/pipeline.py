@@ -1,24 +1,88 @@
-"""The predict pipeline as library functions: input file -> Prediction -> written plans."""
+"""The one pipeline: a scene's input -> the network's rooms -> the rooms fitted to the evidence -> the plan.
+
+:class:`Pipeline` runs the stages after the input for every command that predicts (``predict``,
+``evaluate`` with a checkpoint, the benchmarks); :func:`predict_file` adds reading an input file and
+writing the plans.
+"""
 
 from __future__ import annotations
 
 import time
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from frinet_cli.core.floorplan import StoreyLevels
 from frinet_cli.core.openings import attach_openings
-from frinet_cli.errors import FrinetError
-from frinet_cli.fitting import FIT_VIEWS, FitConfig, fit_floorplan
-from frinet_cli.fitting.image_evidence import image_evidence
+from frinet_cli.core.walls import attach_walls
+from frinet_cli.errors import ConfigError, FrinetError
+from frinet_cli.fitting import fit_floorplan
 from frinet_cli.inference.inputs import load_input
-from frinet_cli.inference.predictor import InferenceConfig, Prediction, Predictor
+from frinet_cli.inference.plan_config import FitMode, PlanConfig
+from frinet_cli.inference.predictor import InferenceConfig, Prediction, Predictor, RoomPredictor
+from frinet_cli.inference.scene import SceneInput
 from frinet_cli.pointcloud.preprocess import PreprocessConfig
+
+
+@dataclass
+class PlanResult:
+    """A scene's plan (``prediction.floorplan``, the same rooms in pixels as ``prediction.pixel_polygons``)
+    and the fitting's warnings; ``prediction.timings`` holds the stages' seconds."""
+
+    prediction: Prediction
+    warnings: list[str] = field(default_factory=list)
+
+
+class Pipeline:
+    """The stages after the input, with one network and one :class:`PlanConfig`; reusable across scenes."""
+
+    def __init__(self, predictor: RoomPredictor, config: PlanConfig = PlanConfig()):
+        if not isinstance(predictor, RoomPredictor):
+            raise TypeError(f"{type(predictor).__name__} is not a RoomPredictor")
+        if predictor.input_channels not in (1, 2):
+            raise ConfigError(f"the predictor takes {predictor.input_channels} channels; expected 1 or 2")
+        self.predictor = predictor
+        self.config = config
+
+    def run(self, scene: SceneInput) -> PlanResult:
+        config, predictor = self.config, self.predictor
+        image = scene.model_image(predictor.input_channels, predictor.uses_height)
+        prediction = predictor.predict_image(image, scene.transform)
+        warnings: list[str] = []
+        if config.fit is not FitMode.none:
+            clock = time.perf_counter()
+            others = predictor.other_views(image, scene.transform, config.network_views)
+            if others:
+                prediction.timings["other views"] = time.perf_counter() - clock
+            warnings = self._fit(prediction, scene, others)
+        if config.openings and scene.evidence is not None:
+            prediction.floorplan.openings = attach_openings(scene.evidence.openings, prediction.floorplan.rooms)
+        levels = StoreyLevels.from_meta(scene.meta)  # walls, their thickness and the heights (core.walls)
+        prediction.floorplan = attach_walls(prediction.floorplan, scene.evidence, levels)
+        return PlanResult(prediction, warnings)
+
+    def _fit(self, prediction: Prediction, scene: SceneInput, other_views) -> list[str]:
+        """Replace the prediction's rooms by the rooms fitted to the scene's evidence (the walls' rooms
+        alone, for :attr:`FitMode.cells`); returns the fitting's warnings."""
+        clock = time.perf_counter()
+        plan = prediction.floorplan
+        if self.config.fit is FitMode.cells:
+            plan = replace(plan, rooms=[])
+        evidence = scene.fitting_evidence(self.config.evidence)
+        result = fit_floorplan(plan, evidence, self.config.fit_config, other_views)
+        prediction.floorplan = result.floorplan
+        transform = result.floorplan.transform
+        if transform is not None:
+            prediction.pixel_polygons = [transform.world_to_pixel(room.coords) for room in result.floorplan.rooms]
+        prediction.timings["fit"] = time.perf_counter() - clock
+        return result.warnings
 
 
 @dataclass(frozen=True)
 class PredictOptions:
+    """``frinet predict``'s choices: the model, how to read the input, the plan's stages, what to write."""
+
     checkpoint: Path | None = None
     device: str = "auto"
     metres_per_pixel: float | None = None
@@ -27,15 +91,15 @@ class PredictOptions:
     up: str = "z"
     align: bool = True
     out_units: str = "m"  # of the written plans; the prediction itself stays in metres
-    openings: bool = True  # doors and windows from the scan's evidence, attached to the final rooms
     dimensions: bool = True  # wall lengths, extent, scale bar and north arrow in the SVG and DXF
     inference: InferenceConfig = InferenceConfig()
-    fit: str = "evidence"  # "evidence": rooms fitted to the scan's walls; "none": FRI-Net's own; "cells": walls alone
-    fit_config: FitConfig = FitConfig()
-    views: int = FIT_VIEWS  # with fit "evidence": the network's passes (turned and mirrored images) the fitting draws on
+    plan: PlanConfig = PlanConfig()
 
     def preprocess_config(self) -> PreprocessConfig:
         return PreprocessConfig(units=self.units, up=self.up, align=self.align)
+
+    def load_predictor(self) -> Predictor:
+        return Predictor.from_checkpoint(self.checkpoint, self.device, self.inference)
 
 
 @dataclass
@@ -46,83 +110,68 @@ class PredictResult:
     warnings: list[str]
 
 
+def read_scene(source: Path, options: PredictOptions, timings: dict[str, float] | None = None) -> SceneInput:
+    """Any input ``predict`` accepts (scan, ``.frinet.npz``, density PNG) as the pipeline's input."""
+    clock = time.perf_counter()
+    stages: dict[str, float] = {}
+    result = load_input(source, options.preprocess_config(), options.metres_per_pixel, options.height_image, stages)
+    if timings is not None:
+        timings.update({f"preprocess:{k}": v for k, v in stages.items()} or {"read": time.perf_counter() - clock})
+    return SceneInput.from_preprocess(result)
+
+
 def predict_file(
     source: Path,
     outputs: list[Path],
     preview: Path | None,
     options: PredictOptions,
-    predictor: Predictor | None = None,
+    predictor: RoomPredictor | None = None,
 ) -> PredictResult:
-    from frinet_cli.writers import write_plan
-    from frinet_cli.writers.preview import write_preview
-
+    """Read ``source``, run the pipeline, write ``outputs`` (format by extension) and ``preview``."""
     timings: dict[str, float] = {}
     clock = time.perf_counter()
-    predictor = predictor or Predictor.from_checkpoint(options.checkpoint, options.device, options.inference)
+    predictor = predictor or options.load_predictor()
     timings["load model"] = time.perf_counter() - clock
 
-    clock = time.perf_counter()
-    stages: dict[str, float] = {}
-    model_input = load_input(
-        source, options.preprocess_config(), options.metres_per_pixel, options.height_image, stages
-    )
-    timings.update({f"preprocess:{k}": v for k, v in stages.items()} or {"read": time.perf_counter() - clock})
-
-    image = model_input.channels(predictor.input_channels, predictor.uses_height)
-    prediction = predictor.predict_image(image, model_input.transform)
-    prediction.floorplan.provenance.update({"input": str(source), "input_meta": model_input.meta})
-    clock = time.perf_counter()
-    others = predictor.other_views(image, model_input.transform, options.views) if options.fit == "evidence" else []
-    if others:
-        prediction.timings["other views"] = time.perf_counter() - clock
-    warnings = fit_prediction(prediction, _evidence_of(model_input), options, others) if options.fit != "none" else []
-    if options.openings and model_input.evidence is not None:
-        prediction.floorplan.openings = attach_openings(model_input.evidence.openings, prediction.floorplan.rooms)
+    scene = read_scene(source, options, timings)
+    result = Pipeline(predictor, options.plan).run(scene)
+    prediction = result.prediction
+    prediction.floorplan.provenance.update({"input": str(source), "input_meta": scene.meta})
     timings.update(prediction.timings)
 
     clock = time.perf_counter()
+    written = write_outputs(prediction, scene, outputs, preview, options)
+    timings["export"] = time.perf_counter() - clock
+    return PredictResult(prediction=prediction, written=written, timings=timings, warnings=result.warnings)
+
+
+def write_outputs(
+    prediction: Prediction, scene: SceneInput, outputs: list[Path], preview: Path | None, options: PredictOptions
+) -> list[Path]:
+    """The plan in every format asked for, and the preview PNG of the input with the rooms drawn."""
+    from frinet_cli.writers import write_plan
+    from frinet_cli.writers.preview import write_preview
+
     written = []
     for path in outputs:
-        options_for = {"background": model_input.fused()} if path.suffix.lower() == ".svg" else {}
+        options_for = {"background": scene.fused()} if path.suffix.lower() == ".svg" else {}
         if path.suffix.lower() in (".svg", ".dxf"):
             options_for["dimensions"] = options.dimensions
         written.append(write_plan(prediction.floorplan, path, units=options.out_units, **options_for))
     if preview is not None:
-        labels = [room.label for room in prediction.floorplan.rooms]
-        transform = prediction.floorplan.transform
-        drawn = [(o.kind, transform.world_to_pixel(o.segment)) for o in prediction.floorplan.openings if transform]
+        plan = prediction.floorplan
+        labels = [room.label for room in plan.rooms]
+        transform = plan.transform
+        drawn = [(o.kind, transform.world_to_pixel(o.segment)) for o in plan.openings if transform]
         scale = transform.metres_per_pixel if transform is not None and options.dimensions else None
         written.append(
-            write_preview(
-                model_input.fused(), prediction.pixel_polygons, preview, labels, openings=drawn, metres_per_pixel=scale
-            )
-        )
-    timings["export"] = time.perf_counter() - clock
-    return PredictResult(prediction=prediction, written=written, timings=timings, warnings=warnings)
+            write_preview(scene.fused(), prediction.pixel_polygons, preview, labels, openings=drawn,
+                          metres_per_pixel=scale)
+        )  # fmt: skip
+    return written
 
 
-def _evidence_of(model_input):
-    """The scan's evidence; for an image input, the walls the image shows."""
-    if model_input.evidence is not None:
-        return model_input.evidence
-    return image_evidence(model_input.density, model_input.height, model_input.transform)
-
-
-def fit_prediction(prediction: Prediction, evidence, options: PredictOptions, other_views=()) -> list[str]:
-    """Replace the prediction's rooms by the rooms fitted to ``evidence`` (``other_views``: the network's rooms
-    on turned and mirrored copies of the image, ``Predictor.other_views``); returns the fitting's warnings."""
-    clock = time.perf_counter()
-    plan = prediction.floorplan if options.fit == "evidence" else replace(prediction.floorplan, rooms=[])
-    result = fit_floorplan(plan, evidence, options.fit_config, other_views)
-    prediction.floorplan = result.floorplan
-    transform = result.floorplan.transform
-    if transform is not None:
-        prediction.pixel_polygons = [transform.world_to_pixel(room.coords) for room in result.floorplan.rooms]
-    prediction.timings["fit"] = time.perf_counter() - clock
-    return result.warnings
-
-
-def _predict_safely(job, options: PredictOptions, predictor: Predictor) -> tuple[Path, str | None]:
+def _predict_safely(job, options: PredictOptions, predictor: RoomPredictor) -> tuple[Path, str | None]:
     source, outputs = job
     try:
         predict_file(source, outputs, None, options, predictor)
@@ -139,7 +188,7 @@ def _init_worker(options: PredictOptions) -> None:
 
     global _worker_predictor
     torch.set_num_threads(1)  # one process per core
-    _worker_predictor = Predictor.from_checkpoint(options.checkpoint, options.device, options.inference)
+    _worker_predictor = options.load_predictor()
 
 
 def _worker_job(job, options: PredictOptions) -> tuple[Path, str | None]:
@@ -151,7 +200,7 @@ def predict_batch(
 ) -> Iterator[tuple[Path, str | None]]:
     """Yield ``(source, error or None)`` per job, in order; one bad input never stops the batch."""
     if workers <= 1:
-        predictor = Predictor.from_checkpoint(options.checkpoint, options.device, options.inference)
+        predictor = options.load_predictor()
         for job in jobs:
             yield _predict_safely(job, options, predictor)
         return

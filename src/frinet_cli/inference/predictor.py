@@ -14,6 +14,7 @@ import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 import shapely
@@ -57,6 +58,22 @@ class Prediction:
     floorplan: Floorplan
     pixel_polygons: list[np.ndarray]
     timings: dict[str, float]
+
+
+@runtime_checkable
+class RoomPredictor(Protocol):
+    """What the pipeline asks of a network (:class:`Predictor`, or a stand-in such as a cache or a test's
+    fake): its input geometry, its rooms on one image, and its rooms on turned or mirrored copies."""
+
+    @property
+    def input_channels(self) -> int: ...
+
+    @property
+    def uses_height(self) -> bool: ...
+
+    def predict_image(self, image: np.ndarray, transform: ImageTransform | None = None) -> Prediction: ...
+
+    def other_views(self, image: np.ndarray, transform: ImageTransform | None, views: int) -> list[list[Room]]: ...
 
 
 def _label_for(index: int) -> str:

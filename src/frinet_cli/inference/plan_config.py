@@ -1,0 +1,39 @@
+"""The choices of the stages after the network, shared by every command that predicts."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from frinet_cli.choices import EvidenceSource, FitMode
+from frinet_cli.errors import ConfigError
+from frinet_cli.fitting import FIT_VIEWS, FitConfig
+
+__all__ = ["EvidenceSource", "FitMode", "PlanConfig"]
+
+
+@dataclass(frozen=True)
+class PlanConfig:
+    """``views``: the network's passes (the image and its turned or mirrored copies) a fitted plan draws
+    on; FRI-Net alone and the walls' rooms use the image alone. ``openings``: doors and windows from the
+    scan's evidence, attached to the final rooms."""
+
+    fit: FitMode = FitMode.evidence
+    fit_config: FitConfig = field(default_factory=FitConfig)
+    views: int = FIT_VIEWS
+    evidence: EvidenceSource = EvidenceSource.auto
+    openings: bool = True
+
+    def __post_init__(self) -> None:
+        # Python callers may name the choices by their values; the Enum is what the stages compare.
+        try:
+            object.__setattr__(self, "fit", FitMode(self.fit))
+            object.__setattr__(self, "evidence", EvidenceSource(self.evidence))
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+        if not 1 <= self.views <= 8:
+            raise ConfigError(f"views must be 1 to 8, got {self.views}")
+
+    @property
+    def network_views(self) -> int:
+        """How many passes of the network the plan draws on."""
+        return self.views if self.fit is FitMode.evidence else 1
