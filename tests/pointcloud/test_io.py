@@ -136,10 +136,10 @@ def test_e57_scans_are_merged_with_their_poses(tmp_path):
 def test_missing_and_unknown_files(tmp_path):
     with pytest.raises(InputError, match="does not exist"):
         read_points(tmp_path / "absent.ply")
-    (tmp_path / "scan.obj").write_text("v 0 0 0\n")
-    with pytest.raises(FormatError, match="unknown point-cloud extension '.obj'") as info:
-        read_points(tmp_path / "scan.obj")
-    assert info.value.path.endswith("scan.obj") and all(ext in str(info.value) for ext in SUPPORTED_EXTENSIONS)
+    (tmp_path / "scan.npy").write_text("v 0 0 0\n")
+    with pytest.raises(FormatError, match="unknown scan extension '.npy'") as info:
+        read_points(tmp_path / "scan.npy")
+    assert info.value.path.endswith("scan.npy") and all(ext in str(info.value) for ext in SUPPORTED_EXTENSIONS)
 
 
 @pytest.mark.parametrize("name", sorted(WRITERS))

@@ -2,8 +2,9 @@
 
 Formats: PLY (frinet's own numpy reader, :mod:`frinet_cli.pointcloud.ply`), PCD / XYZ / XYZN / XYZRGB
 (Open3D), Leica PTS (numpy: Open3D returns uninitialised points for a malformed PTS row), LAS / LAZ
-(laspy with lazrs), E57 (pye57, every scan merged with its pose applied). Every failure is a
-:class:`FormatError` naming the file and the reason.
+(laspy with lazrs), E57 (pye57, every scan merged with its pose applied), meshes and a PLY with faces
+(sampled by area, :mod:`frinet_cli.pointcloud.mesh`). Every failure is a :class:`FormatError` naming the
+file and the reason.
 """
 
 from __future__ import annotations
@@ -16,19 +17,23 @@ import numpy as np
 
 from frinet_cli.checks import readable_file
 from frinet_cli.errors import FormatError
+from frinet_cli.pointcloud.mesh import MESH_EXTENSIONS, is_mesh_ply, read_mesh
+from frinet_cli.pointcloud.open3d_lib import load_open3d
 from frinet_cli.pointcloud.ply import read_ply, read_ply_header
 
 OPEN3D_EXTENSIONS = (".pcd", ".xyz", ".xyzn", ".xyzrgb")
 LAS_EXTENSIONS = (".las", ".laz")
 _LAS_MIN_HEADER = 227  # bytes of a LAS 1.0-1.2 header; 1.3 and 1.4 add to it
-SUPPORTED_EXTENSIONS = (".ply", *OPEN3D_EXTENSIONS, ".pts", *LAS_EXTENSIONS, ".e57")
+SUPPORTED_EXTENSIONS = (".ply", *OPEN3D_EXTENSIONS, ".pts", *LAS_EXTENSIONS, ".e57", *MESH_EXTENSIONS)
 
 
 def read_points(path: str | Path, with_colors: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """Points (N, 3) float64 and, when the file has them and ``with_colors``, colours (N, 3) float32 in [0, 1]."""
     path = check_scan(path)
     suffix = path.suffix.lower()
-    if suffix == ".ply":
+    if suffix in MESH_EXTENSIONS or (suffix == ".ply" and is_mesh_ply(path)):  # sampled by area (mesh.py)
+        points, colors = read_mesh(path, with_colors)
+    elif suffix == ".ply":
         points, colors = read_ply(path, with_colors)
     elif suffix in LAS_EXTENSIONS:
         points, colors = _read_las(path, with_colors)
@@ -50,7 +55,7 @@ def check_scan(path: str | Path) -> Path:
     if path.suffix.lower() not in SUPPORTED_EXTENSIONS:
         shown = path.suffix[:12] or "(none)"
         supported = ", ".join(SUPPORTED_EXTENSIONS)
-        raise FormatError(f"unknown point-cloud extension {shown!r}; supported: {supported}", path)
+        raise FormatError(f"unknown scan extension {shown!r}; supported: {supported}", path)
     if path.suffix.lower() == ".ply":
         read_ply_header(path)
     return path
@@ -65,9 +70,7 @@ def file_sha256(path: str | Path) -> str:
 
 
 def _read_open3d(path: Path, with_colors: bool) -> tuple[np.ndarray, np.ndarray | None]:
-    import open3d as o3d
-
-    o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
+    o3d = load_open3d()
     cloud = o3d.io.read_point_cloud(str(path), format=path.suffix.lower().lstrip("."))
     if cloud.is_empty():
         # Open3D answers an unreadable file with an empty cloud, not an exception.
