@@ -1,7 +1,9 @@
-"""``frinet export``: convert a saved plan (GeoJSON) to SVG, DXF or GeoJSON, in the units asked for."""
+"""``frinet export``: convert a saved plan (GeoJSON) to SVG, DXF, GeoJSON or IFC, in the units asked for."""
 
 from __future__ import annotations
 
+import warnings
+from dataclasses import replace
 from enum import Enum
 from pathlib import Path
 
@@ -14,6 +16,7 @@ class ExportFormat(str, Enum):
     svg = "svg"
     dxf = "dxf"
     geojson = "geojson"
+    ifc = "ifc"
 
 
 def export(
@@ -33,7 +36,8 @@ def export(
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
 ) -> None:
-    """Convert a saved plan to SVG, DXF or GeoJSON, in metres or the unit --out-units names.
+    """Convert a saved plan to SVG, DXF, GeoJSON or IFC, in metres or the unit --out-units names (IFC is always
+    in metres, the unit it names).
 
     The plan's own units (its frinet.units member; metres without one) are read back, so a plan saved in
     millimetres exports to metres, feet or millimetres alike. Invalid polygons (a self-crossing
@@ -44,10 +48,13 @@ def export(
         frinet export plan.geojson -f dxf --out-units mm
 
         frinet export plan.geojson -f svg
+
+        frinet export plan.geojson --format ifc --out plan.ifc
     """
     from frinet_cli.atomic import check_writable
     from frinet_cli.checks import readable_file
     from frinet_cli.writers import FORMATS, WRITERS, read_geojson
+    from frinet_cli.writers.ifc import PlanWarning
     from frinet_cli.writers.units import UNIT_NAMES, check_out_units
 
     check_out_units(out_units)
@@ -56,16 +63,21 @@ def export(
     suffix = target.suffix.lower()
     if suffix != FORMATS[format.value] and not (format.value == "geojson" and suffix == ".json"):
         warn(f"{target}: extension does not match --format {format.value}; writing {format.value} anyway")
-    warnings: list[str] = []
-    floorplan = read_geojson(plan, warnings)
-    for message in warnings:
+    problems: list[str] = []
+    floorplan = read_geojson(plan, problems)
+    for message in problems:
         warn(f"{plan}: {message}")
     if not openings:
         floorplan.openings = []
+        floorplan.walls = [replace(wall, openings=()) for wall in floorplan.walls]
     options = {"hatch": hatch} if format is ExportFormat.dxf else {}
     if format in (ExportFormat.dxf, ExportFormat.svg):
         options["dimensions"] = dimensions
-    WRITERS[FORMATS[format.value]](floorplan, target, units=out_units, **options)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", PlanWarning)
+        WRITERS[FORMATS[format.value]](floorplan, target, units=out_units, **options)
+    for caught_warning in caught:
+        warn(f"{target}: {caught_warning.message}")
     info(f"wrote {target} ({len(floorplan.rooms)} rooms, {floorplan.total_area_m2:.1f} m², {UNIT_NAMES[out_units]})")
 
 
