@@ -5,7 +5,10 @@ other output units, not WGS84 longitude/latitude: RFC 7946 §4 allows other coor
 arrangement, and the top-level ``frinet`` member states it (units, the pixel transform, provenance) so
 that no reader can mistake them. The transform and the ``area_m2`` / ``perimeter_m`` properties stay in
 metres whatever the units of the coordinates. Doors and windows are LineString features
-(:mod:`frinet_cli.writers.geojson_openings`).
+(:mod:`frinet_cli.writers.geojson_openings`), and so are the walls (:mod:`frinet_cli.writers.geojson_walls`);
+rooms carry their ``height_m`` and its ``height_source``, and ``frinet.levels`` the storey's floor and
+ceiling. A plan written before walls existed gets them derived from its rooms when it is read, with a
+warning. The provenance names input files by name and sha256 (:func:`~frinet_cli.writers.provenance.public_provenance`).
 """
 
 from __future__ import annotations
@@ -21,10 +24,13 @@ from shapely.geometry import shape
 from frinet_cli import __version__
 from frinet_cli.atomic import write_text
 from frinet_cli.core import Floorplan, ImageTransform, Room
-from frinet_cli.core.floorplan import ROOM_SOURCES
+from frinet_cli.core.floorplan import HEIGHT_SOURCES, ROOM_SOURCES, StoreyLevels
+from frinet_cli.core.walls import attach_walls
 from frinet_cli.errors import FormatError
 from frinet_cli.jsonfile import read_json
 from frinet_cli.writers.geojson_openings import is_opening_feature, opening_feature, read_opening_feature
+from frinet_cli.writers.geojson_walls import is_wall_feature, read_wall_feature, wall_feature
+from frinet_cli.writers.provenance import public_provenance
 from frinet_cli.writers.units import DEFAULT_OUT_UNITS, UNIT_NAMES, check_out_units, from_metres, read_units, to_metres
 
 
@@ -50,10 +56,14 @@ def plan_to_geojson(plan: Floorplan, units: str = DEFAULT_OUT_UNITS) -> dict:
                     "score": float(room.score),
                     "source": room.source,
                     "support": room.support,
+                    "height_m": None if room.height_m is None else round(room.height_m, 4),
+                    "height_source": room.height_source,
                 },
             }
         )
     features.extend(opening_feature(opening, units) for opening in plan.openings)
+    features.extend(wall_feature(wall, plan.openings, units) for wall in plan.walls)
+    levels = plan.levels
     return {
         "type": "FeatureCollection",
         "features": features,
@@ -62,9 +72,13 @@ def plan_to_geojson(plan: Floorplan, units: str = DEFAULT_OUT_UNITS) -> dict:
             "units": units,
             "coordinates": coordinate_note(units),
             "transform": None if plan.transform is None else plan.transform.to_dict(),
-            "provenance": plan.provenance,
+            "provenance": public_provenance(plan.provenance),
+            "levels": None if levels is None else {
+                "floor_z": round(levels.floor_z, 4), "ceiling_z": round(levels.ceiling_z, 4),
+                "measured": levels.measured,
+            },
         },
-    }
+    }  # fmt: skip
 
 
 def write_geojson(plan: Floorplan, path: str | Path, units: str = DEFAULT_OUT_UNITS) -> Path:
@@ -81,10 +95,15 @@ def read_geojson(path: str | Path, warnings: list[str] | None = None) -> Floorpl
     error. Coordinates in the units that ``frinet.units`` names (metres without it) come back in metres.
     """
     path = Path(path)
-    warnings = [] if warnings is None else warnings
     if not path.is_file():
         raise FormatError("no such file", path)
-    data = read_json(path, "plan")
+    return geojson_to_plan(read_json(path, "plan"), path, warnings)
+
+
+def geojson_to_plan(data, path: Path, warnings: list[str] | None = None) -> Floorplan:
+    """A GeoJSON object already read (from ``path``, which the errors name) as a Floorplan; see
+    :func:`read_geojson`."""
+    warnings = [] if warnings is None else warnings
     if not isinstance(data, dict):
         raise FormatError("not a GeoJSON object", path)
     if data.get("type") == "Feature":
@@ -100,16 +119,38 @@ def read_geojson(path: str | Path, warnings: list[str] | None = None) -> Floorpl
 
     rooms: list[Room] = []
     openings = []
+    wall_features = []
     for index, feature in enumerate(features):
         if is_opening_feature(feature):
             openings.append(read_opening_feature(feature, index, units, path))
-            continue
-        rooms.extend(_feature_rooms(feature, index, len(rooms), units, path, warnings))
+        elif is_wall_feature(feature):
+            wall_features.append((index, feature))
+        else:
+            rooms.extend(_feature_rooms(feature, index, len(rooms), units, path, warnings))
     if not rooms:
         raise FormatError("no Polygon or MultiPolygon room in the file", path)
-    return Floorplan(
-        rooms=rooms, transform=transform, provenance=dict(meta.get("provenance") or {}), openings=openings
-    )
+    walls = [read_wall_feature(feature, index, units, openings, path) for index, feature in wall_features]
+    plan = Floorplan(
+        rooms=rooms, transform=transform, provenance=dict(meta.get("provenance") or {}), openings=openings,
+        walls=walls, levels=_levels(meta.get("levels"), path),
+    )  # fmt: skip
+    if not walls:
+        warnings.append("the plan has no walls (written before walls existed, or elsewhere): derived from its "
+                        "rooms, thicknesses from the outlines or the stated defaults, none measured")  # fmt: skip
+        plan = attach_walls(plan)
+    return plan
+
+
+def _levels(data, path: Path) -> StoreyLevels | None:
+    if data is None:
+        return None
+    try:
+        levels = StoreyLevels(float(data["floor_z"]), float(data["ceiling_z"]), data.get("measured") is True)
+    except (TypeError, ValueError, KeyError, AttributeError):
+        raise FormatError("frinet.levels needs a numeric floor_z and ceiling_z", path) from None
+    if not (np.isfinite(levels.floor_z) and np.isfinite(levels.ceiling_z)) or levels.ceiling_z <= levels.floor_z:
+        raise FormatError("frinet.levels: the ceiling must lie above the floor", path)
+    return levels
 
 
 def _transform(data, path: Path) -> ImageTransform | None:
@@ -179,6 +220,10 @@ def _provenance(props: dict) -> dict:
     support = props.get("support")
     if isinstance(support, int | float) and not isinstance(support, bool) and 0 <= support <= 1:
         out["support"] = float(support)
+    height = props.get("height_m")
+    if isinstance(height, int | float) and not isinstance(height, bool) and 0 < height < 100:
+        out["height_m"] = float(height)
+        out["height_source"] = props["height_source"] if props.get("height_source") in HEIGHT_SOURCES else "default"
     return out
 
 
