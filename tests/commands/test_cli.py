@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+ROOT = Path(__file__).resolve().parents[2]
+README, CLI_DOC = ROOT / "README.md", ROOT / "docs" / "cli.md"
 
 
 def commands():
@@ -90,15 +91,14 @@ def test_help_is_wrapped_by_the_terminal(name):
     assert first_sentence in text
 
 
-def test_readme_and_help_name_the_same_options():
-    """The README's command section names every option, and every frinet command line anywhere in the
-    README uses only options that exist (flags of the benchmark scripts are theirs)."""
-    readme = README.read_text()
-    section = readme[readme.index("## The commands"):]
-    section = section[: section.index("\n## ", 1)]
+def test_docs_and_help_name_the_same_options():
+    """docs/cli.md (the option reference) names every option, and every frinet command line in the README
+    and docs/ uses only options that exist (flags of the benchmark scripts are theirs)."""
+    section = CLI_DOC.read_text()
+    docs = "\n".join(p.read_text() for p in [README, *sorted((ROOT / "docs").glob("*.md"))])
     flag = r"(?<![\w-])(--[a-z][a-z0-9-]*)(?![\w_])"
     documented = set(re.findall(flag, section))
-    command_lines = re.findall(r"`(frinet [^`]*)`", readme) + re.findall(r"^frinet .*$", readme, re.MULTILINE)
+    command_lines = re.findall(r"`(frinet [^`]*)`", docs) + re.findall(r"^frinet .*$", docs, re.MULTILINE)
     used = {f for line in command_lines for f in re.findall(flag, line)}
     group = commands()
     offered = {opt for param in group.params for opt in param.opts + param.secondary_opts}
