@@ -16,7 +16,7 @@ Variants (paper Tables 3 and 4):
   no-height   density alone as input (the paper's "w/o pre-processing")
   no-phasing  all lines from the start (the paper's "w/o training strategy")
   l-half / l-double, u-half / u-double   lines per family and convex primitives halved or doubled
-  input-256   the images at their full 256^2 instead of the preset's 128^2 (issue 12: which serves better
+  input-256   the images at their full 256^2 instead of the preset's 128^2 (docs/benchmarks.md: which serves better
               at equal time); run it beside ``default`` in two processes at once, so both share the
               machine alike
 

@@ -8,7 +8,7 @@ clutter, single rooms.
 
 The paper's Structured3D numbers are printed beside them for reference only: a different dataset.
 
-Doors and windows (issue 14) get their own table: every scan of the split goes through the preprocess
+Doors and windows get their own table: every scan of the split goes through the preprocess
 and its openings are scored against the GT under the metric rule and RoomFormer's window_door rule
 (:mod:`frinet_cli.evaluation.openings`). They come from the scan, not the network, so the table does not
 depend on the checkpoint; ``--openings-only`` prints it alone. It is written to

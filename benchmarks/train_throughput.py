@@ -38,7 +38,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results" / "train_throughput.json"
-DEFAULT_BEFORE = "c92f9f9"  # the last commit before the CPU speed work of issue 12
+DEFAULT_BEFORE = "c92f9f9"  # the last commit before the CPU speed work (docs/benchmarks.md)
 
 
 def small_dataset() -> Path:

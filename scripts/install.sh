@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 VENV=${VENV:-.venv}
 PYTHON=${PYTHON:-python3}
 
-# open3d-cpu's pybind links these (formats-ecosystem notes); headless machines often lack them.
+# open3d-cpu's pybind links these; headless machines often lack them.
 need=()
 for lib in libusb-1.0.so.0:libusb-1.0-0 libGL.so.1:libgl1 libEGL.so.1:libegl1 libX11.so.6:libx11-6 libgomp.so.1:libgomp1; do
   so=${lib%%:*}; pkg=${lib##*:}

@@ -3,7 +3,7 @@
 Reads the run's ``metrics.jsonl`` (the trainer's validation records); ``--offset-hours`` places a run that
 continued an earlier model (``frinet train --init``) after that model's own hours::
 
-    python scripts/learning_curve.py /work/runs/finetune/metrics.jsonl --offset-hours 1.70 --every 3
+    python scripts/learning_curve.py runs/finetune/metrics.jsonl --offset-hours 1.70 --every 3
 """
 
 from __future__ import annotations

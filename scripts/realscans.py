@@ -1,4 +1,4 @@
-"""The two real scans of one room (../shared/realscans): fitted plans, their previews side by side, and how
+"""The two real scans of one room (``--scans DIR``): fitted plans, their previews side by side, and how
 well the two plans agree once the second scan is registered onto the first.
 
     python scripts/realscans.py [--scans DIR] [--checkpoint C] [--preview docs/realscans-fitted.png]

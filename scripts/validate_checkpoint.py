@@ -3,7 +3,7 @@
 Gives a run's starting point (e.g. the bundled model before a fine-tune) on the same yardstick, images
 and grid as the validation records in ``metrics.jsonl``::
 
-    python scripts/validate_checkpoint.py src/frinet_cli/models/frinet-cpu.pt /work/data/synth-v1
+    python scripts/validate_checkpoint.py src/frinet_cli/models/frinet-cpu.pt data/synth-v1
 """
 
 from __future__ import annotations

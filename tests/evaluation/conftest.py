@@ -69,7 +69,7 @@ def write_coco_dataset(
     root: Path, scenes: dict[int, list[list]], split: str = "test",
     transforms: dict[int, ImageTransform] | None = None, images: bool = True, heights: bool = False,
 ) -> Path:
-    """Contract C: ``annotations/<split>.json`` (+ images, height maps and transform sidecars)."""
+    """docs/architecture.md's layout: ``annotations/<split>.json`` (+ images, height maps and transform sidecars)."""
     (root / "annotations").mkdir(parents=True, exist_ok=True)
     coco = {"images": [], "annotations": [], "categories": [{"id": 0, "name": "living room"}]}
     for scene_id, rooms in scenes.items():

@@ -1,4 +1,4 @@
-"""The protocol's origin-dependent corner "angle" (eval-protocol.md §2.6) on hand-made corners."""
+"""The protocol's origin-dependent corner "angle" (docs/architecture.md) on hand-made corners."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The real laser scans in ../shared/realscans (read there when present, never copied into the project)."""
+"""Two real laser scans of one room, kept outside the repository: tested when present, never copied in."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """The hostile-input corpus: every file is made by the test that uses it, in tmp_path.
 
 Each case runs the real command line in-process (``run_guarded(app)``, as the console script does) and
-checks the contract of issue 13: one line ``error: <path>: <reason>`` of bounded length, no traceback,
+checks the error contract of docs/architecture.md: one line ``error: <path>: <reason>`` of bounded length, no traceback,
 the documented exit code, and no output file left behind.
 """
 

@@ -1,6 +1,6 @@
 """Room-set clean-up after polygonize: duplicates removed, overlaps resolved, tiny rooms dropped.
 
-The official post-processing (frinet-official.md §6.6) removes the smaller of two rooms whose IoU is
+The official post-processing (the authors' inference code) removes the smaller of two rooms whose IoU is
 above 0.4 and gives every overlap of at least 20 px² to the smaller room. The same rules here, without
 its indexing bugs, and for every overlap: processing rooms from the smallest up and subtracting what is
 already taken makes the result a partition (no two rooms overlap) whose shared walls are the exact same

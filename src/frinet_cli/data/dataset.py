@@ -1,4 +1,4 @@
-"""The training sample (contract D): image, query points, GT room occupancy and polygons.
+"""The training sample (docs/architecture.md, *Dataset layout*): image, query points, GT room occupancy and polygons.
 
 One loader for Structured3D and SceneCAD as RoomFormer distributes them and for frinet's synthetic
 data: all three are ``<split>/<file>.png`` images with ``annotations/<split>.json`` COCO polygons, and

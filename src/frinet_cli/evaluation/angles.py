@@ -6,7 +6,7 @@ components divided by the third, normalised, give the line's unit normal pointin
 the turn direction times the polygon's orientation (the sign of the sum of the signed angles). The 1e-4
 terms of the original are kept: they shrink the normals by about ``1 / (1 + 1e-4 d)`` for a line at
 distance ``d`` px from the origin, which makes an almost straight vertex read a few degrees instead of 0
-and is part of what the threshold was tuned on. See eval-protocol.md §2.6 for the consequences.
+and is part of what the threshold was tuned on. See docs/architecture.md, *Evaluation protocols*.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Ground truth, one scene at a time, in pixel coordinates of the scene's 256² image.
 
 Structured3D uses MonteFloor's own GT pack (:mod:`frinet_cli.evaluation.structured3d`). SceneCAD and the
-synthetic set use RoomFormer's COCO ``annotations/<split>.json`` (contract C, read with
+synthetic set use RoomFormer's COCO ``annotations/<split>.json`` (docs/architecture.md, *Dataset layout*; read with
 :func:`frinet_cli.data.coco.read_coco`): rooms only, the first ring of each annotation, in file order. The
 synthetic set adds ``transforms/<split>/<id>.json`` (an ImageTransform), which gives metres per pixel.
 """
@@ -74,7 +74,7 @@ def image_shape(path: Path) -> tuple[int, int]:
 
 
 class CocoGroundTruth:
-    """RoomFormer's COCO layout (contract C): ``annotations/<split>.json`` plus optional sidecars."""
+    """RoomFormer's COCO layout (docs/architecture.md): ``annotations/<split>.json`` plus optional sidecars."""
 
     def __init__(self, root: str | Path, split: str, protocol: Protocol):
         self.root, self.split, self.protocol = Path(root), split, protocol

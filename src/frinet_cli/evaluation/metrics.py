@@ -1,4 +1,4 @@
-"""One scene under the MonteFloor/RoomFormer protocol: room matching, corners, angles (eval-protocol.md §2.3-2.6).
+"""One scene under the MonteFloor/RoomFormer protocol: room matching, corners, angles (docs/architecture.md).
 
 Everything works on integer pixel polygons ``(k, 2)`` (x = column, y = row) on an ``H x W`` canvas:
 

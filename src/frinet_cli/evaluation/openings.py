@@ -1,6 +1,6 @@
 """Door and window scores: RoomFormer's window_door rule and frinet's metric rule.
 
-**RoomFormer's rule** (``evaluate_scene`` of the semantic-rich variant, see the eval protocol §2.10), in
+**RoomFormer's rule** (``evaluate_scene`` of the semantic-rich variant; docs/benchmarks.md, *Doors and windows*), in
 the pixels of the scene's image: a GT line is matched by the predicted line of the same kind whose two
 endpoints both lie strictly closer than 10 px to the GT's (either endpoint order, the cheaper one), the
 one with the smallest distance sum. The matching is not one-to-one: precision is the number of predicted

@@ -1,4 +1,4 @@
-"""Saved predictions, one file per scene (contract G), read into pixel polygons.
+"""Saved predictions, one file per scene (docs/architecture.md, *Dataset layout*), read into pixel polygons.
 
 * ``<id>.json``: ``{"rooms": [[[x, y], ...], ...]}`` in pixel coordinates of the scene's image. Any method
   can be scored this way, e.g. RoomFormer's ``.npy`` outputs converted to this JSON.

@@ -1,6 +1,6 @@
 """The three evaluation protocols as data, and the ground-truth / prediction preparation they share.
 
-Structured3D and SceneCAD are the MonteFloor/RoomFormer protocols (eval-protocol.md §2, §3); the
+Structured3D and SceneCAD are the MonteFloor/RoomFormer protocols (docs/architecture.md, *Evaluation protocols*); the
 synthetic protocol is frinet's own, for data made by ``frinet synth``: the Structured3D rules without the
 wall mask (the synthetic COCO has no outer-wall outline) and with rounded rather than truncated GT, since
 the synthetic polygons are exact floats and truncation would bias every corner by half a pixel.

@@ -279,7 +279,7 @@ def evaluate_predictions(
     split: str | None = None,
     on_scene: OnScene | None = None,
 ) -> EvaluationResult:
-    """Score a folder of saved predictions (contract G) on ``dataset``'s ``split``."""
+    """Score a folder of saved predictions (docs/architecture.md, *Dataset layout*) on ``dataset``'s ``split``."""
     protocol, split, source = _open(dataset, data_root, split)
     files = find_prediction_files(predictions)
     wanted = [i for i in source.scene_ids if i not in protocol.excluded_scenes]

@@ -1,4 +1,4 @@
-"""Structured3D ground truth: MonteFloor's GT pack, read as the official ``S3DLoader`` reads it (§2.1).
+"""Structured3D ground truth: MonteFloor's GT pack, read as the official ``S3DLoader`` reads it (docs/architecture.md).
 
 ``montefloor_data/<split>/scene_NNNNN/annotation_3d.json`` (+ ``density.png``, used for its size and as
 the report background). Every floor plane of a semantic becomes a polygon (the first loop of its chained

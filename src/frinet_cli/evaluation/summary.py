@@ -1,4 +1,4 @@
-"""Set-level numbers: the protocol's macro mean over scenes, and F1 from the mean P and R (§2.7)."""
+"""Set-level numbers: the protocol's macro mean over scenes, and F1 from the mean P and R (docs/architecture.md)."""
 
 from __future__ import annotations
 

@@ -3,7 +3,7 @@
 A point belongs to the pixel whose centre is nearest (integer pixel coordinates are centres), the same
 rounding RoomFormer uses. The density is RoomFormer's: points per pixel divided by the maximum. Here the
 points are occupied fine voxels, as in RoomFormer's Structured3D clouds, which are quantised and
-de-duplicated (formats-ecosystem.md §1.5), so the density does not depend on how densely the scanner
+de-duplicated, so the density does not depend on how densely the scanner
 sampled a surface. The height map is each pixel's highest wall point, as a fraction of the
 floor-to-ceiling height.
 """

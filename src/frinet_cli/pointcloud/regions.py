@@ -5,7 +5,7 @@ the smoothness angle, and lets only low-curvature points grow the region further
 graph: an edge joins two neighbours whose normals agree and which are both smooth (curvature under the
 gate); regions are the connected components. Rough points (near creases, clutter) join the region of
 their nearest agreeing smooth neighbour but connect nothing, so a region cannot leak around a corner
-through the gradually turning normals there (formats-ecosystem.md §3.5).
+through the gradually turning normals there.
 """
 
 from __future__ import annotations

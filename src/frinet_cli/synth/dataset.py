@@ -1,7 +1,7 @@
-"""Write a synthetic dataset in the model-ready layout (contract C), resumably and in parallel.
+"""Write a synthetic dataset in the model-ready layout (docs/architecture.md), resumably and in parallel.
 
 ```
-ROOT/scans/<split>/<id>.ply, gt/<split>/<id>.json       raw scans and world ground truth (contract B)
+ROOT/scans/<split>/<id>.ply, gt/<split>/<id>.json       raw scans and world ground truth
 ROOT/<split>/<id>.png, height/<split>/<id>.png          8-bit density and wall-height images
 ROOT/transforms/<split>/<id>.json                       the ImageTransform of each image
 ROOT/evidence/<split>/<id>.npz                          the preprocess's scene evidence (wall faces, footprint)

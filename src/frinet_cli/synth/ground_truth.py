@@ -1,4 +1,4 @@
-"""Ground truth of a synthetic scene (contract B): rooms, doors and windows in the scan's frame.
+"""Ground truth of a synthetic scene (docs/architecture.md): rooms, doors and windows in the scan's frame.
 
 Polygons are inner wall faces in metres, counter-clockwise, without the closing vertex, in the same
 frame as the scan's points after their unit conversion (a millimetre scan divided by 1000).

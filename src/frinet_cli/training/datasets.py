@@ -1,4 +1,4 @@
-"""The training and validation datasets of a run, built from model-ready folders (contract C/D)."""
+"""The training and validation datasets of a run, built from model-ready folders (docs/architecture.md)."""
 
 from __future__ import annotations
 
