@@ -317,3 +317,6 @@ def test_a_mesh_of_a_scene_gives_the_rooms_of_its_scan(scene_plans, fmt):
     assert not scene_plans[fmt].warnings
     for room in scanned:
         assert min(room.hausdorff_distance(other) for other in meshed) <= 0.02
+    for name in ("scan", fmt):  # the check without ground truth finds both plans whole (core.coverage)
+        plan = scene_plans[name].prediction.floorplan
+        assert plan.provenance["check"]["floor_covered"] >= 0.97 and all(room.scanned for room in plan.rooms)

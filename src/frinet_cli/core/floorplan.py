@@ -61,6 +61,7 @@ class Room:
     score: float = 1.0
     source: str = "network"  # network | scan | both: who proposed the room (the fitting stage decides)
     support: float | None = None  # fraction of the outline on scanned walls; None when never fitted
+    scanned: bool | None = None  # any floor scanned inside it (core.coverage); None when never checked
     height_m: float | None = None  # floor to ceiling; None until walls are attached (core.walls)
     height_source: str | None = None  # one of HEIGHT_SOURCES
 

@@ -56,6 +56,7 @@ def plan_to_geojson(plan: Floorplan, units: str = DEFAULT_OUT_UNITS) -> dict:
                     "score": float(room.score),
                     "source": room.source,
                     "support": room.support,
+                    "scanned": room.scanned,
                     "height_m": None if room.height_m is None else round(room.height_m, 4),
                     "height_source": room.height_source,
                 },
@@ -213,13 +214,16 @@ def _feature_rooms(feature, index: int, next_id: int, units: str, path: Path, wa
 
 
 def _provenance(props: dict) -> dict:
-    """``source`` and ``support`` as the fitting stage wrote them; a plan from elsewhere has neither."""
+    """``source`` and ``support`` as the fitting stage wrote them, ``scanned`` as the check did; a plan from
+    elsewhere has none of them."""
     out = {}
     if props.get("source") in ROOM_SOURCES:
         out["source"] = props["source"]
     support = props.get("support")
     if isinstance(support, int | float) and not isinstance(support, bool) and 0 <= support <= 1:
         out["support"] = float(support)
+    if isinstance(props.get("scanned"), bool):
+        out["scanned"] = props["scanned"]
     height = props.get("height_m")
     if isinstance(height, int | float) and not isinstance(height, bool) and 0 < height < 100:
         out["height_m"] = float(height)
