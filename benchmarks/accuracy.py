@@ -96,8 +96,7 @@ def main() -> None:
     for mode in args.fit:
         start = time.perf_counter()
         with tempfile.TemporaryDirectory() as saved:
-            plan = PlanConfig(fit=mode, fit_config=args.fit_config, views=args.views, evidence=args.evidence,
-                              openings=False)
+            plan = PlanConfig.scoring(fit=mode, fit_config=args.fit_config, views=args.views, evidence=args.evidence)
             result = evaluate_predictor(
                 predictor, "synthetic", args.data, split=args.split, save_predictions=saved, plan=plan,
             )

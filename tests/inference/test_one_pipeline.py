@@ -28,7 +28,7 @@ def predictor():
 
 @pytest.mark.parametrize("fit", [FitMode.evidence, FitMode.none])
 def test_evaluate_and_predict_give_the_same_rooms(predictor, tmp_path, fit):
-    plan = PlanConfig(fit=fit)
+    plan = PlanConfig(fit=fit)  # predict's own choices: evaluate scores the same rooms
     saved = tmp_path / "saved"
     result = evaluate_predictor(predictor, "synthetic", EXAMPLE, split="test", save_predictions=saved, plan=plan)
     (record,) = result.scored

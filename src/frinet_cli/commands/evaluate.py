@@ -123,7 +123,7 @@ def evaluate(
         else:
             result = evaluate_checkpoint(
                 checkpoint, dataset.value, data_root, split, device, images, save_predictions, on_scene,
-                plan=PlanConfig(fit=fit, views=views, openings=False),
+                plan=PlanConfig.scoring(fit=fit, views=views),
             )
     finally:
         bar.stop()

@@ -108,6 +108,7 @@ class Floorplan:
     openings: list[Opening] = field(default_factory=list)
     walls: list[Wall] = field(default_factory=list)
     levels: StoreyLevels | None = None
+    storey: int | None = None  # the storey's index in its building (0 = the lowest); None: the input names none
 
     def bounds(self) -> tuple[float, float, float, float]:
         """``(min_x, min_y, max_x, max_y)`` of all rooms; a unit box at the origin for an empty plan."""

@@ -320,7 +320,7 @@ def evaluate_predictor(
     images: str | Path | None = None,
     save_predictions: str | Path | None = None,
     on_scene: OnScene | None = None,
-    plan: PlanConfig = PlanConfig(),
+    plan: PlanConfig | None = None,
 ) -> EvaluationResult:
     """Run ``predictor`` through the pipeline (:class:`frinet_cli.inference.pipeline.Pipeline`, as
     ``frinet predict`` does) on every scene and score the plans.
@@ -330,10 +330,11 @@ def evaluate_predictor(
     rooms to each scene's evidence (``evidence/<split>/<id>.npz`` beside the images, as ``frinet synth``
     writes it; ``plan.evidence=image`` fits to the walls the images show even where it is saved), ``none``
     scores the network's own rooms, ``cells`` the rooms the walls alone enclose (the scan-only baseline).
+    Default: :meth:`PlanConfig.scoring`, the rooms alone.
     """
     protocol, split, source = _open(dataset, data_root, split)
     return _run_pipeline(
-        Pipeline(predictor, plan), protocol, split, source, images, save_predictions, on_scene, "predictor"
+        Pipeline(predictor, plan or PlanConfig.scoring()), protocol, split, source, images, save_predictions, on_scene, "predictor"
     )
 
 
@@ -346,7 +347,7 @@ def evaluate_checkpoint(
     images: str | Path | None = None,
     save_predictions: str | Path | None = None,
     on_scene: OnScene | None = None,
-    plan: PlanConfig = PlanConfig(),
+    plan: PlanConfig | None = None,
 ) -> EvaluationResult:
     """Load a checkpoint with :class:`frinet_cli.inference.Predictor` and score it on the split."""
     protocol, split, source = _open(dataset, data_root, split)  # bad data fails before the model loads
@@ -354,7 +355,8 @@ def evaluate_checkpoint(
         raise InputError("checkpoint not found", checkpoint)
     from frinet_cli.inference import Predictor  # torch and the model load only on this path
 
-    pipeline = Pipeline(Predictor.from_checkpoint(checkpoint, device=device), plan)
+    predictor = Predictor.from_checkpoint(checkpoint, device=device)
+    pipeline = Pipeline(predictor, plan or PlanConfig.scoring())
     return _run_pipeline(pipeline, protocol, split, source, images, save_predictions, on_scene, str(checkpoint))
 
 

@@ -17,7 +17,7 @@ from frinet_cli.core import ImageTransform
 from frinet_cli.data.folders import read_gray
 from frinet_cli.errors import FormatError, UsageError
 from frinet_cli.pointcloud.io import check_scan
-from frinet_cli.pointcloud.preprocess import PreprocessConfig, PreprocessResult, preprocess_file
+from frinet_cli.pointcloud.preprocess import PreprocessConfig, PreprocessResult, StoreyScans, preprocess_storeys
 
 NPZ_SUFFIX = ".frinet.npz"
 IMAGE_SUFFIXES = (".png",)
@@ -34,17 +34,27 @@ def load_input(
     metres_per_pixel: float | None = None,
     height_image: str | Path | None = None,
     timings: dict[str, float] | None = None,
-) -> PreprocessResult:
-    """Any accepted input as a PreprocessResult (a PNG without a height image gets an empty one)."""
+    storey: int | None = None,
+) -> StoreyScans:
+    """Any accepted input, as one preprocessed image per storey: a scan's storeys (``storey``: that one
+    alone), or the one image of a ``.frinet.npz`` or a PNG (a PNG without a height image gets an empty one)."""
     path = check_input(path, metres_per_pixel, height_image)
     if is_preprocessed(path):
         result = PreprocessResult.load(path)
         if not (np.isfinite(result.density).all() and np.isfinite(result.height).all()):
             raise FormatError("the images hold NaN or infinite pixels", path)
-        return result
+        return _one(result, storey, path)
     if path.suffix.lower() in IMAGE_SUFFIXES:
-        return _image_input(path, metres_per_pixel, height_image)
-    return preprocess_file(path, preprocess_config or PreprocessConfig(), timings=timings)
+        return _one(_image_input(path, metres_per_pixel, height_image), storey, path)
+    return preprocess_storeys(path, preprocess_config or PreprocessConfig(), storey, timings=timings)
+
+
+def _one(result: PreprocessResult, storey: int | None, path: Path) -> StoreyScans:
+    """A single image as its input's storeys; ``storey`` must be the one it is of (0 when it says none)."""
+    index = (result.meta.get("storey") or {}).get("index", 0)
+    if storey is not None and storey != index:
+        raise UsageError(f"--storey {storey}: this input holds storey {index} alone", path)
+    return StoreyScans([result], None)
 
 
 def check_input(path: str | Path, metres_per_pixel: float | None = None, height_image=None) -> Path:

@@ -13,16 +13,17 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from frinet_cli.core.coverage import record_check
 from frinet_cli.core.floorplan import StoreyLevels
 from frinet_cli.core.openings import attach_openings
 from frinet_cli.core.walls import attach_walls
-from frinet_cli.errors import ConfigError, FrinetError
+from frinet_cli.errors import ConfigError, FrinetError, InputError
 from frinet_cli.fitting import fit_floorplan
 from frinet_cli.inference.inputs import load_input
 from frinet_cli.inference.plan_config import FitMode, PlanConfig
 from frinet_cli.inference.predictor import InferenceConfig, Prediction, Predictor, RoomPredictor
 from frinet_cli.inference.scene import SceneInput
-from frinet_cli.pointcloud.preprocess import PreprocessConfig
+from frinet_cli.pointcloud.preprocess import PreprocessConfig, StoreyScans
 
 
 @dataclass
@@ -56,10 +57,16 @@ class Pipeline:
             if others:
                 prediction.timings["other views"] = time.perf_counter() - clock
             warnings = self._fit(prediction, scene, others)
+        plan = prediction.floorplan
+        plan.storey = scene.storey
+        plan.levels = plan.levels or StoreyLevels.from_meta(scene.meta)
         if config.openings and scene.evidence is not None:
-            prediction.floorplan.openings = attach_openings(scene.evidence.openings, prediction.floorplan.rooms)
-        levels = StoreyLevels.from_meta(scene.meta)  # walls, their thickness and the heights (core.walls)
-        prediction.floorplan = attach_walls(prediction.floorplan, scene.evidence, levels)
+            plan.openings = attach_openings(scene.evidence.openings, plan.rooms)
+        if config.walls:  # walls, their thickness and the heights (core.walls)
+            prediction.floorplan = plan = attach_walls(plan, scene.evidence, plan.levels)
+        if config.check:  # how well the plan covers what was scanned: no ground truth needed (core.coverage)
+            check = record_check(plan, scene.fitting_evidence(config.evidence))
+            warnings += check.warnings if check is not None else []
         return PlanResult(prediction, warnings)
 
     def _fit(self, prediction: Prediction, scene: SceneInput, other_views) -> list[str]:
@@ -94,6 +101,7 @@ class PredictOptions:
     dimensions: bool = True  # wall lengths, extent, scale bar and north arrow in the SVG and DXF
     inference: InferenceConfig = InferenceConfig()
     plan: PlanConfig = PlanConfig()
+    storey: int | None = None  # that storey of a building alone (0 = the lowest); None: every storey
 
     def preprocess_config(self) -> PreprocessConfig:
         return PreprocessConfig(units=self.units, up=self.up, align=self.align)
@@ -104,20 +112,31 @@ class PredictOptions:
 
 @dataclass
 class PredictResult:
-    prediction: Prediction
+    """``predictions``: one per storey, lowest first (one for a one-storey input); ``failed``: the storeys
+    whose preprocess failed, with the reason; ``warnings``: the fitting's and the storey finding's."""
+
+    predictions: list[Prediction]
     written: list[Path]
     timings: dict[str, float]
     warnings: list[str]
+    failed: list[tuple[int, str]] = field(default_factory=list)
+
+    @property
+    def prediction(self) -> Prediction:
+        """The plan of a one-storey input (the lowest storey's, for a building)."""
+        return self.predictions[0]
 
 
-def read_scene(source: Path, options: PredictOptions, timings: dict[str, float] | None = None) -> SceneInput:
-    """Any input ``predict`` accepts (scan, ``.frinet.npz``, density PNG) as the pipeline's input."""
+def read_scenes(source: Path, options: PredictOptions, timings: dict[str, float] | None = None) -> StoreyScans:
+    """Any input ``predict`` accepts (scan, ``.frinet.npz``, density PNG), one image per storey."""
     clock = time.perf_counter()
     stages: dict[str, float] = {}
-    result = load_input(source, options.preprocess_config(), options.metres_per_pixel, options.height_image, stages)
+    scans = load_input(
+        source, options.preprocess_config(), options.metres_per_pixel, options.height_image, stages, options.storey
+    )
     if timings is not None:
         timings.update({f"preprocess:{k}": v for k, v in stages.items()} or {"read": time.perf_counter() - clock})
-    return SceneInput.from_preprocess(result)
+    return scans
 
 
 def predict_file(
@@ -127,47 +146,68 @@ def predict_file(
     options: PredictOptions,
     predictor: RoomPredictor | None = None,
 ) -> PredictResult:
-    """Read ``source``, run the pipeline, write ``outputs`` (format by extension) and ``preview``."""
+    """Read ``source``, run the pipeline on each of its storeys, write ``outputs`` (format by extension)
+    and ``preview``. A storey that fails is named in ``failed``; the others are still written."""
     timings: dict[str, float] = {}
     clock = time.perf_counter()
     predictor = predictor or options.load_predictor()
     timings["load model"] = time.perf_counter() - clock
 
-    scene = read_scene(source, options, timings)
-    result = Pipeline(predictor, options.plan).run(scene)
-    prediction = result.prediction
-    prediction.floorplan.provenance.update({"input": str(source), "input_meta": scene.meta})
-    timings.update(prediction.timings)
+    scans = read_scenes(source, options, timings)
+    if not scans.results:
+        failures = "; ".join(f"storey {index}: {reason}" for index, reason in scans.failed)
+        raise InputError(f"no storey could be preprocessed ({failures})", source)
+    pipeline = Pipeline(predictor, options.plan)
+    building = len(scans.results) > 1 or bool(scans.failed)
+    warnings = list(scans.report.warnings) if scans.report is not None else []
+    predictions, scenes = [], []
+    for result in scans.results:
+        scene = SceneInput.from_preprocess(result)
+        plan = pipeline.run(scene)
+        prediction = plan.prediction
+        prediction.floorplan.provenance.update({"input": str(source), "input_meta": scene.meta})
+        warnings += [f"storey {scene.storey}: {w}" if building else w for w in plan.warnings]
+        for stage, seconds in prediction.timings.items():
+            timings[stage] = timings.get(stage, 0.0) + seconds
+        predictions.append(prediction)
+        scenes.append(scene)
 
     clock = time.perf_counter()
-    written = write_outputs(prediction, scene, outputs, preview, options)
+    written = write_outputs(predictions, scenes, outputs, preview, options)
     timings["export"] = time.perf_counter() - clock
-    return PredictResult(prediction=prediction, written=written, timings=timings, warnings=result.warnings)
+    return PredictResult(predictions, written, timings, warnings, list(scans.failed))
 
 
 def write_outputs(
-    prediction: Prediction, scene: SceneInput, outputs: list[Path], preview: Path | None, options: PredictOptions
+    predictions: list[Prediction], scenes: list[SceneInput], outputs: list[Path], preview: Path | None,
+    options: PredictOptions,
 ) -> list[Path]:
-    """The plan in every format asked for, and the preview PNG of the input with the rooms drawn."""
-    from frinet_cli.writers import write_plan
+    """The plan in every format asked for (a building's storeys together where the format holds several,
+    one file per storey where it does not: :func:`frinet_cli.writers.write_storeys`), and the preview PNG
+    of each storey's input with its rooms drawn."""
     from frinet_cli.writers.preview import write_preview
+    from frinet_cli.writers.storeys import storey_path, write_storeys
 
+    plans = [prediction.floorplan for prediction in predictions]
     written = []
     for path in outputs:
-        options_for = {"background": scene.fused()} if path.suffix.lower() == ".svg" else {}
+        options_for = {}
+        if path.suffix.lower() == ".svg":
+            options_for["background"] = [scene.fused() for scene in scenes]
         if path.suffix.lower() in (".svg", ".dxf"):
             options_for["dimensions"] = options.dimensions
-        written.append(write_plan(prediction.floorplan, path, units=options.out_units, **options_for))
+        written += write_storeys(plans, path, units=options.out_units, **options_for)
     if preview is not None:
-        plan = prediction.floorplan
-        labels = [room.label for room in plan.rooms]
-        transform = plan.transform
-        drawn = [(o.kind, transform.world_to_pixel(o.segment)) for o in plan.openings if transform]
-        scale = transform.metres_per_pixel if transform is not None and options.dimensions else None
-        written.append(
-            write_preview(scene.fused(), prediction.pixel_polygons, preview, labels, openings=drawn,
-                          metres_per_pixel=scale)
-        )  # fmt: skip
+        for prediction, scene in zip(predictions, scenes):
+            plan = prediction.floorplan
+            transform = plan.transform
+            drawn = [(o.kind, transform.world_to_pixel(o.segment)) for o in plan.openings if transform]
+            scale = transform.metres_per_pixel if transform is not None and options.dimensions else None
+            path = preview if len(plans) == 1 else storey_path(preview, plan.storey)
+            written.append(
+                write_preview(scene.fused(), prediction.pixel_polygons, path, [r.label for r in plan.rooms],
+                              openings=drawn, metres_per_pixel=scale)
+            )  # fmt: skip
     return written
 
 

@@ -15,13 +15,17 @@ __all__ = ["EvidenceSource", "FitMode", "PlanConfig"]
 class PlanConfig:
     """``views``: the network's passes (the image and its turned or mirrored copies) a fitted plan draws
     on; FRI-Net alone and the walls' rooms use the image alone. ``openings``: doors and windows from the
-    scan's evidence, attached to the final rooms."""
+    scan's evidence, attached to the final rooms; ``walls``: the walls with their thickness and the rooms'
+    heights; ``check``: how much of the scanned floor the rooms cover, and of the rooms the scan saw. The
+    last three are what a deliverable needs and the room metrics do not: ``evaluate`` leaves them out."""
 
     fit: FitMode = FitMode.evidence
     fit_config: FitConfig = field(default_factory=FitConfig)
     views: int = FIT_VIEWS
     evidence: EvidenceSource = EvidenceSource.auto
     openings: bool = True
+    walls: bool = True
+    check: bool = True
 
     def __post_init__(self) -> None:
         # Python callers may name the choices by their values; the Enum is what the stages compare.
@@ -32,6 +36,11 @@ class PlanConfig:
             raise ConfigError(str(exc)) from None
         if not 1 <= self.views <= 8:
             raise ConfigError(f"views must be 1 to 8, got {self.views}")
+
+    @classmethod
+    def scoring(cls, **choices) -> PlanConfig:
+        """The rooms alone, as the room metrics score them: no openings, walls or plan check."""
+        return cls(**{"openings": False, "walls": False, "check": False, **choices})
 
     @property
     def network_views(self) -> int:

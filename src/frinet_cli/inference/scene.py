@@ -28,10 +28,17 @@ class SceneInput:
     transform: ImageTransform | None
     evidence: SceneEvidence | None = None
     meta: dict = field(default_factory=dict)
+    _image_evidence: SceneEvidence | None = field(default=None, init=False, repr=False, compare=False)
 
     @classmethod
     def from_preprocess(cls, result: PreprocessResult) -> SceneInput:
         return cls(result.density, result.height, result.transform, result.evidence, result.meta)
+
+    @property
+    def storey(self) -> int | None:
+        """The storey of its scan this input is (0 = the lowest); None for an input that names none."""
+        record = self.meta.get("storey")
+        return int(record["index"]) if isinstance(record, dict) and "index" in record else None
 
     def model_image(self, channels: int, uses_height: bool) -> np.ndarray:
         """The network's ``[channels, H, W]`` input (:func:`frinet_cli.pointcloud.result.model_channels`)."""
@@ -48,4 +55,6 @@ class SceneInput:
             return None
         if source is EvidenceSource.auto and self.evidence is not None:
             return self.evidence
-        return image_evidence(self.density, self.height, self.transform)
+        if self._image_evidence is None:  # asked for by the fitting and the plan check: made once
+            self._image_evidence = image_evidence(self.density, self.height, self.transform)
+        return self._image_evidence

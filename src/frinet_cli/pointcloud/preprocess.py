@@ -26,13 +26,14 @@ import contextlib
 import hashlib
 import time
 from collections.abc import Iterator
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from frinet_cli import __version__
 from frinet_cli.core.transform import ImageTransform
-from frinet_cli.errors import FrinetError, InputError
+from frinet_cli.errors import FrinetError, InputError, UsageError
 from frinet_cli.pointcloud.align import alignment_yaw
 from frinet_cli.pointcloud.clean import (
     FloorCeiling,
@@ -49,12 +50,13 @@ from frinet_cli.pointcloud.openings import detect_openings
 from frinet_cli.pointcloud.raster import density_image, height_image
 from frinet_cli.pointcloud.regions import grow_regions
 from frinet_cli.pointcloud.result import OUTPUT_SUFFIX, PreprocessResult, default_output_path
+from frinet_cli.pointcloud.storeys import Storey, StoreyConfig, StoreyReport, find_storeys, storey_points
 from frinet_cli.pointcloud.units import UnitDecision, decide_units, robust_size, to_z_up
 from frinet_cli.pointcloud.walls import WallCriteria, find_walls, recover_fragmented_walls, snap_to_planes
 
 __all__ = [
-    "OUTPUT_SUFFIX", "PreprocessConfig", "PreprocessResult", "default_output_path", "preprocess", "preprocess_file",
-    "read_points",
+    "OUTPUT_SUFFIX", "PreprocessConfig", "PreprocessResult", "StoreyScans", "default_output_path", "preprocess",
+    "preprocess_file", "preprocess_storeys", "read_points",
 ]  # fmt: skip
 
 MAX_EXTENT_M = 1000.0
@@ -112,11 +114,14 @@ def preprocess(
 
 def _preprocess(
     points: np.ndarray, config: PreprocessConfig, provenance: dict, timer: _StageTimer,
-    frame: ImageTransform | None = None,
+    frame: ImageTransform | None = None, units: UnitDecision | None = None,
 ) -> PreprocessResult:  # fmt: skip
+    """``units``, when given, says that ``points`` are already in metres with z up (a storey's slab of a
+    scan made metric once) and how their unit was decided."""
     with timer("clean"):
         raw_count = len(points)
-        points, units = _metric_points(points, config)
+        if units is None:
+            points, units = _metric_points(points, config)
         voxels = voxelise(points, config.voxel_size, config.analysis_voxel, *_robust_box(points))
         del points
         levels = estimate_floor_ceiling(voxels.coarse[:, 2], voxels.coarse_counts.astype(np.float64))
@@ -329,3 +334,68 @@ class _StageTimer:
         finally:
             if self.sink is not None:
                 self.sink[stage] = self.sink.get(stage, 0.0) + time.perf_counter() - start
+
+
+@dataclass
+class StoreyScans:
+    """The storeys of one scan, each preprocessed on its own (``results``, lowest first, as asked for);
+    ``failed``: the storeys whose preprocess failed, by index, with the reason (the others still stand)."""
+
+    results: list[PreprocessResult]
+    report: StoreyReport | None  # None for an input that is one image already
+    failed: list[tuple[int, str]] = field(default_factory=list)
+
+
+def preprocess_storeys(
+    path: str | Path,
+    config: PreprocessConfig | None = None,
+    storey: int | None = None,
+    *,
+    timings: dict[str, float] | None = None,
+    storey_config: StoreyConfig | None = None,
+) -> StoreyScans:
+    """Read a scan, find its storeys (:func:`~frinet_cli.pointcloud.storeys.find_storeys`) and preprocess
+    each storey's slab of points on its own; ``storey``: that storey alone (0 = the lowest). A scan of one
+    storey is preprocessed whole, exactly as :func:`preprocess_file` does. Every image of a building shares
+    the scan's world frame, so the storeys' plans lie over one another as the building does."""
+    path = Path(path)
+    config = (config or PreprocessConfig()).validate()
+    timer = _StageTimer(timings)
+    with timer("read"):
+        points, _ = read_points(path, with_colors=False)
+        provenance = {"file": path.name, "format": path.suffix.lower().lstrip("."), "bytes": path.stat().st_size,
+                      "sha256": file_sha256(path)}  # fmt: skip
+    try:
+        points, units = _metric_points(points, config)
+        with timer("storeys"):
+            report = find_storeys(points, config=storey_config or StoreyConfig())
+        count = len(report.storeys)
+        if storey is not None and not 0 <= storey < count:
+            storeys = f"{count} storeys (0-{count - 1})" if count > 1 else "one storey (0)"
+            raise UsageError(f"--storey {storey}: the scan has {storeys}")
+        if count == 1:
+            result = _preprocess(points, config, provenance, timer, units=units)
+            _record_storeys(result, report, report.storeys[0])
+            return StoreyScans([result], report)
+        scans = StoreyScans([], report)
+        for found in report.storeys if storey is None else [report.storeys[storey]]:
+            try:
+                result = _preprocess(points[storey_points(points, found)], config, provenance, timer, units=units)
+            except InputError as exc:
+                scans.failed.append((found.index, exc.reason))
+                continue
+            _record_storeys(result, report, found)
+            scans.results.append(result)
+        return scans
+    except FrinetError as exc:
+        if exc.path is None:
+            exc.path = str(path)
+        raise
+
+
+def _record_storeys(result: PreprocessResult, report: StoreyReport, storey: Storey) -> None:
+    """The storey a result is of, and every storey of its scan, in its meta (``.frinet.npz`` keeps them)."""
+    result.meta["storey"] = asdict(storey)
+    result.meta["storeys"] = [asdict(s) for s in report.storeys]
+    if report.warnings:
+        result.meta["storey_warnings"] = list(report.warnings)
