@@ -81,6 +81,27 @@ def views_option():
     )
 
 
+def storey_option():
+    """``--storey N|all``: one storey of a building scan (0 = the lowest), or every storey."""
+    return typer.Option(
+        "all", "--storey", callback=_storey_choice, metavar="N|all",
+        help="Which storey of a building scan: its index (0 = the lowest) or all. Each storey is found from the "
+        "scan's floor and ceiling slabs and predicted on its own; a scan of one storey is storey 0.",
+    )
+
+
+def _storey_choice(value: str) -> int | None:
+    if value is None or value.strip().lower() == "all":
+        return None
+    try:
+        index = int(value)
+    except ValueError:
+        raise typer.BadParameter(f"must be a storey index (0, 1, ...) or 'all', got {value!r}") from None
+    if index < 0:
+        raise typer.BadParameter(f"must be 0 or more (0 = the lowest storey), got {index}")
+    return index
+
+
 def info(message: str) -> None:
     if not settings.quiet:
         console.print(_plain(message), soft_wrap=True)  # one line, however long its path: greppable

@@ -21,6 +21,7 @@ from frinet_cli.commands.common import (
     progress,
     quiet_option,
     settings,
+    storey_option,
     verbose_option,
     views_option,
     warn,
@@ -63,6 +64,7 @@ def predict(
         "unchanged; cells: the rooms the scan's walls alone enclose (no network).",
     ),
     views: int = views_option(),
+    storey: str = storey_option(),
     openings: bool = typer.Option(
         True, "--openings/--no-openings", help="Doors and windows measured in the scan, in every output plan."
     ),
@@ -107,6 +109,7 @@ def predict(
         dimensions=dimensions,
         out_units=out_units,
         plan=PlanConfig(fit=fit, views=views, openings=openings),
+        storey=storey,
     )
     batch = _batch_inputs(input)
     if batch is not None:
@@ -188,17 +191,43 @@ def _run_single(source: Path, outputs: list[Path], preview: Path | None, options
     spinner = console.status(f"predicting {source.name}", spinner="dots")
     with spinner if not settings.quiet else contextlib.nullcontext():
         result = predict_file(source, outputs, preview, options)
-    plan = result.prediction.floorplan
     for stage, seconds in result.timings.items():
         detail(f"{stage:>12}: {seconds * 1000:8.1f} ms")
     for message in result.warnings:
         warn(f"{source}: {message}")
-    if not plan.rooms:
-        warn(f"{source}: no room found")
     for path in result.written:
         info(f"wrote {path}")
     units = UNIT_NAMES[options.out_units]
-    info(f"{len(plan.rooms)} rooms, {plan.total_area_m2:.1f} m² (plans in {units}, the scan's own frame)")
+    if len(result.predictions) == 1 and not result.failed:
+        plan = result.prediction.floorplan
+        if not plan.rooms:
+            warn(f"{source}: no room found")
+        info(f"{len(plan.rooms)} rooms, {plan.total_area_m2:.1f} m² (plans in {units}, the scan's own frame)")
+        return
+    _storey_table(result)
+    info(f"plans in {units}, the scan's own frame; elevations in metres of the scan's z")
+    for index, reason in result.failed:
+        warn(f"{source}: storey {index} failed: {reason}")
+    if result.failed:
+        raise typer.Exit(1)
+
+
+def _storey_table(result) -> None:
+    """One row per storey: its floor and ceiling, its rooms and their area."""
+    from rich.table import Table
+
+    table = Table(title="storeys", title_justify="left")
+    for name in ("storey", "floor z", "ceiling z", "rooms", "area m²"):
+        table.add_column(name, justify="right")
+    for prediction in result.predictions:
+        plan = prediction.floorplan
+        levels = plan.levels
+        floor, ceiling = (f"{levels.floor_z:.2f}", f"{levels.ceiling_z:.2f}") if levels else ("-", "-")
+        table.add_row(str(plan.storey), floor, ceiling, str(len(plan.rooms)), f"{plan.total_area_m2:.1f}")
+    for index, _ in result.failed:
+        table.add_row(str(index), "-", "-", "failed", "-")
+    if not settings.quiet:
+        console.print(table)
 
 
 def _run_batch(files: list[Path], out_dir: Path, formats: str, options, workers: int) -> None:
