@@ -37,7 +37,7 @@ def scan_mm(tmp_path_factory):
 
 
 def outline_vertices(dxf_path):
-    (outline,) = ezdxf.readfile(dxf_path).modelspace().query('LWPOLYLINE[layer=="ROOMS"]')
+    (outline,) = ezdxf.readfile(dxf_path).modelspace().query('LWPOLYLINE[layer=="A-AREA"]')
     return np.array([v[:2] for v in outline.vertices()])
 
 

@@ -54,11 +54,11 @@ def test_dxf_openings_and_rendered_dimensions_recover_cleanly(plan, tmp_path):
     doc, auditor = recover.readfile(path)
     assert not auditor.has_errors and not auditor.errors
     msp = doc.modelspace()
-    assert {e.dxftype() for e in msp.query('*[layer=="DOORS"]')} == {"LINE", "ARC"}
-    assert len(msp.query('LINE[layer=="WINDOWS"]')) == 4  # the glass's double line and two jambs
-    arc = msp.query('ARC[layer=="DOORS"]')[0]
+    assert {e.dxftype() for e in msp.query('*[layer=="A-DOOR"]')} == {"LINE", "ARC"}
+    assert len(msp.query('LINE[layer=="A-GLAZ"]')) == 4  # the glass's double line and two jambs
+    arc = msp.query('ARC[layer=="A-DOOR"]')[0]
     assert arc.dxf.radius == pytest.approx(0.9)
-    dimensions = msp.query('DIMENSION[layer=="DIMENSIONS"]')
+    dimensions = msp.query('DIMENSION[layer=="A-ANNO-DIMS"]')
     assert len(dimensions) == 8 + 2  # four walls per room and the overall width and depth
     for dimension in dimensions:
         block = dimension.get_geometry_block()  # rendered: no regeneration needed
@@ -107,8 +107,8 @@ def test_export_flags_leave_openings_and_dimensions_out(plan, tmp_path):
     result = runner.invoke(app, ["export", str(source), "-f", "dxf", "-o", str(bare), *flags])
     assert result.exit_code == 0, result.output
     layers = [{e.dxf.layer for e in ezdxf.readfile(p).modelspace()} for p in (full, bare)]
-    assert {"DOORS", "WINDOWS", "DIMENSIONS"} <= layers[0]
-    assert not {"DOORS", "WINDOWS", "DIMENSIONS"} & layers[1]
+    assert {"A-DOOR", "A-GLAZ", "A-ANNO-DIMS"} <= layers[0]
+    assert not {"A-DOOR", "A-GLAZ", "A-ANNO-DIMS"} & layers[1]
 
 
 def test_evidence_keeps_its_openings_in_plain_arrays(plan):

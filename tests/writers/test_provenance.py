@@ -25,7 +25,7 @@ def test_geojson_round_trip_keeps_source_and_support(tmp_path):
 
 def test_dxf_and_svg_carry_the_provenance(tmp_path):
     dxf = write_plan(_plan(), tmp_path / "plan.dxf")
-    outlines = ezdxf.readfile(dxf).modelspace().query("LWPOLYLINE[layer=='ROOMS']")
+    outlines = ezdxf.readfile(dxf).modelspace().query("LWPOLYLINE[layer=='A-AREA']")
     tags = [[value for _, value in o.get_xdata("FRINET")] for o in outlines]
     assert ["source=both; support=0.9712" in t for t in tags] == [True, False, False]
     assert "source=network; support=none" in tags[2]

@@ -41,11 +41,11 @@ def test_dxf_round_trip_units_and_audit(plan, tmp_path):
     doc = ezdxf.readfile(path)
     assert doc.header["$INSUNITS"] == 6 and doc.dxfversion == "AC1027"
     assert not doc.audit().has_errors
-    outlines = doc.modelspace().query('LWPOLYLINE[layer=="ROOMS"]')
+    outlines = doc.modelspace().query('LWPOLYLINE[layer=="A-AREA"]')
     assert len(outlines) == 2 and all(e.closed for e in outlines)
     for entity, room in zip(outlines, plan.rooms):
         assert np.abs(np.array([v[:2] for v in entity.vertices()]) - room.coords).max() < 1e-9
-    labels = [t.dxf.text for t in doc.modelspace().query('TEXT[layer=="ROOM_LABELS"]')]
+    labels = [t.dxf.text for t in doc.modelspace().query('TEXT[layer=="A-ANNO-TEXT"]')]
     assert labels[0].startswith("bedroom") and "m²" in labels[0]
     assert len(doc.modelspace().query("HATCH")) == 2
     assert doc.header["$EXTMAX"][0] == pytest.approx(7.0)
@@ -104,7 +104,7 @@ def test_reader_splits_multipolygons_into_rooms(tmp_path):
 def test_every_writer_names_the_same_output_units(plan, tmp_path, units, insunits, per_metre):
     doc = ezdxf.readfile(write_dxf(plan, tmp_path / "p.dxf", units=units))
     assert doc.header["$INSUNITS"] == insunits and doc.header["$MEASUREMENT"] == (units not in ("ft", "in"))
-    outlines = doc.modelspace().query('LWPOLYLINE[layer=="ROOMS"]')
+    outlines = doc.modelspace().query('LWPOLYLINE[layer=="A-AREA"]')
     for entity, room in zip(outlines, plan.rooms, strict=True):
         assert np.abs(np.array([v[:2] for v in entity.vertices()]) - room.coords * per_metre).max() < 1e-9
 

@@ -9,18 +9,22 @@
   wall shared by two rooms gets one dimension in each), and the plan's overall extent, below and left of
   it.
 * **Scale bar**: a round length (1, 2 or 5 times a power of ten) near a fifth of the plan's width.
+* **Wall solids**: the walls as a drawing shows them, cut through: the union of their bodies less the
+  rooms and less each door's and window's opening (a window's glass is drawn in the gap).
 
 Writers scale these metres to their output unit at their own edge.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
+from shapely import LineString, Polygon, union_all
 
 from frinet_cli.core import Floorplan
 from frinet_cli.core.openings import Opening
+from frinet_cli.core.walls import Wall
 
 MIN_DIMENSIONED_WALL_M = 0.3  # shorter edges (polygon jogs) get no dimension: it would only clutter
 DIMENSION_INSET_M = 0.3  # a wall's dimension line lies this far inside its room
@@ -102,11 +106,18 @@ def room_dimensions(plan: Floorplan) -> list[Dimension]:
     return out
 
 
+def drawing_bounds(plan: Floorplan) -> tuple[float, float, float, float]:
+    """``(min_x, min_y, max_x, max_y)`` of the rooms and the walls' outer faces."""
+    boxes = [plan.bounds()] + [wall.body.bounds for wall in plan.walls]
+    b = np.array(boxes)
+    return (float(b[:, 0].min()), float(b[:, 1].min()), float(b[:, 2].max()), float(b[:, 3].max()))
+
+
 def extent_dimensions(plan: Floorplan) -> list[Dimension]:
-    """The overall width (below the plan) and depth (left of it)."""
+    """The overall width (below the plan) and depth (left of it), over the walls' outer faces."""
     if not plan.rooms:
         return []
-    min_x, min_y, max_x, max_y = plan.bounds()
+    min_x, min_y, max_x, max_y = drawing_bounds(plan)
     return [
         Dimension(np.array([max_x, min_y]), np.array([min_x, min_y]), EXTENT_OFFSET_M),  # leftwards: offset goes down
         Dimension(np.array([min_x, min_y]), np.array([min_x, max_y]), EXTENT_OFFSET_M),  # upwards: offset goes left
@@ -127,3 +138,39 @@ def format_length(metres: float, units: str) -> str:
     value = float(from_metres(metres, units))
     decimals = {"m": 2, "cm": 0, "mm": 0, "ft": 2, "in": 1}[units]
     return f"{value:.{decimals}f} {units}"
+
+
+def wall_solids(plan: Floorplan) -> list[Polygon]:
+    """The plan's walls as solid polygons (with holes where they ring a room), in metres: the walls' bodies
+    less the rooms and the openings; none for a plan without walls."""
+    if not plan.walls:
+        return []
+    solid = union_all([wall.body for wall in plan.walls])
+    cuts = [room.polygon for room in plan.rooms]
+    for wall in plan.walls:
+        for opening in wall.openings:
+            fitted = in_wall(opening, wall)
+            cuts.append(LineString(fitted.segment).buffer(wall.thickness_m / 2 + 0.01, cap_style="flat"))
+    solid = solid.difference(union_all(cuts)) if cuts else solid
+    parts = [g for g in getattr(solid, "geoms", [solid]) if isinstance(g, Polygon) and g.area > 1e-6]
+    return sorted(parts, key=lambda g: -g.area)
+
+
+def polygon_rings(polygon: Polygon) -> list[np.ndarray]:
+    """A polygon's exterior and then its holes, each ``(k, 2)`` without the closing repeat."""
+    return [np.asarray(ring.coords, dtype=np.float64)[:-1] for ring in (polygon.exterior, *polygon.interiors)]
+
+
+def in_wall(opening: Opening, wall: Wall) -> Opening:
+    """``opening`` drawn in ``wall``: its ends moved onto the wall's centre line, the wall's thickness."""
+    start, d = np.asarray(wall.start), wall.direction
+    ends = [start + float((np.asarray(p) - start) @ d) * d for p in (opening.start, opening.end)]
+    return replace(opening, start=tuple(map(float, ends[0])), end=tuple(map(float, ends[1])),
+                   thickness=wall.thickness_m)  # fmt: skip
+
+
+def drawn_openings(plan: Floorplan) -> list[Opening]:
+    """The plan's openings as the drawings show them: each in its wall (:func:`in_wall`), as measured where
+    no wall holds it."""
+    walls = {opening: wall for wall in plan.walls for opening in wall.openings}
+    return [in_wall(o, walls[o]) if o in walls else o for o in plan.openings]

@@ -1,5 +1,11 @@
-"""DXF plans (ezdxf, R2013): one closed LWPOLYLINE per room, labels, optional fill; doors, windows and
-dimensions on their own layers (:mod:`frinet_cli.writers.dxf_annotations`).
+"""DXF plans (ezdxf, R2013) on the layers of the AIA CAD Layer Guidelines / US National CAD Standard
+(discipline A, major group, minor group), which CAD users and their layer filters know:
+
+* ``A-WALL``: each wall solid's outline (closed LWPOLYLINEs, a hole where it rings a room) and
+  ``A-WALL-PATT`` its solid hatch (the cut walls' poché, hideable on its own);
+* ``A-AREA``: one closed LWPOLYLINE per room, its area boundary; ``A-AREA-PATT`` the optional room fill;
+* ``A-DOOR`` and ``A-GLAZ``: doors (leaf and swing) and windows (glazing); ``A-ANNO-DIMS`` the dimensions;
+  ``A-ANNO-TEXT`` the room labels (name, area, height).
 
 Coordinates are in the chosen output unit and ``$INSUNITS`` names it, so a CAD program places the plan
 over a scan in the same unit without scaling. Labels give areas in m² whatever the unit.
@@ -16,11 +22,13 @@ from ezdxf.enums import TextEntityAlignment
 from frinet_cli.atomic import atomic_path
 from frinet_cli.core import Floorplan
 from frinet_cli.errors import OutputError
+from frinet_cli.writers.annotations import polygon_rings, wall_solids
 from frinet_cli.writers.dxf_annotations import add_dimensions, add_openings
 from frinet_cli.writers.provenance import room_provenance
 from frinet_cli.writers.units import DEFAULT_OUT_UNITS, DXF_INSUNITS, check_out_units, from_metres
 
-ROOMS, LABELS, FILL = "ROOMS", "ROOM_LABELS", "ROOM_FILL"
+ROOMS, LABELS, FILL = "A-AREA", "A-ANNO-TEXT", "A-AREA-PATT"
+WALLS, WALL_FILL = "A-WALL", "A-WALL-PATT"
 APPID = "FRINET"
 
 
@@ -33,16 +41,17 @@ def write_dxf(
     dimensions: bool = False,
 ) -> Path:
     """Write ``plan`` as DXF in ``units`` (m, cm, mm, ft, in). ``hatch`` adds a solid fill per room on its own
-    layer; the plan's openings go on DOORS and WINDOWS; ``dimensions`` adds wall lengths and the overall
-    extent on DIMENSIONS."""
+    layer; the walls go on A-WALL (outlines) and A-WALL-PATT (solid hatch), the openings on A-DOOR and
+    A-GLAZ; ``dimensions`` adds wall lengths and the overall extent on A-ANNO-DIMS."""
     # ezdxf.new sets $MEASUREMENT from the unit too: metric, or imperial for ft and in.
     doc = ezdxf.new(dxfversion="R2013", setup=True, units=DXF_INSUNITS[check_out_units(units)])
-    doc.layers.add(ROOMS, color=3)
+    doc.layers.add(ROOMS, color=9)  # light: the area boundary, under the walls' solid
     doc.layers.add(LABELS, color=7)
     if hatch:
         doc.layers.add(FILL, color=254)
     doc.appids.add(APPID)  # room id, label and score travel with each outline as extended data
     msp = doc.modelspace()
+    _add_walls(doc, msp, plan, units)
     for room in plan.rooms:
         points = [tuple(p) for p in from_metres(room.coords, units)]
         if hatch:
@@ -57,6 +66,11 @@ def write_dxf(
             height=float(from_metres(text_height_m, units)),
             dxfattribs={"layer": LABELS},
         ).set_placement(tuple(anchor), align=TextEntityAlignment.MIDDLE_CENTER)
+        if room.height_m is not None:
+            below = anchor - (0.0, float(from_metres(1.4 * text_height_m, units)))
+            msp.add_text(
+                height_label(room), height=float(from_metres(0.7 * text_height_m, units)), dxfattribs={"layer": LABELS}
+            ).set_placement(tuple(below), align=TextEntityAlignment.MIDDLE_CENTER)
     if plan.openings:
         add_openings(doc, msp, plan, units)
     if dimensions and plan.rooms:
@@ -76,3 +90,22 @@ def write_dxf(
         doc.saveas(tmp)
     return Path(path)
 
+
+def height_label(room) -> str:
+    """``h 2.60 m``, with ``(default)`` where the scan did not measure it."""
+    return f"h {room.height_m:.2f} m" + ("" if room.height_measured else " (default)")
+
+
+def _add_walls(doc, msp, plan: Floorplan, units: str) -> None:
+    """Each wall solid as its outline rings on A-WALL and one solid hatch of them on A-WALL-PATT."""
+    solids = wall_solids(plan)
+    if not solids:
+        return
+    doc.layers.add(WALLS, color=7, lineweight=50)
+    doc.layers.add(WALL_FILL, color=8)
+    for solid in solids:
+        rings = [[tuple(p) for p in from_metres(ring, units)] for ring in polygon_rings(solid)]
+        fill = msp.add_hatch(color=256, dxfattribs={"layer": WALL_FILL})  # colour by layer
+        for k, ring in enumerate(rings):
+            fill.paths.add_polyline_path(ring, is_closed=True, flags=1 if k == 0 else 16)  # external, outermost
+            msp.add_lwpolyline(ring, format="xy", close=True, dxfattribs={"layer": WALLS})

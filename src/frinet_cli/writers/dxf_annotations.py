@@ -1,4 +1,4 @@
-"""Doors, windows and dimensions in a DXF plan (layers DOORS, WINDOWS, DIMENSIONS).
+"""Doors, windows and dimensions in a DXF plan (layers A-DOOR, A-GLAZ, A-ANNO-DIMS).
 
 Doors are a LINE (the leaf) and an ARC (its swing); windows are LINEs; dimensions are ezdxf's own
 DIMENSION entities, rendered (each gets its geometry block), so that a CAD viewer shows them without
@@ -8,10 +8,16 @@ regenerating. The dimension text is the measurement in the drawing's unit (``$IN
 from __future__ import annotations
 
 from frinet_cli.core import Floorplan
-from frinet_cli.writers.annotations import door_symbol, extent_dimensions, room_dimensions, window_lines
+from frinet_cli.writers.annotations import (
+    door_symbol,
+    drawn_openings,
+    extent_dimensions,
+    room_dimensions,
+    window_lines,
+)
 from frinet_cli.writers.units import from_metres
 
-DOORS, WINDOWS, DIMENSIONS = "DOORS", "WINDOWS", "DIMENSIONS"
+DOORS, WINDOWS, DIMENSIONS = "A-DOOR", "A-GLAZ", "A-ANNO-DIMS"  # AIA / NCS layer names
 _DECIMALS = {"m": 2, "cm": 0, "mm": 0, "ft": 2, "in": 1}
 
 
@@ -22,7 +28,7 @@ def add_openings(doc, msp, plan: Floorplan, units: str) -> None:
     def xy(point):
         return tuple(float(v) for v in from_metres(point, units))
 
-    for opening in plan.openings:
+    for opening in drawn_openings(plan):
         if opening.kind == "door":
             symbol = door_symbol(opening)
             msp.add_line(*(xy(p) for p in symbol.leaf), dxfattribs={"layer": DOORS})

@@ -1,8 +1,8 @@
 """SVG plans (svgwrite): one user unit = one output unit (metres by default), y flipped so north is up.
 
 The description names the unit (``units: mm; 1 user unit = 1 mm; ...``); there is one group per layer:
-rooms, labels, and (:mod:`frinet_cli.writers.svg_annotations`) openings, dimensions and the scale bar
-with the north arrow.
+rooms, labels, and (:mod:`frinet_cli.writers.svg_annotations`) walls (solid, with their thickness),
+openings, dimensions and the scale bar with the north arrow.
 """
 
 from __future__ import annotations
@@ -16,8 +16,9 @@ import svgwrite
 
 from frinet_cli.atomic import atomic_path
 from frinet_cli.core import Floorplan
+from frinet_cli.writers.annotations import drawing_bounds
 from frinet_cli.writers.provenance import room_provenance
-from frinet_cli.writers.svg_annotations import dimensions_group, openings_group, scale_bar_and_north
+from frinet_cli.writers.svg_annotations import dimensions_group, openings_group, scale_bar_and_north, walls_group
 from frinet_cli.writers.units import DEFAULT_OUT_UNITS, UNITS_PER_METRE, check_out_units, from_metres
 
 ANNOTATION_MARGIN_M = 1.9  # room for the extent dimensions and the scale bar below and left of the plan
@@ -41,7 +42,7 @@ def write_svg(
     if dimensions and plan.rooms:
         margin_m = max(margin_m, ANNOTATION_MARGIN_M)
     margin = margin_m * scale
-    min_x, min_y, max_x, max_y = (value * scale for value in plan.bounds())
+    min_x, min_y, max_x, max_y = (value * scale for value in drawing_bounds(plan))
     min_x, min_y, max_x, max_y = min_x - margin, min_y - margin, max_x + margin, max_y + margin
     width, height = max_x - min_x, max_y - min_y
     pixels_per_unit = pixels_per_metre / scale
@@ -76,6 +77,8 @@ def write_svg(
         text.add(drawing.tspan(f"{room.area_m2:.1f} m²", x=[anchor_x], dy=[font * 1.2]))
         labels.add(text)
     drawing.add(rooms)
+    if plan.walls:
+        drawing.add(walls_group(drawing, plan, units, stroke_m))
     if plan.openings:
         drawing.add(openings_group(drawing, plan, units, stroke_m))
     if dimensions and plan.rooms:

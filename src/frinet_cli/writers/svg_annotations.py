@@ -11,15 +11,20 @@ import numpy as np
 from frinet_cli.core import Floorplan
 from frinet_cli.writers.annotations import (
     door_symbol,
+    drawing_bounds,
+    drawn_openings,
     extent_dimensions,
     format_length,
+    polygon_rings,
     room_dimensions,
     scale_bar_length,
+    wall_solids,
     window_lines,
 )
 from frinet_cli.writers.units import UNITS_PER_METRE
 
 DOOR_COLOUR, WINDOW_COLOUR, DIMENSION_COLOUR = "#b2182b", "#2166ac", "#444444"
+WALL_COLOUR = "#3a3a3a"  # the cut walls' poché: dark enough to read as solid, light enough for a printer
 
 
 def _svg(points: np.ndarray, scale: float) -> list[tuple[float, float]]:
@@ -29,7 +34,7 @@ def _svg(points: np.ndarray, scale: float) -> list[tuple[float, float]]:
 def openings_group(drawing, plan: Floorplan, units: str, stroke_m: float):
     scale = UNITS_PER_METRE[units]
     group = drawing.g(id="openings", fill="none", stroke_linecap="round")
-    for index, opening in enumerate(plan.openings):
+    for index, opening in enumerate(drawn_openings(plan)):
         if opening.kind == "door":
             symbol = door_symbol(opening)
             door = drawing.g(id=f"door-{index}", stroke=DOOR_COLOUR, stroke_width=stroke_m * scale)
@@ -41,6 +46,20 @@ def openings_group(drawing, plan: Floorplan, units: str, stroke_m: float):
             for segment in window_lines(opening):
                 window.add(drawing.line(*_svg(segment, scale)))
             group.add(window)
+    return group
+
+
+def walls_group(drawing, plan: Floorplan, units: str, stroke_m: float):
+    """The wall solids, cut through: one even-odd path each (a hole where a wall rings a room)."""
+    scale = UNITS_PER_METRE[units]
+    group = drawing.g(id="walls", fill=WALL_COLOUR, stroke="#000000", stroke_width=0.5 * stroke_m * scale)
+    for index, solid in enumerate(wall_solids(plan)):
+        commands = []
+        for ring in polygon_rings(solid):
+            points = _svg(ring, scale)
+            commands += [f"M {points[0][0]:.6f} {points[0][1]:.6f}"]
+            commands += [f"L {x:.6f} {y:.6f}" for x, y in points[1:]] + ["Z"]
+        group.add(drawing.path(" ".join(commands), id=f"wall-{index}", fill_rule="evenodd"))
     return group
 
 
@@ -77,7 +96,7 @@ def _along(drawing, line_m: np.ndarray, text: str, font: float, scale: float):
 def scale_bar_and_north(drawing, plan: Floorplan, units: str, font: float, stroke_m: float):
     """A scale bar under the plan's lower-left corner and a north arrow at its upper right."""
     scale = UNITS_PER_METRE[units]
-    min_x, min_y, max_x, max_y = plan.bounds()
+    min_x, min_y, max_x, max_y = drawing_bounds(plan)
     group = drawing.g(id="scale", font_family="sans-serif", font_size=font, fill="#000000")
     length = scale_bar_length(max_x - min_x)
     thick = 0.12
