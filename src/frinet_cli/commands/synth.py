@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-import statistics
-import time
 from enum import Enum
 from pathlib import Path
 
 import typer
 
 from frinet_cli.commands.common import detail, info, progress, quiet_option, verbose_option
-from frinet_cli.errors import UsageError
 
 
 class Units(str, Enum):
@@ -65,6 +62,18 @@ def synth(
         help="Generate nothing: write annotations/<split>.json for the scenes already on disk, e.g. to train on "
         "the part an interrupted run finished (the same options as that run).",
     ),
+    buildings: int | None = typer.Option(
+        None, "--buildings",
+        help="Write a split of N buildings instead of flats: scans/buildings/<id>.ply and gt/buildings/<id>.json "
+        "(storeys, rooms per flat; see docs/buildings.md).",
+    ),
+    storeys: str = typer.Option("2-4", "--storeys", help="With --buildings: storeys per building, N or LOW-HIGH."),
+    flats_per_floor: str = typer.Option(
+        "2-6", "--flats-per-floor", help="With --buildings: flats on each storey, N or LOW-HIGH."
+    ),
+    density: float = typer.Option(
+        2000.0, "--density", help="With --buildings: scan points per m² of floor (a flat of 70 m²: 140 000)."
+    ),
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
 ) -> None:
@@ -87,96 +96,45 @@ def synth(
     The folder gets scans/<split>/<id>.ply and gt/<split>/<id>.json (metres, the scan's frame) and, unless
     --no-images, the preprocessed <split>/<id>.png and height/<split>/<id>.png, transforms/<split>/<id>.json
     and annotations/<split>.json in pixels, which 'frinet train' reads like Structured3D. Finished scenes are
-    skipped, so an interrupted run resumes with the same command. Examples:
+    skipped, so an interrupted run resumes with the same command.
+
+    --buildings N writes whole buildings instead: 2-4 storeys (--storeys) of flats along a corridor
+    (--flats-per-floor) with a stair core, slabs and sometimes a double-height hall, one PLY per building
+    and a ground truth per storey and per flat (docs/buildings.md). Examples:
 
         frinet synth data/synth --count 50 --seed 1 --preview
 
         frinet synth data/train3k --split-counts 3000,250,250 --points 150000 --workers 2
 
         frinet synth data/v2 --generator 2 --split-counts 3000,250,250 --points 150000 --only-splits test
-    """
-    from frinet_cli.atomic import check_output_folder
-    from frinet_cli.synth.dataset import SynthConfig, generate_dataset, prepare_root, scene_plan, write_annotations
 
-    counts = _parse_split_counts(split_counts)
-    if count is None and counts is None:
-        raise UsageError("give --count N (or --split-counts TRAIN,VAL,TEST)")
-    if count is None:
-        count = sum(counts)
-    if workers < 1:
-        raise UsageError(f"--workers must be at least 1, got {workers}")
-    config = SynthConfig(
-        count=count,
-        seed=seed,
-        split_counts=counts,
-        points=points,
-        units=units.value,
-        images=not no_images,
-        preview=preview,
-        image_size=size,
-        only_splits=tuple(p.strip() for p in only_splits.split(",")) if only_splits else None,
-        scene_range=_parse_scene_range(scenes),
-        generator=generator,
-    )
-    check_output_folder(out_dir)
-    if annotate_only:
-        if no_images:
-            raise UsageError("--annotate-only needs the images: a --no-images dataset has no annotations")
-        if not (out_dir / "dataset.json").is_file():
-            raise UsageError(f"{out_dir} holds no frinet dataset to annotate")
-        prepare_root(out_dir, config)  # refuses a dataset made with other settings
-        written = write_annotations(out_dir, config)
-        info(f"annotated {out_dir}: " + ", ".join(f"{split} {n} scenes" for split, n in written.items()))
+        frinet synth data/buildings --buildings 20 --storeys 2-3 --flats-per-floor 6 --density 300
+    """
+    from frinet_cli.synth.options import SynthOptions, SynthProgress, plan_synth, run_synth
+
+    plan = plan_synth(SynthOptions(
+        out_dir, count, seed, split_counts, points, units.value, size, workers, no_images, preview, only_splits,
+        scenes, generator, annotate_only, buildings, storeys, flats_per_floor, density,
+    ))  # fmt: skip
+    if plan.finished is not None:
+        for line in plan.finished:
+            info(line)
         return
-    done = prepare_root(out_dir, config)
-    total = len(scene_plan(config))
-    if done:
-        info(f"{out_dir}: resuming, {done} of {total} scenes already written")
-    seconds: list[float] = []
-    start = time.perf_counter()
     with progress() as bar:
-        task = bar.add_task("synth", total=total, status="")
+        task = bar.add_task("synth", total=None, status="", visible=False)
 
         def on_scene(report) -> None:
             if not report.skipped:
-                seconds.append(report.seconds)
                 steps = ", ".join(f"{k} {v:.2f}s" for k, v in report.timings.items())
-                detail(
-                    f"scene {report.scene_id:05d} ({report.split}): {report.rooms} rooms, "
-                    f"{report.points} points, {steps}"
-                )
+                detail(f"scene {report.scene_id:05d} ({report.split}): {report.rooms} rooms, "
+                       f"{report.points} points, {steps}")  # fmt: skip
             bar.update(task, advance=1, status=f"{report.split}/{report.scene_id:05d}")
 
-        generate_dataset(out_dir, config, workers=workers, on_scene=on_scene)
-    elapsed = time.perf_counter() - start
-    counts_text = ", ".join(f"{k} {v}" for k, v in config.counts().items())
-    per_scene = f", {statistics.median(seconds):.2f} s per scene (median, one worker)" if seconds else ""
-    info(f"wrote {out_dir}: {total} scenes ({counts_text}) in {elapsed:.1f} s{per_scene}")
-    if len(seconds) < total:
-        info(f"{total - len(seconds)} scenes were already there and kept")
-
-
-def _parse_scene_range(text: str | None) -> tuple[int, int] | None:
-    if text is None:
-        return None
-    first, _, last = text.replace(" ", "").partition(":")
-    try:
-        return int(first), int(last)
-    except ValueError:
-        raise UsageError(f"--scenes must be FIRST:LAST scene ids, e.g. 2107:3000, got {text!r}") from None
-
-
-def _parse_split_counts(text: str | None) -> tuple[int, int, int] | None:
-    if text is None:
-        return None
-    parts = text.replace(" ", "").split(",")
-    try:
-        values = tuple(int(p) for p in parts)
-    except ValueError:
-        raise UsageError(f"--split-counts must be three integers TRAIN,VAL,TEST, got {text!r}") from None
-    if len(values) != 3 or min(values) < 0:
-        raise UsageError(f"--split-counts must be three non-negative integers TRAIN,VAL,TEST, got {text!r}")
-    return values
+        lines = run_synth(plan, SynthProgress(
+            note=info, start=lambda total, done: bar.update(task, total=total, visible=True), scene=on_scene,
+        ))  # fmt: skip
+    for line in lines:
+        info(line)
 
 
 def register(app: typer.Typer) -> None:

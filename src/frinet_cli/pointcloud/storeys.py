@@ -39,8 +39,9 @@ class StoreyConfig:
     cell: float = 0.5  # plan size of a column
     spike_ratio: float = 2.0  # a horizontal layer holds this many times the voxels of the quieter side
     min_voxels: int = 3  # and at least this many more voxels than that side
+    edge_ratio: float = 1.0  # ... and this many times those of the busier side (a wall's end is not a level)
     min_area_fraction: float = 0.2  # of the largest level's area: smaller levels are furniture, stairs
-    min_core_area: float = 2.0  # m^2 left after eroding the level's columns by one (a solid patch)
+    min_core_area: float = 0.5  # m^2 left after eroding the level's columns by one (a solid patch)
     min_storey_height: float = 1.8  # floor to ceiling; floors closer than this are one storey
     max_storey_height: float = 8.0  # a double-height hall of a one-storey building still fits
     split_level_offset: float = 0.3  # floors of one storey further apart than this: a split level
@@ -214,12 +215,14 @@ def _horizontal_layers(grid: _ColumnGrid, config: StoreyConfig) -> np.ndarray:
         peak = (f > 0) & (f >= _shift(f, -1)) & (f > _shift(f, 1))
         return peak & (window >= config.min_voxels)
     window = _shift(c, -1) + c + _shift(c, 1)
-    # The quieter side, two layers each, scaled to the window's three: a wall is as dense on both sides.
-    above = _shift(c, 2) + _shift(c, 3)
-    below = _shift(c, -2) + _shift(c, -3)
-    quiet = np.minimum(above, below) * 1.5
+    # One layer 10 cm above and below the window, scaled to its three layers: a wall is as dense there
+    # as in the window, and a slab thicker than 15 cm leaves the next surface out of both.
+    above, below = 3 * _shift(c, 2), 3 * _shift(c, -2)
     peak = (c > 0) & (c >= _shift(c, -1)) & (c > _shift(c, 1))
-    return peak & (window >= config.spike_ratio * quiet + config.min_voxels)
+    # Denser than the quieter side by far (a floor against the slab under it), and than the busier side
+    # too (which the top or bottom edge of a wall is not).
+    spike = window >= config.spike_ratio * np.minimum(above, below) + config.min_voxels
+    return peak & spike & (window >= config.edge_ratio * np.maximum(above, below))
 
 
 def _erode(mask: np.ndarray) -> np.ndarray:
@@ -290,17 +293,22 @@ def _levels(grid: _ColumnGrid, points: np.ndarray, config: StoreyConfig) -> list
 
 
 def _refined_z(points: np.ndarray, grid: _ColumnGrid, mask: np.ndarray, k: int) -> float:
-    """The median height of the points within 7.5 cm of layer ``k`` over the level's columns."""
-    centre = grid.layer_z(k)
+    """The height of the level at layer ``k``: the median of the points within 7.5 cm of it over its
+    columns, re-centred twice (a surface near a layer's edge is half outside the first window)."""
     sample = points[:: max(1, len(points) // 2_000_000)]
-    near = np.abs(sample[:, 2] - centre) <= 1.5 * grid.layer
-    xy = sample[near]
-    cx = np.floor((xy[:, 0] - grid.lower[0]) / grid.cell).astype(np.int64)
-    cy = np.floor((xy[:, 1] - grid.lower[1]) / grid.cell).astype(np.int64)
+    cx = np.floor((sample[:, 0] - grid.lower[0]) / grid.cell).astype(np.int64)
+    cy = np.floor((sample[:, 1] - grid.lower[1]) / grid.cell).astype(np.int64)
     ok = (cx >= 0) & (cx < mask.shape[0]) & (cy >= 0) & (cy < mask.shape[1])
-    on = np.zeros(len(xy), dtype=bool)
+    on = np.zeros(len(sample), dtype=bool)
     on[ok] = mask[cx[ok], cy[ok]]
-    return float(np.median(xy[on, 2])) if on.any() else centre
+    z = sample[on, 2]
+    centre = grid.layer_z(k)
+    for _ in range(3):
+        near = z[np.abs(z - centre) <= 1.5 * grid.layer]
+        if len(near) == 0:
+            break
+        centre = float(np.median(near))
+    return centre
 
 
 def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config: StoreyConfig) -> StoreyReport:
@@ -315,6 +323,7 @@ def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config
     levels = [f for f in levels if f.level.facing is not None]
     floors = [f for f in levels if f.level.facing == "up"]
     ceilings = [f for f in levels if f.level.facing == "down"]
+    floors = _roofed(floors, ceilings, config)
     groups: list[list[_Found]] = []
     for f in floors:
         if groups and f.level.z - groups[-1][0].level.z < config.min_storey_height:
@@ -384,12 +393,35 @@ def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config
     return StoreyReport(tuple(storeys), tuple(f.level for f in levels), tuple(splits), tuple(warnings))
 
 
+def _roofed(floors: list[_Found], ceilings: list[_Found], config: StoreyConfig) -> list[_Found]:
+    """Of floors less than a storey apart, those under a ceiling of their own: ground seen through a
+    window or an open landing outside is a floor-like level a metre under the storey's, but roofless."""
+    keep = []
+    for f in floors:
+        near = [g for g in floors if g is not f and abs(g.level.z - f.level.z) < config.min_storey_height]
+        if not near:
+            keep.append(f)
+            continue
+        over = [
+            c.mask for c in ceilings
+            if config.min_storey_height / 2 <= c.level.z - f.level.z <= config.max_storey_height
+        ]  # fmt: skip
+        covered = np.logical_or.reduce(over).astype(bool) & f.mask if over else np.zeros_like(f.mask)
+        if covered.sum() >= 0.3 * f.mask.sum() or f.level.area_m2 >= max(g.level.area_m2 for g in near):
+            keep.append(f)
+    return keep
+
+
 def _top_of_walls(grid: _ColumnGrid, group: list[_Found], low: float) -> float | None:
-    """The height under which 99 % of the voxels over the floor lie: the top of its walls."""
+    """Where the walls over a floor end: the highest layer that holds at least half the voxels of a
+    typical layer of its walls (stray returns above it do not count)."""
     mask = _dilate(np.logical_or.reduce([f.mask for f in group]))
     k0 = min(f.layer for f in group) + 3
     profile = grid.count[mask][:, k0:].sum(axis=0)
     if profile.sum() == 0:
         return None
-    k = int(np.searchsorted(np.cumsum(profile), 0.99 * profile.sum()))
-    return grid.layer_z(k0 + k)
+    typical = np.median(profile[profile > 0])
+    solid = np.flatnonzero(profile >= 0.5 * typical)
+    gaps = np.flatnonzero(np.diff(solid) > 4)  # past a gap of 20 cm the points are not its walls
+    last = solid[gaps[0]] if len(gaps) else solid[-1]
+    return grid.layer_z(k0 + int(last)) + grid.layer / 2
