@@ -154,19 +154,25 @@ class _PlanIndex:
 
     def rows_near(self, frame: _FaceFrame, behind: float, ahead: float) -> np.ndarray:
         """Indices, ascending, of a superset of the points with ``u`` in [0, length] and ``w`` in
-        [-behind, ahead]: the cells of that rectangle's bounding box. Ascending
-        rows keep every later sum in the order of the whole cloud, so the results are those of a scan of
-        all points."""
+        [-behind, ahead]: those of the cells that this rectangle may touch (a slanted wall's bounding box
+        would hold several times its points). Ascending rows keep every later sum in the order of the
+        whole cloud, so the results are those of a scan of all points."""
         corners = np.array([frame.world(u, w) for u in (0.0, frame.face.length) for w in (-behind, ahead)])
-        lo = np.floor((corners.min(axis=0) - self.origin) / self.cell).astype(np.int64)
-        hi = np.floor((corners.max(axis=0) - self.origin) / self.cell).astype(np.int64)
-        x0, x1 = max(int(lo[0]), 0), min(int(hi[0]), self.shape[0] - 1)
-        y0, y1 = max(int(lo[1]), 0), min(int(hi[1]), self.shape[1] - 1)
-        if x0 > x1 or y0 > y1:
+        lo = np.maximum(np.floor((corners.min(axis=0) - self.origin) / self.cell).astype(np.int64), 0)
+        hi = np.minimum(np.floor((corners.max(axis=0) - self.origin) / self.cell).astype(np.int64),
+                        np.array(self.shape) - 1)  # fmt: skip
+        if (lo > hi).any():
             return np.zeros(0, dtype=np.int64)
-        runs = [self.order[self.starts[y * self.shape[0] + x0] : self.starts[y * self.shape[0] + x1 + 1]]
-                for y in range(y0, y1 + 1)]  # fmt: skip
-        return np.sort(np.concatenate(runs))
+        x, y = np.meshgrid(np.arange(lo[0], hi[0] + 1), np.arange(lo[1], hi[1] + 1))
+        u, w = frame.uw(self.origin + (np.stack([x.ravel(), y.ravel()], axis=1) + 0.5) * self.cell)
+        reach = self.cell * np.sqrt(0.5)  # a cell touches the rectangle only if its centre is this close
+        touching = (u >= -reach) & (u <= frame.face.length + reach) & (w >= -behind - reach) & (w <= ahead + reach)
+        keys = (y.ravel() * self.shape[0] + x.ravel())[touching]
+        first, last = self.starts[keys], self.starts[keys + 1]
+        sizes = last - first
+        # the concatenated ranges [first, last) of every touching cell, without a Python loop
+        offsets = np.repeat(first - np.cumsum(sizes) + sizes, sizes) + np.arange(int(sizes.sum()))
+        return np.sort(self.order[offsets])
 
 
 def _wall_lines(faces: list[WallFace]) -> list[WallFace]:
@@ -176,17 +182,28 @@ def _wall_lines(faces: list[WallFace]) -> list[WallFace]:
     is often too small a region to be a plane of its own: the opening then falls between two faces of
     one plane, or just past a face's end. Its points are still there in the fine cloud."""
     lines: list[tuple[WallFace, float, float]] = []  # (first face, u from, u to) in the first face's frame
+    # Every line's frame, as arrays: a vectorised first pass over all lines picks the few that may take
+    # a face (a whole floor has hundreds of lines and faces), and the exact test below decides.
+    origins, normals = np.zeros((len(faces), 2)), np.zeros((len(faces), 2))
+    slack = 1e-9
     for face in sorted(faces, key=lambda f: -f.length):
         frame = _FaceFrame.of(face)
-        for k, (first, lo, hi) in enumerate(lines):
+        ends = np.array([face.start, face.end])
+        n = len(lines)
+        near = normals[:n] @ frame.normal >= _SAME_PLANE_COS - slack
+        for end in ends:
+            near &= np.abs(np.einsum("kd,kd->k", end - origins[:n], normals[:n])) <= _SAME_PLANE_OFFSET + slack
+        for k in np.flatnonzero(near):
+            first, lo, hi = lines[k]
             reference = _FaceFrame.of(first)
             if reference.normal @ frame.normal < _SAME_PLANE_COS:
                 continue
-            u, w = reference.uw(np.array([face.start, face.end]))
+            u, w = reference.uw(ends)
             if np.abs(w).max() <= _SAME_PLANE_OFFSET:
                 lines[k] = (first, min(lo, u.min()), max(hi, u.max()))
                 break
         else:
+            origins[n], normals[n] = frame.origin, frame.normal
             lines.append((face, 0.0, face.length))
     out = []
     for first, lo, hi in lines:
