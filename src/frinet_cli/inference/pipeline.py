@@ -23,6 +23,7 @@ from frinet_cli.inference.inputs import load_input
 from frinet_cli.inference.plan_config import FitMode, PlanConfig
 from frinet_cli.inference.predictor import InferenceConfig, Prediction, Predictor, RoomPredictor
 from frinet_cli.inference.scene import SceneInput
+from frinet_cli.inference.windows import needs_windows, predict_in_windows
 from frinet_cli.pointcloud.preprocess import PreprocessConfig, StoreyScans
 
 
@@ -49,13 +50,17 @@ class Pipeline:
     def run(self, scene: SceneInput) -> PlanResult:
         config, predictor = self.config, self.predictor
         image = scene.model_image(predictor.input_channels, predictor.uses_height)
-        prediction = predictor.predict_image(image, scene.transform)
-        warnings: list[str] = []
-        if config.fit is not FitMode.none:
+        views = config.network_views if config.fit is not FitMode.none else 1
+        if scene.transform is not None and needs_windows(image.shape, config.windows):  # a floor past one view
+            prediction, others = predict_in_windows(predictor, image, scene.transform, views, config.windows)
+        else:
+            prediction = predictor.predict_image(image, scene.transform)
             clock = time.perf_counter()
-            others = predictor.other_views(image, scene.transform, config.network_views)
+            others = predictor.other_views(image, scene.transform, views) if views > 1 else []
             if others:
                 prediction.timings["other views"] = time.perf_counter() - clock
+        warnings: list[str] = []
+        if config.fit is not FitMode.none:
             warnings = self._fit(prediction, scene, others)
         plan = prediction.floorplan
         plan.storey = scene.storey
@@ -206,7 +211,7 @@ def write_outputs(
             path = preview if len(plans) == 1 else storey_path(preview, plan.storey)
             written.append(
                 write_preview(scene.fused(), prediction.pixel_polygons, path, [r.label for r in plan.rooms],
-                              openings=drawn, metres_per_pixel=scale)
+                              openings=drawn, metres_per_pixel=scale, plan=plan, dimensions=options.dimensions)
             )  # fmt: skip
     return written
 

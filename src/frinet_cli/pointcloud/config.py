@@ -8,10 +8,10 @@ from frinet_cli.errors import ConfigError
 from frinet_cli.pointcloud.units import UNIT_SCALES, UP_AXES
 
 _POSITIVE = (
-    "voxel_size", "analysis_voxel", "ransac_distance", "smoothness_deg", "max_curvature", "outlier_std_ratio",
-    "max_wall_tilt_deg",
+    "max_metres_per_pixel", "large_metres_per_pixel", "voxel_size", "analysis_voxel", "ransac_distance",
+    "smoothness_deg", "max_curvature", "outlier_std_ratio", "max_wall_tilt_deg",
 )  # fmt: skip
-_NOT_NEGATIVE = ("curvature_noise_factor", "wall_snap_distance", "min_wall_height", "min_wall_length")
+_NOT_NEGATIVE = ("large_margin_m", "curvature_noise_factor", "wall_snap_distance", "min_wall_height", "min_wall_length")
 
 
 @dataclass
@@ -20,6 +20,12 @@ class PreprocessConfig:
 
     size: int = 256  # image is size x size pixels
     margin: float = 0.1  # fraction of the extent added on every side (RoomFormer: 0.1)
+    # A plan that one size x size image would draw coarser than max_metres_per_pixel (the coarsest flat of
+    # the training data, about 8.4 cm) is drawn at large_metres_per_pixel (their median) into a larger
+    # image with large_margin_m on every side, and predicted in windows of size x size.
+    max_metres_per_pixel: float = 0.085
+    large_metres_per_pixel: float = 0.055
+    large_margin_m: float = 1.0
     stretch: bool = False  # RoomFormer's per-axis scaling instead of one isotropic scale
     align: bool = True  # rotate about z so the main walls are axis-aligned (transform.yaw)
     units: str = "auto"  # "m" | "cm" | "mm" | "auto"

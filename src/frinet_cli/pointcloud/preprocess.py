@@ -314,10 +314,20 @@ def _fit_transform(
         boxes.append(np.stack([uv.min(axis=0), uv.max(axis=0)]))
     lower = np.min([box[0] for box in boxes], axis=0)
     upper = np.max([box[1] for box in boxes], axis=0)
-    return ImageTransform.fit(
+    transform = ImageTransform.fit(
         (float(lower[0]), float(lower[1])), (float(upper[0]), float(upper[1])),
         size=config.size, margin=config.margin, yaw=yaw, stretch=config.stretch,
     )  # fmt: skip
+    if config.stretch or transform.metres_per_pixel <= config.max_metres_per_pixel:
+        return transform
+    # A floor larger than the flats the network learned: drawn at their resolution into a larger image,
+    # which the network sees in windows (frinet_cli.inference.windows).
+    margin = config.large_margin_m
+    width, height = (int(np.ceil((upper[i] - lower[i] + 2 * margin) / config.large_metres_per_pixel)) for i in (0, 1))
+    width, height = max(width, config.size), max(height, config.size)
+    scale = 1.0 / config.large_metres_per_pixel
+    cu, cv = (lower + upper) / 2
+    return ImageTransform(width, height, scale, scale, (width - 1) / 2 - scale * cu, (height - 1) / 2 + scale * cv, yaw)
 
 
 class _StageTimer:
