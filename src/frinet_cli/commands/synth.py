@@ -58,12 +58,14 @@ def synth(
         help="Generator version: 1 (the original scenes, reproduced exactly) or 2 (adds real-capture effects).",
     ),
     annotate_only: bool = typer.Option(
-        False, "--annotate-only",
+        False,
+        "--annotate-only",
         help="Generate nothing: write annotations/<split>.json for the scenes already on disk, e.g. to train on "
         "the part an interrupted run finished (the same options as that run).",
     ),
     buildings: int | None = typer.Option(
-        None, "--buildings",
+        None,
+        "--buildings",
         help="Write a split of N buildings instead of flats: scans/buildings/<id>.ply and gt/buildings/<id>.json "
         "(storeys, rooms per flat; see docs/buildings.md).",
     ),

@@ -162,7 +162,7 @@ class _ColumnGrid:
             cell *= 1.5
         per_cell = max(1, int(round(cell / voxel)))
         cell = per_cell * voxel  # whole voxels per column, so a voxel lies in exactly one column
-        shape_v = (np.floor(extent / voxel).astype(np.int64) + 1)
+        shape_v = np.floor(extent / voxel).astype(np.int64) + 1
         keys, inside = _voxel_keys(points, lower, shape_v, voxel)
         count = cls._counts(keys, shape_v, per_cell)
         flat = None
@@ -351,9 +351,7 @@ def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config
             source = "next floor"
         else:
             ceiling = _top_of_walls(grid, group, low)
-            if ceiling is None or not (
-                config.min_storey_height <= ceiling - low <= config.max_storey_height
-            ):
+            if ceiling is None or not (config.min_storey_height <= ceiling - low <= config.max_storey_height):
                 continue  # ground under an open sky, or a floor with nothing built on it
             top = ceiling
             source = "top of walls"
@@ -387,7 +385,9 @@ def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config
                 f"{low:.2f} m to {top:.2f} m"
             )
         if source == "next floor":
-            warnings.append(f"storey {i}: no ceiling seen; its top is taken {config.unseen_slab} m under the next floor")
+            warnings.append(
+                f"storey {i}: no ceiling seen; its top is taken {config.unseen_slab} m under the next floor"
+            )
         elif source == "top of walls":
             warnings.append(f"storey {i}: no ceiling seen; its top is taken at the top of its walls")
     return StoreyReport(tuple(storeys), tuple(f.level for f in levels), tuple(splits), tuple(warnings))

@@ -97,7 +97,10 @@ class Building:
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         xy = np.asarray(xy, dtype=np.float64)
         return np.stack(
-            [c * xy[..., 0] - s * xy[..., 1] + self.translation[0], s * xy[..., 0] + c * xy[..., 1] + self.translation[1]],
+            [
+                c * xy[..., 0] - s * xy[..., 1] + self.translation[0],
+                s * xy[..., 0] + c * xy[..., 1] + self.translation[1],
+            ],
             axis=-1,
         )
 
@@ -168,7 +171,11 @@ def generate_building(seed: int, config: BuildingConfig = BuildingConfig()) -> B
         add_block(f"spaces-{storey.index}", xyz, rgb)
 
     pose_rng = np.random.default_rng([seed, 3])
-    yaw = float(pose_rng.uniform(-math.pi, math.pi)) if pose_rng.random() < 0.5 else math.pi / 2 * int(pose_rng.integers(4))
+    yaw = (
+        float(pose_rng.uniform(-math.pi, math.pi))
+        if pose_rng.random() < 0.5
+        else math.pi / 2 * int(pose_rng.integers(4))
+    )
     translation = np.array([*pose_rng.uniform(-50, 50, 2), pose_rng.uniform(-1.8, 0.5)])
     xyz = np.vstack(parts_xyz)
     building = Building(
@@ -300,18 +307,20 @@ class _Spaces:
         rise = rise_total / 2 / steps
         run = (opening.bounds[2] - opening.bounds[0] - 1.2) / steps
         mid_y = (y0 + y1) / 2
-        for flight, (ya, yb, sign) in enumerate(((y0, mid_y - 0.05, -1), (mid_y + 0.05, y1, 1))):
-            for i in range(steps):
+        # The first flight climbs from the storey landing towards the core's back wall, the second back
+        # from the half landing to the next storey's landing; each riser faces the one who climbs.
+        first_x = [x1 - 1.2 - (i + 1) * run for i in range(steps)]
+        second_x = [x0 + 1.2 + i * run for i in range(steps)]
+        flights = ((y0, mid_y - 0.05, first_x, 1.0), (mid_y + 0.05, y1, second_x, -1.0))
+        for flight, (ya, yb, xs, facing) in enumerate(flights):
+            for i, xa in enumerate(xs):
                 z = storey.floor_z + (flight * steps + i + 1) * rise
-                if flight == 0:  # from the storey landing towards the core's back wall
-                    xa = x1 - 1.2 - (i + 1) * run
-                else:  # from the half landing back towards the next storey's landing
-                    xa = x0 + 1.2 + i * run
-                self.rects.add(np.array([xa, ya, z]), np.array([run, 0, 0]), np.array([0, yb - ya, 0]),
-                               np.array([0, 0, 1.0]), 0, sf.FLOOR, self.colour * 0.8)  # fmt: skip
-                riser_x = xa + run if flight == 0 else xa
-                self.rects.add(np.array([riser_x, ya, z - rise]), np.array([0, yb - ya, 0]),
-                               np.array([0, 0, rise]), np.array([sign * -1.0, 0, 0]), 0, sf.WALL, self.colour)  # fmt: skip
+                tread = np.array([xa, ya, z])
+                self.rects.add(tread, np.array([run, 0, 0]), np.array([0, yb - ya, 0]), np.array([0, 0, 1.0]), 0,
+                               sf.FLOOR, self.colour * 0.8)  # fmt: skip
+                riser = np.array([xa + run if facing > 0 else xa, ya, z - rise])
+                self.rects.add(riser, np.array([0, yb - ya, 0]), np.array([0, 0, rise]), np.array([facing, 0, 0]),
+                               0, sf.WALL, self.colour)  # fmt: skip
         self.floor(box(x0, y0, x0 + 1.2, y1), storey.floor_z + rise_total / 2)  # the half landing
 
     def points(self) -> tuple[np.ndarray, np.ndarray]:
