@@ -1,4 +1,4 @@
-"""``frinet export``: convert a saved plan (GeoJSON) to SVG, DXF, GeoJSON or IFC, in the units asked for."""
+"""``frinet export``: convert a saved plan (GeoJSON) to SVG, DXF, GeoJSON, IFC or PDF, in the units asked for."""
 
 from __future__ import annotations
 
@@ -17,6 +17,7 @@ class ExportFormat(str, Enum):
     dxf = "dxf"
     geojson = "geojson"
     ifc = "ifc"
+    pdf = "pdf"
 
 
 def export(
@@ -33,11 +34,19 @@ def export(
     dimensions: bool = typer.Option(
         True, "--dimensions/--no-dimensions", help="SVG and DXF: wall lengths, extent, scale bar, north arrow."
     ),
+    scale: int | None = typer.Option(
+        None, "--scale", help="PDF only: the drawing scale 1:N, N one of 50, 100, 200. Default: the most detailed fit."
+    ),
+    paper: str | None = typer.Option(None, "--paper", help="PDF only: A4 or A3. Default: the smaller that fits."),
+    orientation: str | None = typer.Option(
+        None, "--orientation", help="PDF only: landscape or portrait. Default: the one that fits."
+    ),
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
 ) -> None:
-    """Convert a saved plan to SVG, DXF, GeoJSON or IFC, in metres or the unit --out-units names (IFC is always
-    in metres, the unit it names).
+    """Convert a saved plan to SVG, DXF, GeoJSON, IFC or PDF, in metres or the unit --out-units names (IFC is
+    always in metres, the unit it names). A PDF is a drawing at a true scale (1:50, 1:100 or 1:200 on A4 or
+    A3, chosen to fit unless --scale, --paper, --orientation say), with a title block.
 
     The plan's own units (its frinet.units member; metres without one) are read back, so a plan saved in
     millimetres exports to metres, feet or millimetres alike. Invalid polygons (a self-crossing
@@ -50,9 +59,12 @@ def export(
         frinet export plan.geojson -f svg
 
         frinet export plan.geojson --format ifc --out plan.ifc
+
+        frinet export plan.geojson --format pdf --scale 100 --paper A3
     """
     from frinet_cli.atomic import check_writable
     from frinet_cli.checks import readable_file
+    from frinet_cli.errors import UsageError
     from frinet_cli.writers import FORMATS, WRITERS, read_geojson
     from frinet_cli.writers.ifc import PlanWarning
     from frinet_cli.writers.units import UNIT_NAMES, check_out_units
@@ -71,8 +83,12 @@ def export(
         floorplan.openings = []
         floorplan.walls = [replace(wall, openings=()) for wall in floorplan.walls]
     options = {"hatch": hatch} if format is ExportFormat.dxf else {}
-    if format in (ExportFormat.dxf, ExportFormat.svg):
+    if format in (ExportFormat.dxf, ExportFormat.svg, ExportFormat.pdf):
         options["dimensions"] = dimensions
+    if format is ExportFormat.pdf:
+        options |= {"scale": scale, "paper": paper, "orientation": orientation}
+    elif (scale, paper, orientation) != (None, None, None):
+        raise UsageError("--scale, --paper and --orientation apply to --format pdf only")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", PlanWarning)
         WRITERS[FORMATS[format.value]](floorplan, target, units=out_units, **options)

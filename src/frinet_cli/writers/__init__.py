@@ -13,17 +13,19 @@ from frinet_cli.errors import OutputError
 from frinet_cli.writers.dxf import write_dxf
 from frinet_cli.writers.geojson import read_geojson, write_geojson
 from frinet_cli.writers.ifc import write_ifc
+from frinet_cli.writers.pdf import write_pdf
 from frinet_cli.writers.svg import write_svg
 from frinet_cli.writers.units import DEFAULT_OUT_UNITS, OUT_UNITS
 
 WRITERS = {
     ".svg": write_svg, ".dxf": write_dxf, ".geojson": write_geojson, ".json": write_geojson, ".ifc": write_ifc,
+    ".pdf": write_pdf,
 }  # fmt: skip
-FORMATS = {"svg": ".svg", "dxf": ".dxf", "geojson": ".geojson", "ifc": ".ifc"}
+FORMATS = {"svg": ".svg", "dxf": ".dxf", "geojson": ".geojson", "ifc": ".ifc", "pdf": ".pdf"}
 
 
 def write_plan(plan: Floorplan, path: str | Path, **options) -> Path:
-    """Write ``plan`` in the format its extension names (.svg, .dxf, .geojson/.json, .ifc); ``options`` go to the
+    """Write ``plan`` in the format its extension names (.svg, .dxf, .geojson/.json, .ifc, .pdf); ``options`` go to the
     writer (``units`` to every one)."""
     path = Path(path)
     writer = WRITERS.get(path.suffix.lower())
@@ -35,5 +37,5 @@ def write_plan(plan: Floorplan, path: str | Path, **options) -> Path:
 
 __all__ = [
     "DEFAULT_OUT_UNITS", "FORMATS", "OUT_UNITS", "WRITERS",
-    "read_geojson", "write_dxf", "write_geojson", "write_ifc", "write_plan", "write_svg",
+    "read_geojson", "write_dxf", "write_geojson", "write_ifc", "write_pdf", "write_plan", "write_svg",
 ]
