@@ -5,7 +5,10 @@ import warnings
 import numpy as np
 from shapely import Polygon, box
 
+from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.simplify import simplify_outline
+
+CONFIG = FitConfig(simplify_m=0.25)
 
 
 def corners(polygon: Polygon) -> set[tuple[float, float]]:
@@ -15,20 +18,20 @@ def corners(polygon: Polygon) -> set[tuple[float, float]]:
 def test_a_step_between_two_faces_goes_onto_the_longer_edge():
     # the bottom edge runs on one face for 4 m, then steps 12 cm to the next face for 1 m
     stepped = Polygon([(0, 0), (4, 0), (4, 0.12), (5, 0.12), (5, 3), (0, 3)])
-    assert corners(simplify_outline(stepped, 0.25)) == corners(box(0, 0, 5, 3))
+    assert corners(simplify_outline(stepped, CONFIG)) == corners(box(0, 0, 5, 3))
 
 
 def test_a_chamfer_becomes_the_corner_of_its_neighbours_lines():
     chamfered = Polygon([(0, 0), (4.9, 0), (5, 0.1), (5, 3), (0, 3)])
-    assert corners(simplify_outline(chamfered, 0.25)) == corners(box(0, 0, 5, 3))
+    assert corners(simplify_outline(chamfered, CONFIG)) == corners(box(0, 0, 5, 3))
 
 
 def test_a_notch_larger_than_the_tolerance_stays_and_nothing_is_slanted():
     notched = Polygon([(0, 0), (5, 0), (5, 2), (4.4, 2), (4.4, 3), (0, 3)])
-    assert corners(simplify_outline(notched, 0.25)) == corners(notched)
+    assert corners(simplify_outline(notched, CONFIG)) == corners(notched)
     # a wall line a degree off meets its neighbour in a kink of a few millimetres: straightened
     kinked = Polygon([(0, 0), (2.5, 0.004), (5, 0), (5, 3), (0, 3)])
-    simple = simplify_outline(kinked, 0.25)
+    simple = simplify_outline(kinked, CONFIG)
     assert len(simple.exterior.coords) == 5
     for (x0, y0), (x1, y1) in zip(simple.exterior.coords[:-1], simple.exterior.coords[1:]):
         assert abs(x1 - x0) < 1e-9 or abs(y1 - y0) < 1e-9  # every edge axis-parallel, as the input's lines
@@ -39,7 +42,7 @@ def test_slivers_and_spikes_from_cells_meeting_a_wall_at_a_shallow_angle_go():
     # union of a room's cells has such artefacts where a wall line is a hair off the network's edge
     ragged = Polygon([(0, 0), (5, 0), (5, 3), (2.01, 3), (2.01, 2.2), (2.0, 2.2), (2.0, 3), (0, 3), (0, 0.02),
                       (-1, 0.02), (-1, 0)])  # fmt: skip
-    assert corners(simplify_outline(ragged, 0.25)) == corners(box(0, 0, 5, 3))
+    assert corners(simplify_outline(ragged, CONFIG)) == corners(box(0, 0, 5, 3))
 
 
 def test_an_edge_that_cannot_go_does_not_keep_the_others():
@@ -47,7 +50,7 @@ def test_an_edge_that_cannot_go_does_not_keep_the_others():
     # the 12 cm step along the top still goes
     rise = 0.1 + 2 * np.tan(np.radians(10))
     outline = Polygon([(0, 0), (4, 0), (4, 0.1), (6, rise), (6, 3), (3, 3), (3, 3.12), (0, 3.12)])
-    simple = simplify_outline(outline, 0.25)
+    simple = simplify_outline(outline, CONFIG)
     assert {(4.0, 0.0), (4.0, 0.1)} <= corners(simple)
     assert len(corners(simple)) == len(outline.exterior.coords) - 1 - 2
 
@@ -71,6 +74,6 @@ def test_a_spike_along_an_edge_goes_without_a_numpy_warning():
             (2.4350518347354106, -2.356211581453165), (2.4339075819744393, 0.09789792092777277)]  # fmt: skip
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        simple = simplify_outline(Polygon(ring), 0.25)
+        simple = simplify_outline(Polygon(ring), CONFIG)
     assert simple.is_valid and len(simple.exterior.coords) - 1 == 4
     assert abs(simple.area - Polygon(ring).area) < 0.25 * Polygon(ring).length

@@ -42,19 +42,18 @@ from frinet_cli.fitting.arrangement import (
     walls_top,
 )
 from frinet_cli.fitting.cells import describe_cells
-from frinet_cli.fitting.config import FitConfig
+from frinet_cli.fitting.config import FitConfig, ImageEvidenceConfig
 from frinet_cli.fitting.footprint import footprint_room
 from frinet_cli.fitting.open_edges import open_edges_to_footprint
 from frinet_cli.fitting.selection import hypotheses, select, without_overlaps
 from frinet_cli.fitting.steps import on_their_faces
 from frinet_cli.fitting.view_edges import agreed_open_edges
 
-__all__ = ["FIT_VIEWS", "FitConfig", "FitResult", "fit_floorplan"]
+__all__ = ["FIT_VIEWS", "FitConfig", "FitResult", "ImageEvidenceConfig", "fit_floorplan"]
 
-FIT_VIEWS = 8  # the network's passes (the image and its turned or mirrored copies) a fitted plan draws on
-_WALL_TOLERANCE_M = 0.01
-_HIDDEN_SCANNED_M = 0.35  # a hidden wall with a scanned face this close along half its length is that wall
-_FOOTPRINT_WALL_M = 0.06  # a footprint edge this close to a wall face lies on it (the mask's pixel staircase)
+# The network's passes a fitted plan draws on by default: the image and its turned or mirrored copies,
+# all 8 symmetries of the square (the number of passes is an option of the plan's configuration).
+FIT_VIEWS = 8
 
 
 @dataclass
@@ -111,19 +110,19 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
         extended = line.segments(config.extend_m)
         wall_segments += extended
         reaches += [config.wall_reach_m if both else config.reach_m] * len(extended)
-    segments = reach_out(wall_segments, edges, reaches)
+    segments = reach_out(wall_segments, edges, reaches, config.overshoot_m)
     segments += edges
     crossings = len(shapely.STRtree(segments).query(segments, predicate="crosses")[0]) // 2
     if crossings > config.max_crossings:
         reason = f"{crossings} wall-line crossings (more than {config.max_crossings})"
         return _fallback(plan, reason, warnings, evidence, config)
     # each face buffered on its own, then merged: buffering the merged lines gives the same band ~7x slower
-    walls = shapely.union_all(shapely.buffer([s for line in lines for s in line.scanned()], _WALL_TOLERANCE_M))
+    walls = shapely.union_all(shapely.buffer([s for line in lines for s in line.scanned()], config.wall_band_m))
     shapely.prepare(walls)  # asked whether it meets each cell boundary and each room outline
     # the walls between rooms: both faces scanned side by side, or found in the floor and ceiling they hide
     kept = set(faces)
     between = walls_between_rooms(pairs) + [shapely.LineString([f.start, f.end]) for f in hidden if f in kept]
-    dividers = shapely.union_all(shapely.buffer(between, _WALL_TOLERANCE_M))
+    dividers = shapely.union_all(shapely.buffer(between, config.wall_band_m))
     shapely.prepare(dividers)
     frame = _frame(evidence, plan, segments)
     cells = cells_of(segments, frame)
@@ -191,7 +190,7 @@ def _unscanned_walls(evidence: SceneEvidence, faces, config: FitConfig) -> list:
     kept = []
     for face in found:
         segment = shapely.LineString([face.start, face.end])
-        band = segment.buffer(_HIDDEN_SCANNED_M, cap_style="flat")
+        band = segment.buffer(config.hidden_scanned_m, cap_style="flat")
         near = [scanned[i] for i in tree.query(band, predicate="intersects")]
         if _covered_along(face, near, band) < 0.5 * segment.length:
             kept.append(face)
@@ -255,13 +254,12 @@ def _fallback(plan: Floorplan, reason: str, warnings: list[str] | None = None,
     if plan.rooms or evidence is None or plan.transform is None:
         message = f"fitting skipped: {reason}; the network's rooms are kept"
         return FitResult(plan, [*warnings, message], {"fallback": reason})
-    polygon = footprint_room(evidence.footprint, plan.transform, evidence.faces, config.scan_room_min_area_m2,
-                             config.simplify_m)
+    polygon = footprint_room(evidence.footprint, plan.transform, evidence.faces, config)
     if polygon is None:
         message = f"fitting skipped: {reason}; the network found no room and the footprint holds none"
         return FitResult(plan, [*warnings, message], {"fallback": reason})
     walls = shapely.unary_union([shapely.LineString([f.start, f.end]) for f in evidence.faces])
-    support = polygon.exterior.intersection(walls.buffer(_FOOTPRINT_WALL_M)).length / polygon.exterior.length
+    support = polygon.exterior.intersection(walls.buffer(config.footprint_wall_m)).length / polygon.exterior.length
     room = Room(polygon, id=0, label="room 1", score=round(support, 4), source="scan", support=round(support, 4))
     fitted = replace(plan, rooms=[room], provenance={**plan.provenance, "fit": _provenance(config, evidence)})
     message = f"{reason}, and the network found no room: the scan's footprint is the room"

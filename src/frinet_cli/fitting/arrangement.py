@@ -21,11 +21,7 @@ from shapely import LineString, Polygon
 from frinet_cli.core.evidence import WallFace
 from frinet_cli.fitting.config import FitConfig
 
-_OVERSHOOT_M = 0.05
-_ON_LINE_M = 0.02  # a network edge this close to a wall line, all along, is on it
-_WALL_THICKNESS_M = (0.05, 0.4)  # between a wall's two faces
-_OTHER_FACE_MIN_M = 0.5  # of a line's scanned length that its wall's other face shares
-_GRID_M = 1e-6  # the lines are noded on this grid: two lines a rounding error apart are one, not a sliver
+_NODING_GRID_M = 1e-6  # the lines are noded on this grid: two lines a rounding error apart are one, not a sliver
 
 
 @dataclass
@@ -47,9 +43,9 @@ class WallLine:
     def segments(self, extend: float) -> list[LineString]:
         return [LineString([self.point(a), self.point(b)]) for a, b in self._extended(extend)]
 
-    def carries(self, a: np.ndarray, b: np.ndarray, extend: float) -> bool:
-        """Whether the segment a-b lies on this line's extended segments (within ``_ON_LINE_M``)."""
-        if max(abs(self.normal @ a + self.offset), abs(self.normal @ b + self.offset)) > _ON_LINE_M:
+    def carries(self, a: np.ndarray, b: np.ndarray, extend: float, tolerance: float) -> bool:
+        """Whether the segment a-b lies on this line's extended segments (within ``tolerance``)."""
+        if max(abs(self.normal @ a + self.offset), abs(self.normal @ b + self.offset)) > tolerance:
             return False
         lo, hi = sorted((float(a @ self.direction), float(b @ self.direction)))
         return any(start <= lo and hi <= end for start, end in self._extended(extend))
@@ -141,11 +137,11 @@ def network_edges(rooms: list[Polygon], lines: list[WallLine], config: FitConfig
     edges = []
     for polygon in rooms:
         for a, b, _length, unit, inward in room_edges(polygon):
-            if any(line.carries(a, b, config.extend_m) for line in lines):
+            if any(line.carries(a, b, config.extend_m, config.on_line_m) for line in lines):
                 continue
             # A supported edge still runs on a little: corners must be crossings, which noding finds
             # exactly, not end points on a neighbour's extension, which it may miss by a rounding error.
-            reach = _OVERSHOOT_M if edge_supported(a, b, inward, lines, config) else config.extend_m
+            reach = config.overshoot_m if edge_supported(a, b, inward, lines, config) else config.extend_m
             edges.append(LineString([a - reach * unit, b + reach * unit]))
     return edges
 
@@ -171,12 +167,12 @@ def walls_top(faces: list[WallFace]) -> float | None:
 
 def two_faced(lines: list[WallLine], pairs: FacePairs, config: FitConfig) -> list[bool]:
     """Whether each line carries one face of a wall whose other face was scanned too: a parallel face
-    (within ``merge_angle_deg``) a wall's thickness behind or in front of it (``_WALL_THICKNESS_M``),
-    alongside it for ``_OTHER_FACE_MIN_M`` at least, both reaching up to within ``wall_top_margin_m`` of the
-    walls' tops (faces without heights, found in an image, count as full height). Such a wall stands
-    between two rooms; a building's outer wall, a partition seen from one side or a cupboard against a
-    wall does not. Which way the other face looks is not asked: beside a barely visited room, too few
-    floor points decide it, and it may come out turned."""
+    (within ``merge_angle_deg``) a wall's thickness behind or in front of it (``wall_thickness_min_m`` to
+    ``wall_thickness_max_m``), alongside it for ``other_face_min_m`` at least, both reaching up to within
+    ``wall_top_margin_m`` of the walls' tops (faces without heights, found in an image, count as full
+    height). Such a wall stands between two rooms; a building's outer wall, a partition seen from one side
+    or a cupboard against a wall does not. Which way the other face looks is not asked: beside a barely
+    visited room, too few floor points decide it, and it may come out turned."""
     faced = [f for f, hit in zip(pairs.tall, pairs.paired.any(axis=1)) if hit]
     return [any(line.takes(f, config) for f in faced) for line in lines]
 
@@ -207,7 +203,7 @@ class FacePairs:
 
 def face_pairs(faces: list[WallFace], config: FitConfig) -> FacePairs:
     """The two faces of each wall: parallel, a wall's thickness apart, side by side along
-    ``_OTHER_FACE_MIN_M`` or more, both tall (faces without heights count as tall)."""
+    ``other_face_min_m`` or more, both tall (faces without heights count as tall)."""
     top = walls_top(faces)
     tall = [f for f in faces if top is None or f.z_max <= f.z_min or f.z_max >= top - config.wall_top_margin_m]
     if not tall:
@@ -222,20 +218,21 @@ def face_pairs(faces: list[WallFace], config: FitConfig) -> FacePairs:
     # behind[i, j, k]: how far end k of face j lies behind face i (in front: negative)
     behind = -(np.einsum("id,jkd->ijk", normals, np.stack([starts, ends], axis=1)) + offsets[:, None, None])
     gap = np.abs(behind)
-    thick = ((gap >= _WALL_THICKNESS_M[0]) & (gap <= _WALL_THICKNESS_M[1])).all(axis=2)
+    thick = ((gap >= config.wall_thickness_min_m) & (gap <= config.wall_thickness_max_m)).all(axis=2)
     own = np.sort(np.stack([(starts * directions).sum(1), (ends * directions).sum(1)], axis=1), axis=1)  # (n, 2)
     theirs = np.sort(np.einsum("id,jkd->ijk", directions, np.stack([starts, ends], axis=1)), axis=2)  # (i, j, 2)
     overlap = np.stack(
         [np.maximum(own[:, None, 0], theirs[..., 0]), np.minimum(own[:, None, 1], theirs[..., 1])], axis=2
     )
-    paired = parallel & thick & (overlap[..., 1] - overlap[..., 0] >= _OTHER_FACE_MIN_M)
+    paired = parallel & thick & (overlap[..., 1] - overlap[..., 0] >= config.other_face_min_m)
     return FacePairs(tall, overlap, paired)
 
 
-def reach_out(segments: list[LineString], others: list[LineString], reaches: list[float]) -> list[LineString]:
+def reach_out(segments: list[LineString], others: list[LineString], reaches: list[float],
+              overshoot: float) -> list[LineString]:  # fmt: skip
     """Each segment run on at both ends to the first line it meets within its own reach (a wall that the
-    scan saw end short of the corner still closes its room), and a little past it, so that the meeting is
-    a crossing; a segment that meets nothing keeps its length."""
+    scan saw end short of the corner still closes its room), and ``overshoot`` past it, so that the meeting
+    is a crossing; a segment that meets nothing keeps its length."""
     lines = [*segments, *others]
     tree = shapely.STRtree(lines)
     result = []
@@ -259,7 +256,7 @@ def reach_out(segments: list[LineString], others: list[LineString], reaches: lis
                     distance = float((p - point) @ direction)
                     if best is None or distance < best:
                         best = distance
-            ends.append(point + (best + _OVERSHOOT_M) * direction if best is not None else point)
+            ends.append(point + (best + overshoot) * direction if best is not None else point)
         result.append(LineString(ends))
     return result
 
@@ -267,6 +264,7 @@ def reach_out(segments: list[LineString], others: list[LineString], reaches: lis
 def cells_of(segments: list[LineString], frame: Polygon) -> list[Polygon]:
     """Polygonize the noded segments and the frame's outline; cells are returned largest first."""
     pieces = [*segments, frame.exterior]
-    noded = shapely.unary_union(shapely.MultiLineString([list(p.coords) for p in pieces]), grid_size=_GRID_M)
+    lines = shapely.MultiLineString([list(p.coords) for p in pieces])
+    noded = shapely.unary_union(lines, grid_size=_NODING_GRID_M)
     cells = [c for c in shapely.get_parts(shapely.polygonize(shapely.get_parts(noded))) if c.area > 1e-6]
     return sorted(cells, key=lambda c: -c.area)

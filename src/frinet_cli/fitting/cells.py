@@ -15,9 +15,7 @@ from frinet_cli.core.transform import ImageTransform
 from frinet_cli.fitting.arrangement import WallLine
 from frinet_cli.fitting.config import FitConfig
 
-_RAYS = 16
-_RAY_LENGTH_M = 12.0
-_CLIP_MARGIN_M = 0.05
+_CLIP_MARGIN_M = 0.05  # around a boundary, beyond the walls' buffer: the clip only saves time
 
 
 @dataclass
@@ -78,7 +76,7 @@ def describe_cells(
     unknown = (outside <= config.max_outside_fraction) & ~inside
     shapes = _Shapes(polygons, area)
     adjacency = _adjacency(shapes.tree, walls, dividers)
-    enclosure = _Enclosure(polygons, lines)
+    enclosure = _Enclosure(polygons, lines, config)
     measured = [
         _view(shapes, [room for room, _ in rooms], inside, in_wall, unknown, adjacency, enclosure, config)
         for rooms in views or [[]]
@@ -91,8 +89,9 @@ def describe_cells(
 class _Enclosure:
     """Each cell's enclosure by the scanned faces, worked out once however many views ask."""
 
-    def __init__(self, polygons: list[Polygon], lines: list[WallLine]):
+    def __init__(self, polygons: list[Polygon], lines: list[WallLine], config: FitConfig):
         self.polygons = polygons
+        self.rays, self.ray_length = config.enclosure_rays, config.enclosure_ray_m
         self.segments = [seg for line in lines for seg in line.scanned()]
         self.facing = [line.normal for line in lines for _ in line.scanned()]
         self.offsets = [line.offset for line in lines for _ in line.scanned()]
@@ -105,7 +104,8 @@ class _Enclosure:
                 self.known[cell] = (0.0, 0.0)
             else:
                 point = np.asarray(self.polygons[cell].representative_point().coords[0])
-                self.known[cell] = _enclosure(point, self.segments, self.facing, self.offsets, self.tree)
+                self.known[cell] = _enclosure(point, self.segments, self.facing, self.offsets, self.tree,
+                                              self.rays, self.ray_length)  # fmt: skip
         return self.known[cell]
 
 
@@ -209,13 +209,14 @@ def _grow(owner: np.ndarray, usable: np.ndarray, adjacency: list[Adjacency], nea
             owner[cell] = max(rooms, key=rooms.get)
 
 
-def _enclosure(point: np.ndarray, segments: list, facing: list[np.ndarray], offsets: list[float], tree):
-    """The fractions of rays from ``point`` whose first scanned face looks back at it, and that meet a
+def _enclosure(point: np.ndarray, segments: list, facing: list[np.ndarray], offsets: list[float], tree,
+               rays: int, ray_length: float):  # fmt: skip
+    """The fractions of ``rays`` rays from ``point`` whose first scanned face looks back at it, and that meet a
     face's back first (a point in a room sees the fronts of its walls all round; a point outside sees the
     backs of the building's walls)."""
     fronts = backs = 0
-    for angle in np.linspace(0.0, 2 * np.pi, _RAYS, endpoint=False):
-        ray = LineString([point, point + _RAY_LENGTH_M * np.array([np.cos(angle), np.sin(angle)])])
+    for angle in np.linspace(0.0, 2 * np.pi, rays, endpoint=False):
+        ray = LineString([point, point + ray_length * np.array([np.cos(angle), np.sin(angle)])])
         nearest, front, hit_any = np.inf, False, False
         for index in tree.query(ray, predicate="intersects"):
             hit = shapely.get_coordinates(ray.intersection(segments[index]))
@@ -226,7 +227,7 @@ def _enclosure(point: np.ndarray, segments: list, facing: list[np.ndarray], offs
                 nearest, front, hit_any = distance, facing[index] @ point + offsets[index] > 0, True
         fronts += front
         backs += hit_any and not front
-    return fronts / _RAYS, backs / _RAYS
+    return fronts / rays, backs / rays
 
 
 class _FaceLines:

@@ -15,18 +15,18 @@ from shapely.geometry.polygon import orient
 
 from frinet_cli.core.evidence import WallFace
 from frinet_cli.core.transform import ImageTransform
+from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.simplify import cross, crossing, simplify_outline
 
-_SPIKE_M = 0.25  # half the width of the thinnest part that stays: the mask runs out along the walls' lines
 
-
-def footprint_room(footprint: np.ndarray, transform: ImageTransform, faces: list[WallFace], min_area_m2: float,
-                   simplify_m: float) -> Polygon | None:
+def footprint_room(footprint: np.ndarray, transform: ImageTransform, faces: list[WallFace],
+                   config: FitConfig) -> Polygon | None:  # fmt: skip
     """The largest connected part of ``footprint`` (image pixels) as a polygon in world metres, without
-    the thin spikes the mask sends out along wall lines and without its staircase, each edge moved onto
-    the wall face that runs along it (the mask may hold the wall's thickness); None when that part is
-    smaller than ``min_area_m2``."""
-    radius = max(1, round(_SPIKE_M / transform.metres_per_pixel))
+    the thin spikes the mask sends out along wall lines (``footprint_spike_m``) and without its staircase,
+    each edge moved onto the wall face that runs along it (the mask may hold the wall's thickness); None
+    when that part is smaller than ``scan_room_min_area_m2``."""
+    min_area_m2 = config.scan_room_min_area_m2
+    radius = max(1, round(config.footprint_spike_m / transform.metres_per_pixel))
     # a square element keeps a rectangle's corners square (the image is turned to the walls' axes)
     opened = ndimage.binary_opening(footprint, structure=np.ones((2 * radius + 1,) * 2, bool))
     labels, count = ndimage.label(opened)
@@ -42,21 +42,17 @@ def footprint_room(footprint: np.ndarray, transform: ImageTransform, faces: list
         return None
     # about a pixel's staircase: what the rasterised mask adds to a straight wall
     smooth = world.simplify(1.5 * transform.metres_per_pixel, preserve_topology=True)
-    smooth = simplify_outline(Polygon(smooth.exterior), simplify_m)
-    snapped = _onto_faces(smooth, faces)
+    smooth = simplify_outline(Polygon(smooth.exterior), config)
+    snapped = _onto_faces(smooth, faces, config)
     if snapped is not None and snapped.is_valid and abs(snapped.area - smooth.area) < 0.2 * smooth.area:
         smooth = snapped
     return smooth if smooth.is_valid and smooth.area >= min_area_m2 else None
 
 
-_SNAP_M = 0.35  # a face this close to an edge, and parallel to it, carries it...
-_SNAP_SIN = np.sin(np.radians(5.0))
-_SNAP_OVERLAP = 0.3  # ...when it runs along this fraction of the edge
-
-
-def _onto_faces(polygon: Polygon, faces: list[WallFace]) -> Polygon | None:
-    """Each edge of ``polygon`` on the line of the face that runs along it, corners re-cut as the
-    crossings of consecutive edge lines (edges without a face keep their own line)."""
+def _onto_faces(polygon: Polygon, faces: list[WallFace], config: FitConfig) -> Polygon | None:
+    """Each edge of ``polygon`` on the line of the face that runs along it (``footprint_snap_*``), corners
+    re-cut as the crossings of consecutive edge lines (edges without a face keep their own line)."""
+    snap_sin = np.sin(np.radians(config.footprint_snap_angle_deg))
     ring = np.asarray(orient(polygon, 1.0).exterior.coords)[:-1]
     lines = []  # (point, unit direction) per edge
     for a, b in zip(ring, np.roll(ring, -1, axis=0)):
@@ -66,14 +62,14 @@ def _onto_faces(polygon: Polygon, faces: list[WallFace]) -> Polygon | None:
         for face in faces:
             start, end = np.asarray(face.start), np.asarray(face.end)
             along = end - start
-            if np.linalg.norm(along) == 0 or abs(cross(unit, along / np.linalg.norm(along))) > _SNAP_SIN:
+            if np.linalg.norm(along) == 0 or abs(cross(unit, along / np.linalg.norm(along))) > snap_sin:
                 continue
             normal = np.array([-unit[1], unit[0]])
-            if abs((start - a) @ normal) > _SNAP_M:
+            if abs((start - a) @ normal) > config.footprint_snap_m:
                 continue
             lo, hi = sorted(((start - a) @ unit, (end - a) @ unit))
             overlap = max(0.0, min(hi, length) - max(lo, 0.0)) / length
-            if overlap >= _SNAP_OVERLAP and overlap > best_overlap:
+            if overlap >= config.footprint_snap_overlap and overlap > best_overlap:
                 best, best_overlap = (start, unit), overlap
         lines.append(best)
     corners = [crossing(p, u, q, v) for (p, u), (q, v) in zip([lines[-1], *lines[:-1]], lines)]

@@ -21,24 +21,13 @@ from scipy.spatial import cKDTree
 
 from frinet_cli.core.evidence import SceneEvidence, WallFace
 from frinet_cli.core.transform import ImageTransform
-
-_INLIER_PX = 0.8
-_BAND_PX = 2.5  # a wall's pixels lie this close to its line: both faces of a thin wall, and their spread
-_MAX_GAP_PX = 3.0
-_MIN_RUN_PX = 8.0
-_MIN_PIXELS = 10
-_MAX_LINES = 120
-_MAX_ATTEMPTS = 400
-_MAX_WALL_PIXELS = 8000  # the densest are kept: a noisy image must not make the search quadratic
-_TIME_LIMIT_S = 1.0
-_PAIRS = 256
-_PAIR_RADIUS_PX = 30.0
-_FREE_PROBE_PX = (1.5, 2.5, 3.5)
+from frinet_cli.fitting.config import ImageEvidenceConfig
 
 
 def image_evidence(
-    density: np.ndarray, height: np.ndarray | None, transform: ImageTransform, seed: int = 0
-) -> SceneEvidence:
+    density: np.ndarray, height: np.ndarray | None, transform: ImageTransform, seed: int = 0,
+    config: ImageEvidenceConfig = ImageEvidenceConfig(),
+) -> SceneEvidence:  # fmt: skip
     density = np.asarray(density, dtype=np.float32)
     seen = density[density > 0]
     threshold = max(0.1, 0.35 * float(np.percentile(seen, 99.5))) if len(seen) else 1.0
@@ -49,28 +38,28 @@ def image_evidence(
     # An image holds no floor/ceiling distinction: the free space is the building less its walls.
     free = footprint & ~ndimage.binary_dilation(wall)
     rows, cols = np.nonzero(wall)
-    if len(rows) > _MAX_WALL_PIXELS:
-        keep = np.argsort(-density[rows, cols], kind="stable")[:_MAX_WALL_PIXELS]
+    if len(rows) > config.max_wall_pixels:
+        keep = np.argsort(-density[rows, cols], kind="stable")[: config.max_wall_pixels]
         rows, cols = rows[keep], cols[keep]
     pixels = np.stack([cols, rows], axis=1).astype(np.float64)
     faces = []
-    for normal, offset, start, end, count, band in _wall_lines(pixels, np.random.default_rng(seed)):
-        faces.extend(_faces(normal, offset, start, end, count, band, free, transform))
+    for normal, offset, start, end, count, band in _wall_lines(pixels, np.random.default_rng(seed), config):
+        faces.extend(_faces(normal, offset, start, end, count, band, free, transform, config.free_probe_px))
     notes = [] if height is not None else ["walls from the density alone"]
     return SceneEvidence(faces, free, footprint, source="image", notes=notes, seen=density > 0)
 
 
-def _wall_lines(pixels: np.ndarray, rng: np.random.Generator):
+def _wall_lines(pixels: np.ndarray, rng: np.random.Generator, config: ImageEvidenceConfig):
     """(normal, offset, t_start, t_end, pixels, (lowest, highest residual)) per wall line, in pixels."""
     remaining = pixels
     found = 0
-    deadline = time.perf_counter() + _TIME_LIMIT_S
-    for _ in range(_MAX_ATTEMPTS):
-        if len(remaining) < _MIN_PIXELS or found == _MAX_LINES or time.perf_counter() > deadline:
+    deadline = time.perf_counter() + config.time_limit_s
+    for _ in range(config.max_attempts):
+        if len(remaining) < config.min_pixels or found == config.max_lines or time.perf_counter() > deadline:
             return
         tree = cKDTree(remaining)
-        first = rng.integers(0, len(remaining), _PAIRS)
-        neighbours = tree.query_ball_point(remaining[first], _PAIR_RADIUS_PX)
+        first = rng.integers(0, len(remaining), config.pairs)
+        neighbours = tree.query_ball_point(remaining[first], config.pair_radius_px)
         second = np.array([rng.choice(n) if len(n) > 1 else f for n, f in zip(neighbours, first)])
         keep = second != first
         if not keep.any():
@@ -79,9 +68,9 @@ def _wall_lines(pixels: np.ndarray, rng: np.random.Generator):
         direction = (b - a) / np.linalg.norm(b - a, axis=1, keepdims=True)
         normals = np.stack([-direction[:, 1], direction[:, 0]], axis=1)
         offsets = -(normals * a).sum(axis=1)
-        counts = (np.abs(remaining @ normals.T + offsets) <= _INLIER_PX).sum(axis=0)
+        counts = (np.abs(remaining @ normals.T + offsets) <= config.inlier_px).sum(axis=0)
         best = int(counts.argmax())
-        line = _refined_run(remaining, normals[best], offsets[best], a[best])
+        line = _refined_run(remaining, normals[best], offsets[best], a[best], config)
         if line is None:
             # the best hypothesis has no run long enough: drop its seed pixel so the search moves on
             remaining = np.delete(remaining, first[keep][best], axis=0)
@@ -92,14 +81,15 @@ def _wall_lines(pixels: np.ndarray, rng: np.random.Generator):
         remaining = remaining[~members]
 
 
-def _refined_run(pixels: np.ndarray, normal: np.ndarray, offset: float, seed_point: np.ndarray):
+def _refined_run(pixels: np.ndarray, normal: np.ndarray, offset: float, seed_point: np.ndarray,
+                 config: ImageEvidenceConfig):  # fmt: skip
     """The contiguous run of inliers through ``seed_point``, its line refitted by total least squares."""
     for _ in range(2):
         residual = pixels @ normal + offset
-        close = np.abs(residual) <= _INLIER_PX
+        close = np.abs(residual) <= config.inlier_px
         direction = np.array([-normal[1], normal[0]])
         t = pixels @ direction
-        run = _run_around(t, close, float(seed_point @ direction))
+        run = _run_around(t, close, float(seed_point @ direction), config)
         if run is None:
             return None
         points = pixels[run]
@@ -111,27 +101,28 @@ def _refined_run(pixels: np.ndarray, normal: np.ndarray, offset: float, seed_poi
     direction = np.array([-normal[1], normal[0]])
     t = pixels @ direction
     t0, t1 = float(t[run].min()), float(t[run].max())
-    band_members = (np.abs(residual) <= _BAND_PX) & (t >= t0 - 0.5) & (t <= t1 + 0.5)
+    band_px = config.band_px
+    band_members = (np.abs(residual) <= band_px) & (t >= t0 - 0.5) & (t <= t1 + 0.5)
     members = band_members | run
     # The band's width is measured away from the run's ends, where the walls that meet it at a corner
     # lie within the band too and would put its faces their thickness into the room.
-    middle = band_members & (t > t0 + _BAND_PX) & (t < t1 - _BAND_PX)
+    middle = band_members & (t > t0 + band_px) & (t < t1 - band_px)
     measured = residual[middle] if middle.any() else residual[band_members]
     band = (float(measured.min()), float(measured.max()))
     return normal, offset, t0, t1, members, band
 
 
-def _run_around(t: np.ndarray, close: np.ndarray, t_seed: float) -> np.ndarray | None:
+def _run_around(t: np.ndarray, close: np.ndarray, t_seed: float, config: ImageEvidenceConfig) -> np.ndarray | None:
     index = np.flatnonzero(close)
-    if len(index) < _MIN_PIXELS:
+    if len(index) < config.min_pixels:
         return None
     order = index[np.argsort(t[index])]
     values = t[order]
-    cuts = np.flatnonzero(np.diff(values) > _MAX_GAP_PX) + 1
+    cuts = np.flatnonzero(np.diff(values) > config.max_gap_px) + 1
     for piece in np.split(order, cuts):
         lo, hi = t[piece[0]], t[piece[-1]]
-        if lo - _MAX_GAP_PX <= t_seed <= hi + _MAX_GAP_PX:
-            if hi - lo < _MIN_RUN_PX or len(piece) < _MIN_PIXELS:
+        if lo - config.max_gap_px <= t_seed <= hi + config.max_gap_px:
+            if hi - lo < config.min_run_px or len(piece) < config.min_pixels:
                 return None
             mask = np.zeros(len(t), dtype=bool)
             mask[piece] = True
@@ -139,7 +130,8 @@ def _run_around(t: np.ndarray, close: np.ndarray, t_seed: float) -> np.ndarray |
     return None
 
 
-def _faces(normal, offset, t0, t1, count, band, free: np.ndarray, transform: ImageTransform) -> list[WallFace]:
+def _faces(normal, offset, t0, t1, count, band, free: np.ndarray, transform: ImageTransform,
+           probe_px: tuple[float, ...]) -> list[WallFace]:  # fmt: skip
     """A face on each side of the band that looks onto free space (probed beyond the band's outer pixel
     edge), through the centre of the band's outermost pixels."""
     direction = np.array([-normal[1], normal[0]])
@@ -147,7 +139,7 @@ def _faces(normal, offset, t0, t1, count, band, free: np.ndarray, transform: Ima
     along = foot + np.linspace(t0, t1, max(2, int(t1 - t0)))[:, None] * direction
     faces = []
     for sign, edge in ((1.0, band[1]), (-1.0, band[0])):
-        probes = np.concatenate([along + (edge + sign * (0.5 + d)) * normal for d in _FREE_PROBE_PX])
+        probes = np.concatenate([along + (edge + sign * (0.5 + d)) * normal for d in probe_px])
         cols, rows = np.rint(probes).astype(int).T
         inside = (cols >= 0) & (cols < free.shape[1]) & (rows >= 0) & (rows < free.shape[0])
         if not inside.any() or free[rows[inside], cols[inside]].mean() < 0.3:

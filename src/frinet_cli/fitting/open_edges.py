@@ -27,10 +27,6 @@ from frinet_cli.fitting.arrangement import WallLine, edge_supported
 from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.simplify import crossing
 
-_TALL = 0.6  # of the tallest face's height span: a face this tall is a wall (a partition or a sofa is not)
-_SWEPT_OVERLAP = 0.1  # an outward move that sweeps more of another network room than this is refused
-_EDGE_TRIM = 0.15  # the fraction of an edge left out at each end: its corners lie on the walls beside it
-
 
 def open_edges_to_footprint(
     rooms: list[Polygon], lines: list[WallLine], faces: list[WallFace], footprint: np.ndarray,
@@ -42,7 +38,7 @@ def open_edges_to_footprint(
     spans = [f.z_max - f.z_min for f in faces]
     tallest = max(spans, default=0.0)
     walls = [shapely.LineString([f.start, f.end]) for f, span in zip(faces, spans)
-             if tallest == 0 or span >= _TALL * tallest]  # fmt: skip
+             if tallest == 0 or span >= config.tall_face_fraction * tallest]  # fmt: skip
     blockers = shapely.STRtree(walls)
     return [
         _moved(room, _Others(rooms, index), blockers, lines, footprint, transform, config)
@@ -77,10 +73,10 @@ def _moved(room: Polygon, others: _Others, blockers, lines, footprint: np.ndarra
         inward = np.array([-unit[1], unit[0]])
         shift = 0.0
         if length >= config.open_edge_min_m and not edge_supported(a, b, inward, lines, config):
-            shift = _footprint_edge(a, b, -inward, footprint, transform, config.open_edge_shift_m)
+            shift = _footprint_edge(a, b, -inward, footprint, transform, config)
             if abs(shift) < config.open_edge_min_shift_m:
                 shift = 0.0  # the mask's edge holds a wall's thickness and a pixel: no better than the network
-            elif _sweeps(a, b, -shift * inward, others() if shift > 0 else None, blockers):
+            elif _sweeps(a, b, -shift * inward, others() if shift > 0 else None, blockers, config):
                 shift = 0.0  # across a wall, or into the next room: the two share an open boundary
         moved |= shift != 0.0
         edge_lines.append((a - shift * inward, unit))  # shift > 0: outwards
@@ -95,25 +91,28 @@ def _moved(room: Polygon, others: _Others, blockers, lines, footprint: np.ndarra
     return result
 
 
-def _sweeps(a: np.ndarray, b: np.ndarray, offset: np.ndarray, others, blockers) -> bool:
+def _sweeps(a: np.ndarray, b: np.ndarray, offset: np.ndarray, others, blockers, config: FitConfig) -> bool:
     """Whether moving the edge a-b by ``offset`` would sweep over another network room (``others``, when
     given) or across a full-height wall face (its ends left out: the walls beside the edge touch it)."""
     swept = Polygon([a, b, b + offset, a + offset])
-    if others is not None and not others.is_empty and swept.intersection(others).area > _SWEPT_OVERLAP * swept.area:
+    too_much = config.open_edge_swept_overlap * swept.area
+    if others is not None and not others.is_empty and swept.intersection(others).area > too_much:
         return True
-    lo, hi = a + _EDGE_TRIM * (b - a), a + (1 - _EDGE_TRIM) * (b - a)
+    trim = config.open_edge_trim
+    lo, hi = a + trim * (b - a), a + (1 - trim) * (b - a)
     inner = Polygon([lo, hi, hi + offset, lo + offset])
     return len(blockers.query(inner, predicate="intersects")) > 0
 
 
 def _footprint_edge(a: np.ndarray, b: np.ndarray, outward: np.ndarray, footprint: np.ndarray,
-                    transform: ImageTransform, max_shift: float) -> float:
+                    transform: ImageTransform, config: FitConfig) -> float:
     """The offset (metres, > 0 outwards) of the footprint's edge from the edge a-b: the first offset,
     stepping away from the edge, where the footprint's cover of the edge crosses one half; 0 when there
-    is none within ``max_shift``."""
+    is none within ``open_edge_shift_m``."""
+    max_shift, trim = config.open_edge_shift_m, config.open_edge_trim
     step = 0.5 * transform.metres_per_pixel
     count = max(2, int(np.linalg.norm(b - a) / step))
-    along = a + np.linspace(_EDGE_TRIM, 1 - _EDGE_TRIM, count)[:, None] * (b - a)
+    along = a + np.linspace(trim, 1 - trim, count)[:, None] * (b - a)
     height, width = footprint.shape
 
     def cover(offsets: np.ndarray) -> np.ndarray:

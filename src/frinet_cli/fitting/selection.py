@@ -214,7 +214,7 @@ def outline(cells: Cells, part: frozenset[int], config: FitConfig) -> Polygon | 
         union = max(union.geoms, key=lambda g: g.area)
     if union.geom_type != "Polygon" or union.is_empty:
         return None
-    return simplify_outline(Polygon(union.exterior), config.simplify_m)
+    return simplify_outline(Polygon(union.exterior), config)
 
 
 def _drawn(cells: Cells, part: frozenset[int], polygon: Polygon) -> frozenset[int]:

@@ -18,17 +18,18 @@ from __future__ import annotations
 import numpy as np
 from shapely import Polygon
 
-_PARALLEL_SIN = np.sin(np.radians(5.0))
-_KINK_M = 0.03
+from frinet_cli.fitting.config import FitConfig
 
 
-def simplify_outline(polygon: Polygon, tolerance: float) -> Polygon:
-    """``polygon`` without edges shorter than ``tolerance``, nor slivers, spikes and cracks narrower than a
-    few centimetres (where cells of a room meet a wall at a shallow angle, their union has them, and each
-    would count as corners). Short edges go shortest first; one that cannot go (its neighbours' lines
-    cross too far away, or the outline would turn invalid or change its area by more than a strip of
-    ``tolerance`` along its outline) is left, and the next one is tried."""
-    ring = _without_collinear(np.asarray(_without_slivers(polygon).exterior.coords)[:-1])
+def simplify_outline(polygon: Polygon, config: FitConfig) -> Polygon:
+    """``polygon`` without edges shorter than ``simplify_m``, nor slivers, spikes and cracks narrower than
+    twice ``simplify_kink_m`` (where cells of a room meet a wall at a shallow angle, their union has them,
+    and each would count as corners). Short edges go shortest first; one that cannot go (its neighbours'
+    lines cross too far away, or the outline would turn invalid or change its area by more than a strip of
+    ``simplify_m`` along its outline) is left, and the next one is tried."""
+    tolerance, kink = config.simplify_m, config.simplify_kink_m
+    parallel_sin = np.sin(np.radians(config.simplify_parallel_deg))
+    ring = _without_collinear(np.asarray(_without_slivers(polygon, kink).exterior.coords)[:-1], kink)
     if len(ring) < 3 or not Polygon(ring).is_valid:
         return polygon
     budget = tolerance * polygon.exterior.length
@@ -37,10 +38,10 @@ def simplify_outline(polygon: Polygon, tolerance: float) -> Polygon:
         for edge in np.argsort(lengths, kind="stable"):
             if lengths[edge] >= tolerance:
                 return Polygon(ring)
-            changed = _drop_edge(ring, int(edge), tolerance)
+            changed = _drop_edge(ring, int(edge), tolerance, parallel_sin)
             if changed is None:
                 continue
-            changed = _without_collinear(changed)
+            changed = _without_collinear(changed, kink)
             if len(changed) >= 3 and _acceptable(Polygon(changed), polygon.area, budget):
                 ring = changed
                 break
@@ -53,14 +54,14 @@ def _acceptable(candidate: Polygon, area: float, budget: float) -> bool:
     return candidate.is_valid and abs(candidate.area - area) <= budget
 
 
-def _without_slivers(polygon: Polygon) -> Polygon:
-    """``polygon`` opened and closed by ``_KINK_M``: mitred joins put every corner back where its two lines
+def _without_slivers(polygon: Polygon, kink: float) -> Polygon:
+    """``polygon`` opened and closed by ``kink``: mitred joins put every corner back where its two lines
     cross, so only parts narrower than twice that change."""
     # a vertex between two exactly collinear edges makes the mitre divide by zero (numpy warns from
     # inside the buffer); the checks below refuse a result that lost the room
     with np.errstate(divide="ignore", invalid="ignore"):
-        opened = polygon.buffer(-_KINK_M, join_style="mitre").buffer(_KINK_M, join_style="mitre")
-        cleaned = opened.buffer(_KINK_M, join_style="mitre").buffer(-_KINK_M, join_style="mitre")
+        opened = polygon.buffer(-kink, join_style="mitre").buffer(kink, join_style="mitre")
+        cleaned = opened.buffer(kink, join_style="mitre").buffer(-kink, join_style="mitre")
     if cleaned.geom_type == "MultiPolygon":
         cleaned = max(cleaned.geoms, key=lambda g: g.area)
     if cleaned.geom_type != "Polygon" or cleaned.is_empty or cleaned.area < 0.5 * polygon.area:
@@ -74,12 +75,12 @@ def _without_slivers(polygon: Polygon) -> Polygon:
     return Polygon(ring)
 
 
-def _drop_edge(ring: np.ndarray, i: int, tolerance: float) -> np.ndarray | None:
+def _drop_edge(ring: np.ndarray, i: int, tolerance: float, parallel_sin: float) -> np.ndarray | None:
     """The ring without its edge i -> i+1, or None when the neighbours' lines do not allow it."""
     n = len(ring)
     p_prev, a, b, p_next = ring[(i - 1) % n], ring[i], ring[(i + 1) % n], ring[(i + 2) % n]
     before, after = a - p_prev, p_next - b
-    if cross(_unit(before), _unit(after)) ** 2 > _PARALLEL_SIN**2:
+    if cross(_unit(before), _unit(after)) ** 2 > parallel_sin**2:
         corner = crossing(p_prev, before, b, after)
         if corner is None or np.linalg.norm(corner - a) > 2 * tolerance:
             return None
@@ -106,7 +107,7 @@ def _drop_edge(ring: np.ndarray, i: int, tolerance: float) -> np.ndarray | None:
     return np.delete(out, [i % n, (i + 1) % n], axis=0)
 
 
-def _without_collinear(ring: np.ndarray, deviation: float = _KINK_M) -> np.ndarray:
+def _without_collinear(ring: np.ndarray, deviation: float) -> np.ndarray:
     """The ring without repeated vertices and without vertices within ``deviation`` of the straight line
     between their neighbours (two wall lines a degree apart meet in such a kink, which no plan shows)."""
     ring = list(ring)

@@ -24,15 +24,6 @@ from frinet_cli.fitting.arrangement import room_edges
 from frinet_cli.fitting.config import FitConfig
 from frinet_cli.fitting.simplify import cross, crossing
 
-_PARALLEL_DEG = 0.5  # a face this parallel to an edge can hold a piece of it
-_SIDE_BY_SIDE_M = 0.1  # faces at different offsets overlapping this much along an edge: no steps there
-_MIN_COVER = 0.5  # the faces must run along this much of an edge for it to move
-_JUNCTION_ANGLE_DEG = 10.0  # a wall square to the edge within this...
-_JUNCTION_GAP_M = (0.05, 0.45)  # ...whose faces start this far behind the edge...
-_JUNCTION_MIN_LENGTH_M = 0.2  # ...and run at least this far away from it joins the edge's wall there...
-_JUNCTION_REACH_M = 0.35  # ...and explains a step this close to it
-_JUNCTION_WALL_M = 0.35  # two such faces this close are the two sides of one wall
-
 
 def on_their_faces(polygon: Polygon, faces: Sequence[WallFace], config: FitConfig) -> Polygon:
     """``polygon`` with each edge on the faces that run along it, stepped where they step; the polygon
@@ -75,7 +66,7 @@ def _pieces(a: np.ndarray, length: float, unit: np.ndarray, inward: np.ndarray, 
     pieces ``(end along the edge, offset into the room)``; the last one ends at the edge's end.
     ``[(length, 0.0)]``: the edge stays as it is."""
     unchanged = [(length, 0.0)]
-    facing = face_normals @ inward >= np.cos(np.radians(_PARALLEL_DEG))
+    facing = face_normals @ inward >= np.cos(np.radians(config.step_parallel_deg))
     if not facing.any():
         return unchanged
     along = (face_ends[facing] - a) @ unit  # (k, 2)
@@ -91,18 +82,18 @@ def _pieces(a: np.ndarray, length: float, unit: np.ndarray, inward: np.ndarray, 
     for start, end, off in zip(lo[near][order], hi[near][order], offset[near][order]):
         if runs and abs(off - runs[-1][2]) < config.step_min_m:
             runs[-1] = _joined(runs[-1], [start, end, off, end - start])
-        elif runs and start < runs[-1][1] - _SIDE_BY_SIDE_M:
+        elif runs and start < runs[-1][1] - config.step_side_by_side_m:
             return unchanged  # two faces side by side, a step apart: which one bounds the room is unclear
         else:
             runs.append([start, end, off, end - start])
-    if sum(r[3] for r in runs) < _MIN_COVER * length:
+    if sum(r[3] for r in runs) < config.step_min_cover * length:
         return unchanged
-    joints = _junctions(a, unit, inward, face_ends, face_normals)
+    joints = _junctions(a, unit, inward, face_ends, face_normals, config)
     pieces: list[tuple[float, float]] = []
     run = runs[0]
     for following in runs[1:]:
         middle = (run[1] + following[0]) / 2
-        near = joints[np.abs(joints - middle) <= _JUNCTION_REACH_M]
+        near = joints[np.abs(joints - middle) <= config.junction_reach_m]
         joint = float(near[np.argmin(np.abs(near - middle))]) if len(near) else None
         start = pieces[-1][0] if pieces else 0.0
         if joint is not None and min(joint - start, length - joint) >= config.step_min_run_m:
@@ -124,17 +115,17 @@ def _joined(run: list[float], other: list[float]) -> list[float]:
 
 
 def _junctions(a: np.ndarray, unit: np.ndarray, inward: np.ndarray, face_ends: np.ndarray,
-               face_normals: np.ndarray) -> np.ndarray:  # fmt: skip
+               face_normals: np.ndarray, config: FitConfig) -> np.ndarray:  # fmt: skip
     """Where walls join the edge's wall from behind, along the edge: the middles of the walls whose faces
     run away from it, square to it, on its far side (a face alone counts as its wall's middle)."""
-    square = np.abs(face_normals @ unit) >= np.cos(np.radians(_JUNCTION_ANGLE_DEG))
+    square = np.abs(face_normals @ unit) >= np.cos(np.radians(config.junction_angle_deg))
     if not square.any():
         return np.zeros(0)
     along = ((face_ends[square] - a) @ unit).mean(axis=1)
     across = (face_ends[square] - a) @ inward  # (k, 2): < 0 behind the edge
     near_end, far_end = across.max(axis=1), across.min(axis=1)
-    running_away = near_end - far_end >= _JUNCTION_MIN_LENGTH_M
-    behind = (near_end <= -_JUNCTION_GAP_M[0]) & (near_end >= -_JUNCTION_GAP_M[1]) & running_away
+    running_away = near_end - far_end >= config.junction_min_length_m
+    behind = (near_end <= -config.junction_gap_min_m) & (near_end >= -config.junction_gap_max_m) & running_away
     faces = along[behind]
     if len(faces) < 2:
         return faces
@@ -142,7 +133,7 @@ def _junctions(a: np.ndarray, unit: np.ndarray, inward: np.ndarray, face_ends: n
     faces = np.sort(faces)
     middles, k = [], 0
     while k < len(faces):
-        if k + 1 < len(faces) and faces[k + 1] - faces[k] <= _JUNCTION_WALL_M:
+        if k + 1 < len(faces) and faces[k + 1] - faces[k] <= config.junction_wall_m:
             middles.append((faces[k] + faces[k + 1]) / 2)
             k += 2
         else:

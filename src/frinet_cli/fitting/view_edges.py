@@ -4,7 +4,7 @@ Where no wall supports an edge, the arrangement has only the network's line (``a
 and only the plan's own view drew it. A wall that the scan missed between two rooms then leaves no line
 to split them, whenever the plan's own pass merged them, however many of the turned and mirrored views
 split them. Each view draws such an edge a few centimetres from the others, so their edges are grouped
-by line (parallel within ``_SAME_ANGLE_DEG``, within ``_SAME_OFFSET_M``, overlapping along it). A group
+by line (parallel within ``view_edge_angle_deg``, within ``view_edge_offset_m``, overlapping along it). A group
 that at least ``view_edge_quorum`` of the other views drew, on a line the plan's own rooms do not
 already have, joins the arrangement once: at the median of its members' lines, extended like any open
 edge. The selection still decides whether a room follows it; this only makes the split possible.
@@ -20,11 +20,6 @@ from shapely import LineString, Polygon
 
 from frinet_cli.fitting.arrangement import WallLine, edge_supported, room_edges
 from frinet_cli.fitting.config import FitConfig
-
-_SAME_ANGLE_DEG = 3.0
-_SAME_OFFSET_M = 0.5  # the views place a line the scan does not show this far apart (narrower than a room)
-_OVERLAP = 0.5  # of the shorter edge, along the line
-_MIN_EDGE_M = 1.0  # shorter open edges are the network's corner noise, not a wall's line
 
 
 @dataclass
@@ -51,7 +46,7 @@ def agreed_open_edges(
     groups: list[list[_Edge]] = []  # each anchored by its first (longest) edge
     edges = [e for view, rooms in enumerate(other_views) for e in _open_edges(rooms, view, lines, config)]
     for edge in sorted(edges, key=lambda e: e.start - e.end):
-        group = next((g for g in groups if _same_line(g[0], edge)), None)
+        group = next((g for g in groups if _same_line(g[0], edge, config)), None)
         if group is None:
             groups.append([edge])
         else:
@@ -62,7 +57,7 @@ def agreed_open_edges(
         if len({e.view for e in group}) < needed:
             continue
         line = _median(group)
-        if any(_same_line(line, e) for e in own):
+        if any(_same_line(line, e, config) for e in own):
             continue
         direction, normal = _axes(line.angle)
         a = line.offset * normal + (line.start - config.extend_m) * direction
@@ -76,7 +71,7 @@ def _open_edges(rooms: list[Polygon], view: int, lines: list[WallLine], config: 
         _edge(a, b, view)
         for polygon in rooms
         for a, b, length, _, inward in room_edges(polygon)
-        if length >= _MIN_EDGE_M and not edge_supported(a, b, inward, lines, config)
+        if length >= config.view_edge_min_m and not edge_supported(a, b, inward, lines, config)
     ]
 
 
@@ -96,18 +91,18 @@ def _edge(a: np.ndarray, b: np.ndarray, view: int) -> _Edge:
     return _Edge(view, angle, float(a @ normal), start, end)
 
 
-def _same_line(reference: _Edge, edge: _Edge) -> bool:
+def _same_line(reference: _Edge, edge: _Edge, config: FitConfig) -> bool:
     turn = abs(reference.angle - edge.angle)
-    if min(turn, math.pi - turn) > math.radians(_SAME_ANGLE_DEG):
+    if min(turn, math.pi - turn) > math.radians(config.view_edge_angle_deg):
         return False
     # measured in the reference's frame: the two angles may lie either side of 0 = pi
     direction, normal = _axes(reference.angle)
     ends = edge.ends()
-    if abs(float(((ends[0] + ends[1]) / 2) @ normal) - reference.offset) > _SAME_OFFSET_M:
+    if abs(float(((ends[0] + ends[1]) / 2) @ normal) - reference.offset) > config.view_edge_offset_m:
         return False
     lo, hi = sorted(float(p @ direction) for p in ends)
     overlap = min(hi, reference.end) - max(lo, reference.start)
-    return overlap >= _OVERLAP * min(hi - lo, reference.end - reference.start)
+    return overlap >= config.view_edge_overlap * min(hi - lo, reference.end - reference.start)
 
 
 def _median(members: list[_Edge]) -> _Edge:
