@@ -18,6 +18,7 @@ from frinet_cli.commands.common import (
     one_line,
     progress,
     quiet_option,
+    storey_option,
     verbose_option,
     warn,
 )
@@ -59,6 +60,7 @@ def preprocess(
         False, "--recursive", "-r", help="Folder mode: also scans in sub-folders (mirrored)."
     ),
     redo: bool = typer.Option(False, "--redo", help="Folder mode: redo scans whose output is already up to date."),
+    storey: str = storey_option(),
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
 ) -> None:
@@ -67,7 +69,8 @@ def preprocess(
     The file also holds the exact pixel <-> metre transform and where the image came from. Walls are
     found as in FRI-Net: normals, region growing, RANSAC planes per region. Each pixel of the height
     image is its highest wall point (0 = floor, 1 = ceiling). With -v, the time of every stage is
-    printed. Examples:
+    printed. A scan of several storeys gives one file per storey (scan.storey-0.frinet.npz, ...; --storey N
+    for one of them alone). Examples:
 
         frinet preprocess scan.ply --preview scan.png
 
@@ -84,37 +87,50 @@ def preprocess(
     if scan.is_dir():
         _run_folder(scan, out, preview, config, workers, recursive, redo)
     else:
-        _run_one(scan, out, preview, config)
+        _run_one(scan, out, preview, config, storey)
 
 
-def _run_one(scan: Path, out: Path | None, preview: Path | None, config: PreprocessConfig) -> None:
+def _run_one(
+    scan: Path, out: Path | None, preview: Path | None, config: PreprocessConfig, storey: int | None
+) -> None:
     from frinet_cli.pointcloud.io import check_scan
-    from frinet_cli.pointcloud.preprocess import preprocess_file
+    from frinet_cli.pointcloud.preprocess import preprocess_storeys
     from frinet_cli.pointcloud.preview import checked_preview_path, save_preview
-    from frinet_cli.pointcloud.result import checked_output_path, default_output_path
+    from frinet_cli.pointcloud.result import checked_output_path, default_output_path, storey_output_path
 
     check_scan(scan)
     target = checked_output_path(out or default_output_path(scan))  # checked before the work, not after
     if preview is not None:
         checked_preview_path(preview)
     timings: dict[str, float] = {}
-    result = preprocess_file(scan, config, timings=timings)
-    meta = result.meta
-    if config.units == "auto":
-        info(f"units: auto -> {meta['units']} ({meta['units_reason']})")
-    if not meta["walls_found"]:
-        warn(f"{scan}: no walls found: the wall-height channel is empty (density only)")
-    result.save(target)
+    scans = preprocess_storeys(scan, config, storey, timings=timings)
+    building = len(scans.results) > 1 or bool(scans.failed) or storey is not None
+    for message in scans.report.warnings:
+        warn(f"{scan}: {message}")
+    for result in scans.results:
+        meta = result.meta
+        index = meta["storey"]["index"]
+        path = storey_output_path(target, index) if building else target
+        if config.units == "auto" and result is scans.results[0]:
+            info(f"units: auto -> {meta['units']} ({meta['units_reason']})")
+        if not meta["walls_found"]:
+            warn(f"{scan}: no walls found: the wall-height channel is empty (density only)")
+        result.save(path)
+        transform = result.transform
+        info(
+            f"wrote {path}: {f'storey {index}, ' if building else ''}{transform.width}x{transform.height} px, "
+            f"{transform.metres_per_pixel * 100:.1f} cm/px, yaw {meta['yaw_deg']:.1f} deg, "
+            f"{len(meta['wall_planes'])} wall planes, floor {meta['floor_z']:.2f} m, ceiling {meta['ceiling_z']:.2f} m"
+        )
+        if preview is not None:
+            shown = preview.with_name(f"{preview.stem}.storey-{index}{preview.suffix}") if building else preview
+            save_preview(result, shown)
+            info(f"wrote {shown}")
     detail("stage times: " + ", ".join(f"{stage} {seconds:.2f} s" for stage, seconds in timings.items()))
-    transform = result.transform
-    info(
-        f"wrote {target}: {transform.width}x{transform.height} px, {transform.metres_per_pixel * 100:.1f} cm/px, "
-        f"yaw {meta['yaw_deg']:.1f} deg, {len(meta['wall_planes'])} wall planes, "
-        f"floor {meta['floor_z']:.2f} m, ceiling {meta['ceiling_z']:.2f} m"
-    )
-    if preview is not None:
-        save_preview(result, preview)
-        info(f"wrote {preview}")
+    for index, reason in scans.failed:
+        warn(f"{scan}: storey {index} failed: {reason}")
+    if scans.failed:
+        raise typer.Exit(code=1)
 
 
 def _run_folder(

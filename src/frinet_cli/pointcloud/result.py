@@ -106,6 +106,13 @@ def checked_output_path(path: str | Path) -> Path:
     return path
 
 
+def storey_output_path(path: str | Path, storey: int) -> Path:
+    """``scan.frinet.npz`` -> ``scan.storey-1.frinet.npz``: one storey's file of a building scan."""
+    path = Path(path)
+    stem = path.name[: -len(OUTPUT_SUFFIX)] if path.name.endswith(OUTPUT_SUFFIX) else path.stem
+    return path.with_name(f"{stem}.storey-{storey}{OUTPUT_SUFFIX}")
+
+
 def default_output_path(scan: str | Path) -> Path:
     """``scan.ply`` -> ``scan.frinet.npz`` beside it."""
     scan = Path(scan)
