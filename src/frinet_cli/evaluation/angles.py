@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-_EPS = 1e-4
+_ROOMFORMER_EPS = 1e-4  # the original evaluator's, kept (see above)
 
 
 def _edge_normals(start: np.ndarray, end: np.ndarray) -> np.ndarray:
@@ -21,9 +21,9 @@ def _edge_normals(start: np.ndarray, end: np.ndarray) -> np.ndarray:
     x1, y1 = start[:, 0], start[:, 1]
     x2, y2 = end[:, 0], end[:, 1]
     line = np.stack([y2 - y1, x1 - x2, x2 * y1 - x1 * y2], axis=1)  # -(p1 x p2) with p = (x, y, 1)
-    line = line / (np.sqrt(np.sum(line * line, axis=1, keepdims=True)) + _EPS)
-    normal = line[:, :2] / (line[:, 2:3] + _EPS)
-    return normal / (np.sqrt(np.sum(normal * normal, axis=1, keepdims=True)) + _EPS)
+    line = line / (np.sqrt(np.sum(line * line, axis=1, keepdims=True)) + _ROOMFORMER_EPS)
+    normal = line[:, :2] / (line[:, 2:3] + _ROOMFORMER_EPS)
+    return normal / (np.sqrt(np.sum(normal * normal, axis=1, keepdims=True)) + _ROOMFORMER_EPS)
 
 
 def vertex_angles(poly: np.ndarray) -> np.ndarray:

@@ -27,11 +27,14 @@ import numpy as np
 
 from frinet_cli.core.openings import KINDS
 
+# The two rules' fixed thresholds (protocol constants, not tunables: a score compares with another only
+# under the same rule). RoomFormer's, in the scene image's pixels:
 ROOMFORMER_ENDPOINT_PX = 10.0
-CENTRE_TOLERANCE_M = 0.3
-WIDTH_TOLERANCE = 0.25  # of the GT width
-SAME_WALL_ANGLE_DEG = 15.0
-SAME_WALL_OFFSET_M = 0.25
+# frinet's metric rule, in metres:
+METRIC_CENTRE_M = 0.3
+METRIC_WIDTH_FRACTION = 0.25  # of the GT width
+METRIC_SAME_WALL_ANGLE_DEG = 15.0
+METRIC_SAME_WALL_OFFSET_M = 0.25
 
 
 @dataclass
@@ -105,8 +108,8 @@ def metric_matches(pred: list[np.ndarray], gt: list[np.ndarray]) -> list[tuple[i
         for j, g in enumerate(gt):
             distance = float(np.linalg.norm(p.mean(axis=0) - g.mean(axis=0)))
             if (
-                distance <= CENTRE_TOLERANCE_M
-                and abs(_length(p) - _length(g)) <= WIDTH_TOLERANCE * _length(g)
+                distance <= METRIC_CENTRE_M
+                and abs(_length(p) - _length(g)) <= METRIC_WIDTH_FRACTION * _length(g)
                 and _same_wall(p, g)
             ):
                 candidates.append((distance, i, j))
@@ -139,10 +142,10 @@ def _same_wall(p: np.ndarray, g: np.ndarray) -> bool:
     lp, lg = np.linalg.norm(dp), np.linalg.norm(dg)
     if lp < 1e-9 or lg < 1e-9:
         return False
-    if abs(dp @ dg) / (lp * lg) < np.cos(np.radians(SAME_WALL_ANGLE_DEG)):
+    if abs(dp @ dg) / (lp * lg) < np.cos(np.radians(METRIC_SAME_WALL_ANGLE_DEG)):
         return False
     normal = np.array([-dg[1], dg[0]]) / lg
-    return abs((p.mean(axis=0) - g[0]) @ normal) <= SAME_WALL_OFFSET_M
+    return abs((p.mean(axis=0) - g[0]) @ normal) <= METRIC_SAME_WALL_OFFSET_M
 
 
 def _length(segment: np.ndarray) -> float:
@@ -191,8 +194,8 @@ def _summary(totals: dict[str, KindCounts], scenes: int) -> dict:
     return {
         "scenes": scenes,
         "rules": {
-            "metric": f"same kind and wall, centres within {CENTRE_TOLERANCE_M} m, widths within "
-                      f"{WIDTH_TOLERANCE:.0%}; one-to-one; counts pooled over scenes",
+            "metric": f"same kind and wall, centres within {METRIC_CENTRE_M} m, widths within "
+                      f"{METRIC_WIDTH_FRACTION:.0%}; one-to-one; counts pooled over scenes",
             "roomformer": f"RoomFormer's window_door: both endpoints < {ROOMFORMER_ENDPOINT_PX:g} px; not one-to-one; "
                           "per-scene P and R averaged over the scenes with predictions (P) or GT lines (R), "
                           "where the official code divides by zero",

@@ -30,6 +30,7 @@ from frinet_cli.evaluation.metrics import SceneMetrics
 
 GT_KINDS = ("matched", "overlapping", "missed", "merged", "split", "misdrawn")
 PREDICTION_KINDS = ("matched", "overlapping", "outside", "merging", "piece", "misdrawn")
+# The kinds' definitions above (fixed, like a protocol's thresholds: counts compare only under the same ones)
 OUTSIDE_GROWTH_PX = 8.0
 _COVERED = 0.5  # of a ground-truth room: the predictions are there
 _SPLIT_SHARE = 0.25  # of a ground-truth room, under each of two predictions: split between them
