@@ -44,6 +44,7 @@ from frinet_cli.fitting.arrangement import (
 from frinet_cli.fitting.cells import describe_cells
 from frinet_cli.fitting.config import FitConfig, ImageEvidenceConfig
 from frinet_cli.fitting.footprint import footprint_room
+from frinet_cli.fitting.invariants import plan_to_rules
 from frinet_cli.fitting.open_edges import open_edges_to_footprint
 from frinet_cli.fitting.selection import hypotheses, select, without_overlaps
 from frinet_cli.fitting.steps import on_their_faces
@@ -72,9 +73,12 @@ def fit_floorplan(
     or mirrored copies of its image; each proposes rooms too, and the network term counts their votes."""
     config = config.validate()
     try:
-        return _fit(plan, evidence, config, other_views)
+        result = _fit(plan, evidence, config, other_views)
     except GEOSException as error:  # floating-point overlay on a pathological arrangement: keep the plan
         return _fallback(plan, f"the wall arrangement's geometry failed ({error})")
+    result.floorplan, dropped = plan_to_rules(result.floorplan)  # no overlaps, no holes drawn filled
+    result.stats.update({"rooms_dropped_by_rules": dropped} if dropped else {})
+    return result
 
 
 def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, other_views) -> FitResult:
