@@ -91,6 +91,17 @@ def test_faces_across_an_edge_do_not_count_as_its_wall():
     assert check.outline_on_walls == 0.0 and check.edge_error_median_m is None
 
 
+def test_the_far_face_of_a_wall_is_not_the_rooms_wall():
+    """The face 3 cm away but looking out of the room (the wall's other side, seen from outside)."""
+    outer = [WallFace((0.5, 0.47), (6.5, 0.47), (0.0, -1.0), 0.0, 2.6, 100)]
+    check = check_plan(_plan(SCANNED), SceneEvidence(outer, EVIDENCE.free, EVIDENCE.footprint))
+    assert check.outline_on_walls == 0.0 and check.edge_error_median_m is None
+    inner = [WallFace((0.5, 0.47), (6.5, 0.47), (0.0, 1.0), 0.0, 2.6, 100)]
+    check = check_plan(_plan(SCANNED), SceneEvidence(inner, EVIDENCE.free, EVIDENCE.footprint))
+    assert check.outline_on_walls == pytest.approx(6 / 20, abs=0.01)
+    assert check.edge_error_median_m == pytest.approx(0.03, abs=1e-6)
+
+
 def test_the_check_is_written_into_the_plan_and_its_geojson(tmp_path):
     plan = _plan(SCANNED, box(7.5, 0.5, 9.5, 2.5))
     check = record_check(plan, EVIDENCE)
@@ -115,3 +126,18 @@ def test_no_evidence_no_check_and_an_empty_plan():
 def test_the_config_is_checked():
     with pytest.raises(ConfigError, match="wall_tolerance_m"):
         CheckConfig(wall_tolerance_m=0.0).validate()
+
+
+def test_floor_hidden_under_the_scanner_counts_where_the_ceiling_above_was_seen():
+    """A tripod scanner leaves a disc of floor unseen beneath itself; the ceiling over it was scanned. A
+    closed room beside it (inside the building's footprint) had nothing scanned at all."""
+    closet = box(6.7, 0.5, 8.0, 2.0)
+    building = SCANNED.union(closet).buffer(0.1, join_style="mitre")
+    free = _mask(SCANNED) & ~_mask(shapely.Point(3.0, 2.5).buffer(1.0))
+    evidence = SceneEvidence(_faces(SCANNED), free, _mask(building), seen=_mask(SCANNED.buffer(0.05)))
+    check = check_plan(_plan(SCANNED, closet), evidence)
+    assert check.room_scanned == [True, False]
+    assert check.rooms_scanned == pytest.approx(SCANNED.area / (SCANNED.area + closet.area), abs=0.01)
+    assert check.floor_covered == 1.0
+    without_seen = check_plan(_plan(SCANNED), SceneEvidence(evidence.faces, free, evidence.footprint))
+    assert without_seen.rooms_scanned == pytest.approx(1 - np.pi / SCANNED.area, abs=0.01)  # the disc of 1 m

@@ -2,18 +2,24 @@
 
 Four questions, answered from the scene evidence alone (:mod:`frinet_cli.core.evidence`):
 
-* **floor covered**: of the scanned floor (the free-space pixels), the share inside a room. A plan that
-  leaves a part of what was scanned outside every room has missed a room or cut one short.
-* **rooms scanned**: of the rooms' area, the share where floor was scanned. Furniture hides some floor,
-  so a right plan stays a little under 1; a room drawn where nothing was scanned pulls it down.
+* **floor covered**: of the scanned floor (the free-space pixels inside the footprint), the share inside a
+  room. A plan that leaves a part of what was scanned outside every room has missed a room or cut one
+  short.
+* **rooms scanned**: of the rooms' area, the share that was scanned: floor seen, or anything seen above
+  it inside the building (``evidence.seen`` within the footprint), since a tripod scanner does not see
+  the floor beneath itself and furniture hides some, while the ceiling above both is seen; gaps up to
+  ``2 * scanned_closing_m`` between the lines of a far scan count as scanned. A room drawn where nothing
+  was scanned (a closed toilet, a shaft) pulls it down.
 * **outline on walls**: the share of the rooms' outline within ``wall_tolerance_m`` of a scanned wall
-  face that runs along it (the rest follows the network's line or the floor's edge).
-* **edge error**: for the outline that follows a wall (a parallel face within ``edge_reach_m``), the
-  median and 95th percentile of its distance to that face.
+  face that runs along it and looks into the room (the rest follows the network's line or the floor's
+  edge).
+* **edge error**: for the outline that follows a wall (such a face within ``edge_reach_m``), the median
+  and 95th percentile of its distance to that face.
 
-Each room is ``scanned`` when at least ``room_scanned_min`` of its area has scanned floor. Pixels count
-by their centres; the rooms are widened by ``wall_tolerance_m`` (at least a pixel) for the first share, so
-that the pixel staircase along a wall that the rooms end on is not counted as floor left out.
+Each room is ``scanned`` when at least ``room_scanned_min`` of its inside (``room_inset_m`` in from its
+outline, where its own walls were scanned) was scanned in that sense. Pixels count by their centres; the
+rooms are widened by ``wall_tolerance_m`` (at least a pixel) for the first share, so that the pixel
+staircase along a wall that the rooms end on is not counted as floor left out.
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 import shapely
+from scipy import ndimage
 
 from frinet_cli.core.evidence import SceneEvidence, WallFace
 from frinet_cli.core.floorplan import Floorplan
@@ -33,9 +40,11 @@ from frinet_cli.errors import ConfigError
 class CheckConfig:
     wall_tolerance_m: float = 0.05  # an outline point this close to a scanned face lies on it
     edge_reach_m: float = 0.3  # the edge error is measured where a parallel face is at most this far
-    parallel_deg: float = 10.0  # a face runs along an edge when their directions differ by at most this
+    parallel_deg: float = 10.0  # a face runs along an edge, looking in, when its normal is this close to inward
     sample_step_m: float = 0.02  # the outlines are measured at points this far apart
     room_scanned_min: float = 0.05  # a room with less scanned floor than this share of it is "not scanned"
+    room_inset_m: float = 0.1  # ... measured this far (and at least two pixels) inside its outline
+    scanned_closing_m: float = 0.3  # gaps this wide between a far scan's lines and rings count as scanned
     uncovered_warning: float = 0.03  # warn when more than this share of the scanned floor is in no room
     unscanned_warning: float = 0.2  # warn when more than this share of the rooms' area has no scanned floor
 
@@ -91,27 +100,31 @@ def check_plan(
     if evidence is None or floorplan.transform is None:
         return None
     transform = floorplan.transform
-    free = np.asarray(evidence.free, dtype=bool)
-    rows, cols = np.nonzero(np.ones_like(free))
+    # floor seen through a doorway or a window, with no ceiling seen above it, lies outside the footprint:
+    # the building as the scan shows it ends before it
+    free = (np.asarray(evidence.free, dtype=bool) & np.asarray(evidence.footprint, dtype=bool)).ravel()
+    above = evidence.free if evidence.seen is None else evidence.free | (evidence.seen & evidence.footprint)
+    above = _closed(above, round(config.scanned_closing_m / transform.metres_per_pixel)).ravel()
+    rows, cols = np.indices(evidence.free.shape).reshape(2, -1)
     centres = transform.pixel_to_world(np.stack([cols, rows], axis=1).astype(np.float64))
     pixel_area = float(np.prod(_pixel_sides(transform)))
     polygons = [room.polygon for room in floorplan.rooms]
-    scanned_flat = free.ravel()
 
-    inside_each = [shapely.contains_xy(p, centres[:, 0], centres[:, 1]) for p in polygons]
+    # a room's walls are scanned along its outline: whether its floor was is asked of its inside alone
+    inset = max(config.room_inset_m, 2 * transform.metres_per_pixel)
     room_scanned = []
-    for polygon, inside in zip(polygons, inside_each):
-        # a room smaller than a pixel or two holds no pixel centre: measure it by the pixel under its centre
-        cells = inside if inside.any() else _pixel_under(polygon, transform, free.shape)
-        share = float(scanned_flat[cells].mean()) if cells.any() else 0.0
-        room_scanned.append(share >= config.room_scanned_min)
-    in_rooms = np.logical_or.reduce(inside_each) if inside_each else np.zeros(len(centres), bool)
+    for polygon in polygons:
+        inside = shapely.contains_xy(polygon.buffer(-inset), centres[:, 0], centres[:, 1])
+        if not inside.any():  # narrower than the inset: the pixel under its middle
+            inside = _pixel_under(polygon, transform, evidence.free.shape)
+        room_scanned.append(bool(inside.any()) and float(above[inside].mean()) >= config.room_scanned_min)
+    in_rooms = shapely.contains_xy(shapely.union_all(polygons), centres[:, 0], centres[:, 1]) if polygons else None
     # the masks hold whole pixels: a scanned pixel whose centre lies a pixel beyond a room's wall is that room's
     reach = max(config.wall_tolerance_m, transform.metres_per_pixel)
     widened = shapely.union_all([p.buffer(reach, join_style="mitre") for p in polygons])
-    near_rooms = shapely.contains_xy(widened, centres[:, 0], centres[:, 1]) if polygons else in_rooms
-    floor_covered = float(near_rooms[scanned_flat].mean()) if scanned_flat.any() else None
-    rooms_scanned = float(scanned_flat[in_rooms].mean()) if in_rooms.any() else None
+    near_rooms = shapely.contains_xy(widened, centres[:, 0], centres[:, 1]) if polygons else np.zeros_like(free)
+    floor_covered = float(near_rooms[free].mean()) if free.any() else None
+    rooms_scanned = float(above[in_rooms].mean()) if in_rooms is not None and in_rooms.any() else None
 
     on_walls, errors = _outline_against_faces(polygons, evidence.faces, config)
     check = PlanCheck(
@@ -122,7 +135,7 @@ def check_plan(
         edge_error_p95_m=float(np.percentile(errors, 95)) if len(errors) else None,
         room_scanned=room_scanned,
     )
-    check.warnings = _warnings(check, floorplan, free.sum() * pixel_area, config)
+    check.warnings = _warnings(check, floorplan, int(free.sum()) * pixel_area, config)
     return check
 
 
@@ -176,20 +189,33 @@ def _outline_against_faces(polygons, faces: list[WallFace], config: CheckConfig)
         return 0.0, np.zeros(0)
     starts = np.array([f.start for f in faces], dtype=np.float64)
     ends = np.array([f.end for f in faces], dtype=np.float64)
+    normals = np.array([f.normal for f in faces], dtype=np.float64)
     along = ends - starts
     lengths = np.maximum(np.hypot(along[:, 0], along[:, 1]), 1e-12)
     units = along / lengths[:, None]
+    inward = np.stack([-directions[:, 1], directions[:, 0]], axis=1)  # the rooms run counter-clockwise
     nearest = np.full(len(points), np.inf)
     for first in range(0, len(points), 4096):  # (points x faces) in blocks, to bound the memory
         p = points[first : first + 4096]
-        d = directions[first : first + 4096]
         t = np.clip(np.einsum("pfk,fk->pf", p[:, None, :] - starts[None], units), 0.0, lengths[None])
         foot = starts[None] + t[..., None] * units[None]
         distance = np.hypot(*(p[:, None, :] - foot).transpose(2, 0, 1))
-        parallel = np.abs(d @ units.T) >= math.cos(math.radians(config.parallel_deg))
-        nearest[first : first + 4096] = np.where(parallel, distance, np.inf).min(axis=1)
+        # an edge's wall is a face that runs along it and looks into the room: not the far face of the wall
+        # (seen from the next room or outside), nor one across the edge
+        facing = inward[first : first + 4096] @ normals.T >= math.cos(math.radians(config.parallel_deg))
+        nearest[first : first + 4096] = np.where(facing, distance, np.inf).min(axis=1)
     on_walls = float(np.mean(nearest <= config.wall_tolerance_m))
     return on_walls, nearest[nearest <= config.edge_reach_m]
+
+
+def _closed(mask: np.ndarray, radius: int) -> np.ndarray:
+    """``mask`` with gaps up to ``2 * radius`` pixels wide closed (padded, so the image edge closes none)."""
+    if radius < 1:
+        return mask
+    disk = np.hypot(*np.mgrid[-radius : radius + 1, -radius : radius + 1]) <= radius
+    padded = np.pad(mask, radius + 1)
+    closed = ndimage.binary_erosion(ndimage.binary_dilation(padded, disk), disk)
+    return closed[radius + 1 : -radius - 1, radius + 1 : -radius - 1] | mask
 
 
 def _pixel_sides(transform) -> tuple[float, float]:
