@@ -1,4 +1,4 @@
-"""Every real scan in ``../shared/realscans`` (``--dir``) predicted, with the check that needs no ground truth.
+"""Every real scan in a folder outside the repository (``--dir``) predicted, with the check that needs no ground truth.
 
 For each scan (any extension ``frinet predict`` reads) the bundled model (or ``--checkpoint``) and the
 default fit give a plan; the table has its rooms and their area, the check's numbers
