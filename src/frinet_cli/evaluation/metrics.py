@@ -139,50 +139,11 @@ def evaluate_scene(
         if ignore_mask.shape != (height, width):
             raise InputError(f"ignore mask is {ignore_mask.shape}, the canvas is {(height, width)}")
         valid = ~ignore_mask.ravel()
-    gv = (gt_masks & valid).astype(np.float64)
-    pv = (pred_masks & valid).astype(np.float64)
-    inter = pv @ gv.T  # (n_pred, n_gt) pixel counts, exact in float64
-    union = pv.sum(axis=1)[:, None] + gv.sum(axis=1)[None, :] - inter
-    iou = inter / (union + 1.0)
-
-    gt_to_pred = np.full(len(gt), -1, dtype=np.int64)
-    gt_best_iou = np.zeros(len(gt))
-    room_iou = 0.0
-    for g in order:
-        best_iou, best = 0.0, -1
-        if len(pred):
-            cand = int(np.argmax(iou[:, g]))  # first of the maxima, as the strict ">" loop keeps it
-            gt_best_iou[g] = iou[cand, g]
-            if iou[cand, g] > protocol.iou_threshold:
-                best_iou, best = float(iou[cand, g]), cand
-        gt_to_pred[g] = best
-        room_iou = best_iou  # the official loop leaves the last GT's value behind
-
-    pred_to_gt = np.full(len(pred), -1, dtype=np.int64)
-    for g in order[::-1]:  # the first chooser in sorted order wins, so write it last
-        if gt_to_pred[g] >= 0:
-            pred_to_gt[gt_to_pred[g]] = g
+    iou = _iou(gt_masks, pred_masks, valid)
+    gt_to_pred, gt_best_iou, room_iou, pred_to_gt = _match_rooms(iou, order, len(pred), protocol)
     overlapping = _overlapping(pred_masks, shape, protocol.erosion_kernel)
     room_tp = (pred_to_gt >= 0) & ~overlapping
-
-    corner_flags = [np.zeros(len(p), dtype=bool) for p in pred]
-    angle_flags = [np.zeros(len(p), dtype=bool) for p in pred]
-    offsets = []
-    for p in np.nonzero(room_tp)[0]:
-        g_poly, p_poly = gt[pred_to_gt[p]], pred[p]
-        idx, dist = _nearest(g_poly, p_poly)
-        close = dist <= protocol.corner_threshold_px
-        corner_flags[p][idx[close]] = True
-        offsets.append((p_poly[idx[close]] - g_poly[close]).astype(np.float64))
-        if close.any():
-            diff = np.abs(vertex_angles(p_poly)[idx] - vertex_angles(g_poly))
-            ok = diff <= protocol.angle_threshold_deg
-            hit = np.nonzero(close)[0]
-            # last write wins: keep, for each predicted vertex, the last GT vertex that reached it
-            last_first = hit[::-1]
-            _, first_pos = np.unique(idx[last_first], return_index=True)
-            winners = last_first[first_pos]
-            angle_flags[p][idx[winners]] = ok[winners]
+    corner_flags, angle_flags, offsets = _vertex_flags(gt, pred, room_tp, pred_to_gt, protocol)
 
     return SceneMetrics(
         n_gt=len(gt),
@@ -205,3 +166,60 @@ def evaluate_scene(
         pred_angle_tp=angle_flags,
         corner_offsets_px=np.concatenate(offsets) if offsets else np.zeros((0, 2)),
     )
+
+
+def _iou(gt_masks: np.ndarray, pred_masks: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """(n_pred, n_gt) IoU of the masks on the ``valid`` pixels, with the official +1 in the union."""
+    gv = (gt_masks & valid).astype(np.float64)
+    pv = (pred_masks & valid).astype(np.float64)
+    inter = pv @ gv.T  # (n_pred, n_gt) pixel counts, exact in float64
+    union = pv.sum(axis=1)[:, None] + gv.sum(axis=1)[None, :] - inter
+    return inter / (union + 1.0)
+
+
+def _match_rooms(iou: np.ndarray, order: np.ndarray, n_pred: int, protocol: Protocol):
+    """Each GT room's prediction (-1: none) and best IoU, the official loop's last room IoU, and each
+    prediction's GT room, GT rooms taken in ``order``."""
+    gt_to_pred = np.full(iou.shape[1], -1, dtype=np.int64)
+    gt_best_iou = np.zeros(iou.shape[1])
+    room_iou = 0.0
+    for g in order:
+        best_iou, best = 0.0, -1
+        if n_pred:
+            cand = int(np.argmax(iou[:, g]))  # first of the maxima, as the strict ">" loop keeps it
+            gt_best_iou[g] = iou[cand, g]
+            if iou[cand, g] > protocol.iou_threshold:
+                best_iou, best = float(iou[cand, g]), cand
+        gt_to_pred[g] = best
+        room_iou = best_iou  # the official loop leaves the last GT's value behind
+
+    pred_to_gt = np.full(n_pred, -1, dtype=np.int64)
+    for g in order[::-1]:  # the first chooser in sorted order wins, so write it last
+        if gt_to_pred[g] >= 0:
+            pred_to_gt[gt_to_pred[g]] = g
+    return gt_to_pred, gt_best_iou, room_iou, pred_to_gt
+
+
+def _vertex_flags(gt: list[np.ndarray], pred: list[np.ndarray], room_tp: np.ndarray, pred_to_gt: np.ndarray,
+                  protocol: Protocol):  # fmt: skip
+    """Per prediction, which vertices are corner and angle true positives, and the matched corners'
+    offsets (pixels), on the rooms that matched."""
+    corner_flags = [np.zeros(len(p), dtype=bool) for p in pred]
+    angle_flags = [np.zeros(len(p), dtype=bool) for p in pred]
+    offsets = []
+    for p in np.nonzero(room_tp)[0]:
+        g_poly, p_poly = gt[pred_to_gt[p]], pred[p]
+        idx, dist = _nearest(g_poly, p_poly)
+        close = dist <= protocol.corner_threshold_px
+        corner_flags[p][idx[close]] = True
+        offsets.append((p_poly[idx[close]] - g_poly[close]).astype(np.float64))
+        if close.any():
+            diff = np.abs(vertex_angles(p_poly)[idx] - vertex_angles(g_poly))
+            ok = diff <= protocol.angle_threshold_deg
+            hit = np.nonzero(close)[0]
+            # last write wins: keep, for each predicted vertex, the last GT vertex that reached it
+            last_first = hit[::-1]
+            _, first_pos = np.unique(idx[last_first], return_index=True)
+            winners = last_first[first_pos]
+            angle_flags[p][idx[winners]] = ok[winners]
+    return corner_flags, angle_flags, offsets
