@@ -132,3 +132,11 @@ def test_levels_from_preprocess_meta():
 
 def test_an_empty_plan_has_no_walls():
     assert attach_walls(Floorplan()).walls == []
+
+
+def test_a_window_pane_is_not_taken_for_an_exterior_walls_outer_face(rooms, evidence):
+    pane = _face((1.0, -0.12), (2.2, -0.12), (0, -1), z_min=0.9, z_max=2.1)  # the glass, mid-wall, 1.2 m high
+    evidence.faces.append(pane)
+    plan = attach_walls(Floorplan(rooms), evidence, LEVELS)
+    south = [w for w in plan.walls if w.exterior and 0 in w.rooms and w.start[1] < 0 and abs(w.direction[1]) < 1e-9]
+    assert len(south) == 1 and not south[0].thickness_measured

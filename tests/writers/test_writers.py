@@ -68,7 +68,7 @@ def test_svg_parses_and_viewbox_matches_bounds(plan, tmp_path):
 
 def test_write_plan_rejects_unknown_extension_and_missing_folder(plan, tmp_path):
     with pytest.raises(OutputError, match="unknown output extension"):
-        write_plan(plan, tmp_path / "p.pdf")
+        write_plan(plan, tmp_path / "p.docx")
     with pytest.raises(OutputError, match="does not exist"):
         write_plan(plan, tmp_path / "missing" / "p.svg")
     assert list(tmp_path.iterdir()) == []

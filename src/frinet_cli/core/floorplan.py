@@ -3,17 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 from shapely import Polygon
 from shapely.geometry.polygon import orient
 
-from frinet_cli.core.openings import Opening
+from frinet_cli.core.openings import OUTSIDE, Opening
 from frinet_cli.core.transform import ImageTransform
-
-if TYPE_CHECKING:  # walls are made from rooms (core.walls imports this module)
-    from frinet_cli.core.walls import Wall
 
 UNITS = "m"
 ROOM_SOURCES = ("network", "scan", "both")  # who proposed a room: FRI-Net, the scan's walls, or both
@@ -21,6 +17,9 @@ ROOM_SOURCES = ("network", "scan", "both")  # who proposed a room: FRI-Net, the 
 # the storey's floor and ceiling levels, the z range of its wall faces alone, or the stated default.
 HEIGHT_SOURCES = ("room", "storey", "faces", "default")
 MEASURED_HEIGHTS = ("room", "storey", "faces")
+# Where a wall's thickness came from: its two scanned faces, the gap between its two rooms' outlines, or
+# the stated default (core.walls.WallConfig)
+THICKNESS_SOURCES = ("faces", "rooms", "default")
 
 
 @dataclass(frozen=True)
@@ -88,6 +87,45 @@ class Room:
     @property
     def height_measured(self) -> bool:
         return self.height_source in MEASURED_HEIGHTS
+
+
+@dataclass(frozen=True)
+class Wall:
+    """One straight wall: its centre line ``start`` -> ``end`` in world metres, through the junctions (made
+    by :func:`frinet_cli.core.walls.attach_walls`).
+
+    ``rooms`` are the room ids on the left and on the right of ``start`` -> ``end``
+    (:data:`~frinet_cli.core.openings.OUTSIDE` for none); ``openings`` the doors and windows in it."""
+
+    start: tuple[float, float]
+    end: tuple[float, float]
+    thickness_m: float
+    thickness_measured: bool
+    height_m: float
+    height_measured: bool
+    rooms: tuple[int, int]
+    openings: tuple[Opening, ...] = ()
+    thickness_source: str = "default"
+
+    @property
+    def length(self) -> float:
+        return float(np.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1]))
+
+    @property
+    def direction(self) -> np.ndarray:
+        return (np.asarray(self.end) - np.asarray(self.start)) / max(self.length, 1e-12)
+
+    @property
+    def exterior(self) -> bool:
+        return OUTSIDE in self.rooms
+
+    @property
+    def body(self) -> Polygon:
+        """The wall's footprint: its centre line thickened by half its thickness each side."""
+        d = self.direction
+        half = np.array([-d[1], d[0]]) * self.thickness_m / 2
+        a, b = np.asarray(self.start), np.asarray(self.end)
+        return Polygon([a - half, b - half, b + half, a + half])
 
 
 @dataclass

@@ -28,13 +28,13 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from shapely import LineString, Point, Polygon
+from shapely import LineString, Point
 
 from frinet_cli.core.evidence import SceneEvidence, WallFace
-from frinet_cli.core.floorplan import Floorplan, Room, StoreyLevels
+from frinet_cli.core.floorplan import THICKNESS_SOURCES, Floorplan, Room, StoreyLevels, Wall
 from frinet_cli.core.openings import OUTSIDE, Opening
 
-THICKNESS_SOURCES = ("faces", "rooms", "default")
+__all__ = ["THICKNESS_SOURCES", "Wall", "WallConfig", "attach_walls", "derive_walls", "wall_notes"]
 
 
 @dataclass(frozen=True)
@@ -46,50 +46,15 @@ class WallConfig:
     min_length_m: float = 0.05  # shorter stretches are the rounding of a corner, not a wall
     min_face_overlap: float = 0.3  # a face counts for a wall when it runs along this fraction of it (or 1 m)
     min_face_height: float = 0.5  # of the storey height: a lower face is furniture in front of the wall
+    # of the storey height: an exterior wall's outer face, seen from outside (a balcony, a landing), runs
+    # floor to ceiling; a window's glass, half a wall's thickness out, does not
+    outer_face_height: float = 0.8
     exterior_m: float = 0.20  # stated default thickness of an exterior wall with its outer face unseen
     interior_m: float = 0.10  # stated default of an interior wall between two rooms that touch
     default_height_m: float = 2.50  # stated default storey height when the scan gives none
     dropped_ceiling_m: float = 0.08  # a room's faces stopping this far under the rest: a lower ceiling
     junction_m: float = 0.03  # a wall's end this close to another wall's body meets it
     opening_reach_m: float = 0.15  # an opening's centre this far off a wall's face is still in the wall
-
-
-@dataclass(frozen=True)
-class Wall:
-    """One straight wall: its centre line ``start`` -> ``end`` in world metres, through the junctions.
-
-    ``rooms`` are the room ids on the left and on the right of ``start`` -> ``end``
-    (:data:`~frinet_cli.core.openings.OUTSIDE` for none); ``openings`` the doors and windows in it."""
-
-    start: tuple[float, float]
-    end: tuple[float, float]
-    thickness_m: float
-    thickness_measured: bool
-    height_m: float
-    height_measured: bool
-    rooms: tuple[int, int]
-    openings: tuple[Opening, ...] = ()
-    thickness_source: str = "default"
-
-    @property
-    def length(self) -> float:
-        return float(np.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1]))
-
-    @property
-    def direction(self) -> np.ndarray:
-        return (np.asarray(self.end) - np.asarray(self.start)) / max(self.length, 1e-12)
-
-    @property
-    def exterior(self) -> bool:
-        return OUTSIDE in self.rooms
-
-    @property
-    def body(self) -> Polygon:
-        """The wall's footprint: its centre line thickened by half its thickness each side."""
-        d = self.direction
-        half = np.array([-d[1], d[0]]) * self.thickness_m / 2
-        a, b = np.asarray(self.start), np.asarray(self.end)
-        return Polygon([a - half, b - half, b + half, a + half])
 
 
 def attach_walls(
@@ -103,7 +68,7 @@ def attach_walls(
     faces = _wall_faces(evidence, levels, config)
     rooms = [replace(room, **_room_height(room, faces, levels, config)) for room in plan.rooms]
     storey = _storey_height(rooms, levels, config)
-    walls = derive_walls(rooms, faces, config)
+    walls = derive_walls(rooms, faces, config, levels.height_m if levels is not None else None)
     walls = [replace(w, height_m=storey[0], height_measured=storey[1]) for w in _close_junctions(walls, config)]
     walls = _with_openings(walls, plan.openings, config)
     return replace(plan, rooms=rooms, walls=walls, levels=levels)
@@ -147,13 +112,17 @@ class _Measured:
     source: str
 
 
-def derive_walls(rooms: list[Room], faces: list[WallFace] = (), config: WallConfig = WallConfig()) -> list[Wall]:
-    """The straight walls between and around ``rooms``, measured on ``faces`` where they show both sides;
-    heights are left at 0 (``attach_walls`` sets them) and the centre lines end at the room corners."""
+def derive_walls(
+    rooms: list[Room], faces: list[WallFace] = (), config: WallConfig = WallConfig(), storey_m: float | None = None
+) -> list[Wall]:
+    """The straight walls between and around ``rooms``, measured on ``faces`` where they show both sides
+    (``storey_m``, the storey height, tells an exterior wall's outer face from a window's glass); heights
+    are left at 0 (``attach_walls`` sets them) and the centre lines end at the room corners."""
     edges = [e for room in rooms for e in _edges(room, config)]
+    tall = faces if not storey_m else [f for f in faces if f.z_max - f.z_min >= config.outer_face_height * storey_m]
     walls = []
     for piece in _pieces(edges, config):
-        measured = _measure(piece, faces, config)
+        measured = _measure(piece, faces, tall, config)
         e = piece.edge
         a = e.a + piece.t0 * e.u + measured.centre * e.n
         b = e.a + piece.t1 * e.u + measured.centre * e.n
@@ -206,14 +175,14 @@ def _pieces(edges: list[_Edge], config: WallConfig) -> list[_Piece]:
     return [p for p in pieces if p.t1 - p.t0 >= config.min_length_m]
 
 
-def _measure(piece: _Piece, faces: list[WallFace], config: WallConfig) -> _Measured:
+def _measure(piece: _Piece, faces: list[WallFace], tall: list[WallFace], config: WallConfig) -> _Measured:
     """Where the wall's centre lies across the room edge and how thick it is: from the faces that look
     into the room and out of it (into the other room, or outdoors), else from the outlines or a default."""
     inner = _face_position(piece, faces, -1.0, -config.face_reach_m, piece.gap / 2 + 0.01, config)
     if piece.other == OUTSIDE:
         far = (0.04, config.max_thickness_m)
         start = inner if inner is not None else 0.0
-        outer = _face_position(piece, faces, 1.0, start + far[0], start + far[1], config)
+        outer = _face_position(piece, tall, 1.0, start + far[0], start + far[1], config)
     else:
         outer = _face_position(piece, faces, 1.0, piece.gap / 2 - 0.01, piece.gap + config.face_reach_m, config)
     if inner is not None and outer is not None and config.min_thickness_m <= outer - inner <= config.max_thickness_m:

@@ -41,11 +41,16 @@ def public_provenance(value, names_file: bool = False):
 
 
 def input_name(provenance: dict) -> str | None:
-    """The input's file name, for a title block: from a public or a raw provenance."""
+    """The scanned file's name, for a title block: the scan the preprocess read (``input_meta.input.file``),
+    with the file predict was given when that was another (a ``.frinet.npz``)."""
     value = public_provenance(provenance.get("input"), names_file=True)
-    if isinstance(value, dict):
-        return value.get("file")
-    return str(value) if value else None
+    given = value.get("file") if isinstance(value, dict) else (str(value) if value else None)
+    meta = provenance.get("input_meta")
+    scanned = meta.get("input") if isinstance(meta, dict) else None
+    scan = scanned.get("file") if isinstance(scanned, dict) else None
+    if scan and given and scan != given:
+        return f"{scan} (via {given})"
+    return scan or given
 
 
 def _is_path(text: str) -> bool:
