@@ -34,7 +34,9 @@ def _sides(polygon) -> list[float]:
 def test_each_real_scan_gives_one_room_on_its_walls(scan, predicted):
     result = predicted[scan.name]
     rooms = result.prediction.floorplan.rooms
-    assert len(rooms) == 1 and not result.warnings
+    assert len(rooms) == 1 and not [w for w in result.warnings if w.startswith("fitting skipped")]
+    # scan 2 sees 0.7 m² of floor beyond the room's open side, inside the footprint: the check says so
+    assert all(w.startswith("check: ") and "scanned floor" in w for w in result.warnings)
     room = rooms[0]
     assert room.source == "both" and room.support >= 0.3  # three walls seen; the open side is the network's
     assert 18.0 <= room.area_m2 <= 40.0  # the room is about 5 x 4.6 m, open on one side to a larger space
