@@ -169,3 +169,22 @@ def test_missing_ceiling_falls_back_to_the_next_floor():
 def test_config_is_validated():
     with pytest.raises(InputError):
         StoreyConfig(min_storey_height=3.0, max_storey_height=2.0)
+
+
+def test_non_finite_rows_are_ignored():
+    cloud = Cloud(9)
+    cloud.storey(0, 0, 10, 8, 0.0, 2.7)
+    points = cloud.points()
+    points[::50] = np.nan
+    points[1::97, 2] = np.inf
+    report = find_storeys(points)
+    _assert_storeys(report, [(0.0, 2.7)])
+    assert report.storeys[0].point_count <= np.isfinite(points).all(axis=1).sum()
+
+
+def test_a_small_bitmap_budget_gives_the_same_report():
+    cloud = Cloud(10)
+    cloud.storey(0, 0, 10, 8, 0.0, 2.7)
+    cloud.storey(0, 0, 10, 8, 3.0, 5.8)
+    points = cloud.points()
+    assert find_storeys(points, config=StoreyConfig(bitmap_bytes=1)) == find_storeys(points)

@@ -50,6 +50,7 @@ class StoreyConfig:
     unseen_slab: float = 0.25  # ceiling = next floor minus this, for a storey whose ceiling was not scanned
     crop_margin: float = 0.1  # storey_points keeps this much below the floor and above the ceiling
     max_grid_cells: int = 40_000_000  # the column grid's size; the cell grows for a larger scan
+    bitmap_bytes: int = 64_000_000  # the voxel bitmap is filled this many bytes' worth of layers at a time
 
     def __post_init__(self) -> None:
         for name in ("voxel", "cell", "min_storey_height", "max_storey_height", "max_slab"):
@@ -122,17 +123,15 @@ def find_storeys(
     points = np.asarray(points, dtype=np.float64)
     if points.ndim != 2 or points.shape[1] != 3:
         raise InputError(f"points must be (N, 3), got {points.shape}")
-    keep = np.isfinite(points).all(axis=1)
     horizontal = None
     if normals is not None:
-        normals = np.asarray(normals, dtype=np.float64)
+        normals = np.asarray(normals)
         if normals.shape != points.shape:
             raise InputError(f"normals must be {points.shape}, got {normals.shape}")
         horizontal = np.abs(normals[:, 2]) >= np.cos(np.radians(25.0))
-        horizontal = horizontal[keep]
-    points = points[keep]
+    # Non-finite rows fall outside every grid and window below, so they need no pass of their own.
     if len(points) < 100:
-        raise InputError(f"no storey found: {len(points)} finite points is too few for a building scan")
+        raise InputError(f"no storey found: {len(points)} points is too few for a building scan")
     grid = _ColumnGrid.build(points, config, horizontal)
     levels = _levels(grid, points, config)
     return _storeys(levels, grid, points, config)
@@ -151,47 +150,71 @@ class _ColumnGrid:
     @classmethod
     def build(cls, points: np.ndarray, config: StoreyConfig, horizontal: np.ndarray | None) -> _ColumnGrid:
         # A robust box: a few stray returns far away must not blow up the grid.
-        sample = points[:: max(1, len(points) // 1_000_000)]
+        sample = points[:: max(1, len(points) // 200_000)]
+        sample = sample[np.isfinite(sample).all(axis=1)]
+        if len(sample) < 100:
+            raise InputError("no storey found: the scan has too few finite points")
         lower = np.percentile(sample, 0.05, axis=0) - 1.0
         upper = np.percentile(sample, 99.95, axis=0) + 1.0
-        voxel = config.voxel
         extent = upper - lower
-        cell = max(config.cell, voxel)
-        nz = int(extent[2] / voxel) + 1
+        per_cell = max(1, int(round(config.cell / config.voxel)))  # voxels across a column
+        cell = per_cell * config.voxel
+        nz = int(extent[2] / config.voxel) + 1
         while (extent[0] / cell + 1) * (extent[1] / cell + 1) * nz > config.max_grid_cells:
-            cell *= 1.5
-        per_cell = max(1, int(round(cell / voxel)))
-        cell = per_cell * voxel  # whole voxels per column, so a voxel lies in exactly one column
-        shape_v = np.floor(extent / voxel).astype(np.int64) + 1
-        keys, inside = _voxel_keys(points, lower, shape_v, voxel)
-        count = cls._counts(keys, shape_v, per_cell)
+            cell *= 1.5  # the voxels widen with the column, so a column always holds per_cell**2 of them
+        shape = (int(extent[0] / cell) + 1, int(extent[1] / cell) + 1, nz)
+        plan, iz, rows = _voxel_index(points, lower, cell / per_cell, config.voxel, shape, per_cell)
+        count = _occupied(plan, iz, shape, per_cell, config.bitmap_bytes)
         flat = None
         if horizontal is not None:
-            flat = cls._counts(keys[horizontal[inside]], shape_v, per_cell)
+            on = horizontal if rows is None else horizontal[rows]
+            flat = _occupied(plan[on], iz[on], shape, per_cell, config.bitmap_bytes)
         return cls(count, lower, cell, config, flat)
-
-    @staticmethod
-    def _counts(keys: np.ndarray, shape_v: np.ndarray, per_cell: int) -> np.ndarray:
-        voxels = np.unique(keys)
-        iz = voxels % shape_v[2]
-        rest = voxels // shape_v[2]
-        iy = rest % shape_v[1]
-        ix = rest // shape_v[1]
-        nx, ny = int(shape_v[0] // per_cell) + 1, int(shape_v[1] // per_cell) + 1
-        nz = int(shape_v[2])
-        column = (ix // per_cell) * ny + iy // per_cell
-        count = np.bincount(column * nz + iz, minlength=nx * ny * nz)
-        return count.astype(np.int32).reshape(nx, ny, nz)
 
     def layer_z(self, k: int) -> float:
         return float(self.lower[2] + (k + 0.5) * self.layer)
 
 
-def _voxel_keys(points, lower, shape_v, voxel):
-    index = np.floor((points - lower) / voxel).astype(np.int64)
-    inside = np.all((index >= 0) & (index < shape_v), axis=1)
-    index = index[inside]
-    return (index[:, 0] * shape_v[1] + index[:, 1]) * shape_v[2] + index[:, 2], inside
+def _voxel_index(points, lower, voxel_xy: float, voxel_z: float, shape, per_cell: int):
+    """(plan voxel, layer) of the points inside the grid, and which rows those are (None: all); one axis
+    at a time, so that a 50 M-point cloud makes no (N, 3) temporaries."""
+    index, inside = [], None
+    for axis, (size, limit) in enumerate(((voxel_xy, shape[0] * per_cell), (voxel_xy, shape[1] * per_cell),
+                                          (voxel_z, shape[2]))):  # fmt: skip
+        t = points[:, axis] - lower[axis]
+        t *= 1.0 / size
+        ok = (t >= 0) & (t < limit)  # false for NaN too
+        inside = ok if inside is None else inside & ok
+        with np.errstate(invalid="ignore"):  # a non-finite row casts to garbage, and is outside
+            index.append(t.astype(np.int32))
+    rows = None
+    if not inside.all():
+        rows = np.flatnonzero(inside)
+        index = [i[rows] for i in index]
+    ix, iy, iz = index
+    # Each column's voxels together, so that counting them is a sum over the bitmap's last axis.
+    column = (ix // per_cell).astype(np.int64) * shape[1] + iy // per_cell
+    plan = (column * per_cell + ix % per_cell) * per_cell + iy % per_cell
+    return plan, iz, rows
+
+
+def _occupied(plan, iz, shape, per_cell: int, budget: int) -> np.ndarray:
+    """Occupied voxels per column and layer, (nx, ny, nz) int32: a voxel bitmap a few layers at a time
+    (the slices sized to ``budget`` bytes), so the cost is linear in the points and memory follows the
+    grid, not the point count."""
+    nx, ny, nz = shape
+    per_layer = nx * ny * per_cell * per_cell
+    key = iz.astype(np.int64) * per_layer + plan  # layer by layer, each column's voxels together
+    step = max(1, budget // per_layer)
+    count = np.zeros((nx, ny, nz), dtype=np.int32)
+    for first in range(0, nz, step):
+        last = min(nz, first + step)
+        part = key if step >= nz else key[(key >= first * per_layer) & (key < last * per_layer)]
+        bitmap = np.zeros((last - first) * per_layer, dtype=bool)
+        bitmap[part - first * per_layer] = True
+        per_column = bitmap.reshape(last - first, nx, ny, per_cell * per_cell).sum(axis=3, dtype=np.int32)
+        count[:, :, first:last] = per_column.transpose(1, 2, 0)
+    return count
 
 
 def _shift(a: np.ndarray, k: int) -> np.ndarray:
@@ -276,6 +299,7 @@ def _levels(grid: _ColumnGrid, points: np.ndarray, config: StoreyConfig) -> list
         return []
     largest = max(area for _, _, area in found)
     vertical = np.where(flags | _shift(flags, -1) | _shift(flags, 1), 0, grid.count)
+    heights = _Heights(points, grid)
     levels = []
     for k, mask, area in found:
         if area < config.min_area_fraction * largest:
@@ -286,29 +310,36 @@ def _levels(grid: _ColumnGrid, points: np.ndarray, config: StoreyConfig) -> list
         below = int(column[:, max(k - 4, 0) : max(k - 1, 0)].sum())
         share = above / (above + below) if above + below else 0.5
         facing = "up" if share >= 0.5 else "down"
-        z = _refined_z(points, grid, mask, k)
+        z = heights.refined(mask, grid.layer_z(k))
         levels.append(_Found(Level(z, area, facing, round(share, 3)), k, mask))
     levels.sort(key=lambda f: f.level.z)
     return levels
 
 
-def _refined_z(points: np.ndarray, grid: _ColumnGrid, mask: np.ndarray, k: int) -> float:
-    """The height of the level at layer ``k``: the median of the points within 7.5 cm of it over its
-    columns, re-centred twice (a surface near a layer's edge is half outside the first window)."""
-    sample = points[:: max(1, len(points) // 2_000_000)]
-    cx = np.floor((sample[:, 0] - grid.lower[0]) / grid.cell).astype(np.int64)
-    cy = np.floor((sample[:, 1] - grid.lower[1]) / grid.cell).astype(np.int64)
-    ok = (cx >= 0) & (cx < mask.shape[0]) & (cy >= 0) & (cy < mask.shape[1])
-    on = np.zeros(len(sample), dtype=bool)
-    on[ok] = mask[cx[ok], cy[ok]]
-    z = sample[on, 2]
-    centre = grid.layer_z(k)
-    for _ in range(3):
-        near = z[np.abs(z - centre) <= 1.5 * grid.layer]
-        if len(near) == 0:
-            break
-        centre = float(np.median(near))
-    return centre
+class _Heights:
+    """A sample of the points (up to 500 000) with the column each lies in, to measure levels' heights."""
+
+    def __init__(self, points: np.ndarray, grid: _ColumnGrid):
+        sample = points[:: max(1, len(points) // 500_000)]
+        nx, ny = grid.count.shape[:2]
+        tx = (sample[:, 0] - grid.lower[0]) / grid.cell
+        ty = (sample[:, 1] - grid.lower[1]) / grid.cell
+        inside = (tx >= 0) & (tx < nx) & (ty >= 0) & (ty < ny) & np.isfinite(sample[:, 2])  # NaN: outside
+        self.z = sample[inside, 2]
+        self.column = tx[inside].astype(np.int64) * ny + ty[inside].astype(np.int64)
+        self.layer = grid.layer
+
+    def refined(self, mask: np.ndarray, centre: float) -> float:
+        """The median height of the points within 7.5 cm of ``centre`` over the level's columns,
+        re-centred twice (a surface near a layer's edge is half outside the first window)."""
+        on = mask.ravel()[self.column]
+        z = self.z[on]
+        for _ in range(3):
+            near = z[np.abs(z - centre) <= 1.5 * self.layer]
+            if len(near) == 0:
+                break
+            centre = float(np.median(near))
+        return centre
 
 
 def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config: StoreyConfig) -> StoreyReport:
