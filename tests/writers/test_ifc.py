@@ -140,3 +140,24 @@ def test_a_plan_without_rooms_writes_an_empty_valid_project_and_warns(tmp_path):
     ifcopenshell.validate.validate(model, logger)
     assert logger.statements == []
     assert len(model.by_type("IfcProject")) == 1 and not model.by_type("IfcSpace")
+
+
+def test_a_buildings_storeys_go_in_one_model_a_storey_each(plan, tmp_path):
+    from dataclasses import replace
+
+    from frinet_cli.writers.storeys import write_storeys
+
+    upper = replace(plan, storey=1, levels=StoreyLevels(3.2, 5.8))
+    upper = attach_walls(upper)
+    lower = replace(plan, storey=0)
+    (path,) = write_storeys([lower, upper], tmp_path / "building.ifc")
+    model = ifcopenshell.open(str(path))
+    storeys = sorted(model.by_type("IfcBuildingStorey"), key=lambda s: s.Elevation)
+    assert [s.Name for s in storeys] == ["Storey 0", "Storey 1"]
+    assert [s.Elevation for s in storeys] == pytest.approx([0.3, 3.2])
+    for storey in storeys:
+        spaces = [o for rel in storey.IsDecomposedBy for o in rel.RelatedObjects if o.is_a("IfcSpace")]
+        walls = [e for rel in storey.ContainsElements for e in rel.RelatedElements if e.is_a("IfcWall")]
+        assert len(spaces) == 2 and len(walls) == len(plan.walls)
+    (upper_space,) = [s for s in model.by_type("IfcSpace") if _world_shape(s)[0][:, 2].min() > 3 and s.Name == "0"]
+    assert _world_shape(upper_space)[0][:, 2].min() == pytest.approx(3.2)

@@ -1,7 +1,8 @@
 """IFC4 building models (IfcOpenShell's ``api``): the plan as walls, spaces, doors and windows in a storey.
 
-IfcProject (SI metres, square and cubic metres) -> IfcSite -> IfcBuilding -> one IfcBuildingStorey at
-the floor's elevation (the scan's floor level, 0 without one), with
+IfcProject (SI metres, square and cubic metres) -> IfcSite -> IfcBuilding -> one IfcBuildingStorey per
+storey (:func:`write_ifc_building` takes a building's storeys; :func:`write_ifc` one plan) at its floor's
+elevation (the scan's floor level, 0 without one), each with
 
 * an **IfcWall** per :class:`~frinet_cli.core.walls.Wall`: its centre line as the 'Axis' and a 'Body'
   swept solid of its length, thickness and height; ``Pset_WallCommon.IsExternal`` and a
@@ -47,10 +48,17 @@ def write_ifc(plan: Floorplan, path: str | Path, units: str = DEFAULT_OUT_UNITS,
     """Write ``plan`` as an IFC4 model. ``units`` is accepted for the common writer interface and checked;
     an IFC file states its own unit (metres). A plan without rooms writes an empty, valid project and
     warns (:class:`PlanWarning`)."""
+    return write_ifc_building([plan], path, units, project)
+
+
+def write_ifc_building(
+    plans: list[Floorplan], path: str | Path, units: str = DEFAULT_OUT_UNITS, project: str = "frinet plan"
+) -> Path:
+    """Write a building's storeys (``plans``, lowest first) as one IFC4 model, a storey each."""
     check_out_units(units)
-    if not plan.rooms:
+    if not any(plan.rooms for plan in plans):
         warnings.warn("the plan has no rooms: the IFC file holds an empty project", PlanWarning, stacklevel=2)
-    model = build_model(plan, project)
+    model = build_model(plans, project)
     with atomic_path(path) as tmp:
         try:
             model.write(str(tmp))
@@ -59,8 +67,8 @@ def write_ifc(plan: Floorplan, path: str | Path, units: str = DEFAULT_OUT_UNITS,
     return Path(path)
 
 
-def build_model(plan: Floorplan, project_name: str = "frinet plan"):
-    """The plan as an in-memory ``ifcopenshell.file``."""
+def build_model(plans: list[Floorplan], project_name: str = "frinet plan"):
+    """The storeys' plans as one in-memory ``ifcopenshell.file``."""
     import ifcopenshell
     import ifcopenshell.api
 
@@ -76,24 +84,26 @@ def build_model(plan: Floorplan, project_name: str = "frinet plan"):
                target_view="GRAPH_VIEW", parent=model3d)  # fmt: skip
     site = run("root.create_entity", model, ifc_class="IfcSite", name="Site")
     building = run("root.create_entity", model, ifc_class="IfcBuilding", name="Building")
-    storey = run("root.create_entity", model, ifc_class="IfcBuildingStorey", name="Storey 0")
-    elevation = plan.levels.floor_z if plan.levels is not None else 0.0
-    storey.Elevation = float(elevation)
     run("aggregate.assign_object", model, products=[site], relating_object=project)
     run("aggregate.assign_object", model, products=[building], relating_object=site)
-    run("aggregate.assign_object", model, products=[storey], relating_object=building)
     for product in (site, building):
         run("geometry.edit_object_placement", model, product=product)
-    run("geometry.edit_object_placement", model, product=storey, matrix=_placement((0.0, 0.0), (1.0, 0.0), elevation))
-
-    context = _Context(model, run, storey, body, axis, elevation)
-    for room in plan.rooms:
-        context.space(room)
-    for wall in plan.walls:
-        element = context.wall(wall)
-        for opening in wall.openings:
-            context.opening(opening, wall, element)
-    _stable_ids(model, plan)
+    for index, plan in enumerate(plans or [Floorplan()]):
+        number = plan.storey if plan.storey is not None else index
+        storey = run("root.create_entity", model, ifc_class="IfcBuildingStorey", name=f"Storey {number}")
+        elevation = plan.levels.floor_z if plan.levels is not None else 0.0
+        storey.Elevation = float(elevation)
+        run("aggregate.assign_object", model, products=[storey], relating_object=building)
+        level = _placement((0.0, 0.0), (1.0, 0.0), elevation)
+        run("geometry.edit_object_placement", model, product=storey, matrix=level)
+        context = _Context(model, run, storey, body, axis, elevation)
+        for room in plan.rooms:
+            context.space(room)
+        for wall in plan.walls:
+            element = context.wall(wall)
+            for opening in wall.openings:
+                context.opening(opening, wall, element)
+    _stable_ids(model, plans)
     return model
 
 
@@ -189,14 +199,14 @@ def _placement(origin, direction, z: float) -> np.ndarray:
     return matrix
 
 
-def _stable_ids(model, plan: Floorplan) -> None:
+def _stable_ids(model, plans: list[Floorplan]) -> None:
     """GlobalIds from the plan's content and each entity's place in the build, so that the same plan gives
     the same ids (IfcOpenShell draws random ones)."""
     import ifcopenshell.guid
 
     from frinet_cli.writers.geojson import plan_to_geojson
 
-    content = json.dumps(plan_to_geojson(plan), sort_keys=True, default=str).encode("utf-8")
+    content = json.dumps([plan_to_geojson(p) for p in plans], sort_keys=True, default=str).encode("utf-8")
     namespace = uuid.UUID(hashlib.sha256(content).hexdigest()[:32])
     for index, entity in enumerate(sorted(model.by_type("IfcRoot"), key=lambda e: e.id())):
         entity.GlobalId = ifcopenshell.guid.compress(uuid.uuid5(namespace, f"{index}:{entity.is_a()}").hex)

@@ -4,7 +4,8 @@ storey where it does not.
 * GeoJSON: one FeatureCollection; every room, door and window feature has ``storey`` (0 = the lowest) and
   ``frinet.storeys`` lists each storey's floor and ceiling elevations (metres, the scan's z), its pixel
   transform and its provenance. :func:`read_storeys` reads it back, storey by storey.
-* SVG, PDF, DXF, IFC and any other format: one file per storey, named ``plan.storey-N.ext`` so that a
+* IFC: one model, an IfcBuildingStorey per storey at its elevation (:func:`~frinet_cli.writers.ifc.write_ifc_building`).
+* SVG, PDF, DXF and any other format: one file per storey, named ``plan.storey-N.ext`` so that a
   user sees which is which (:func:`storey_path`).
 
 A plan of one storey is written exactly as :func:`frinet_cli.writers.write_plan` writes it.
@@ -21,6 +22,7 @@ from frinet_cli.errors import FormatError, OutputError
 from frinet_cli.jsonfile import read_json
 from frinet_cli.writers import write_plan
 from frinet_cli.writers.geojson import geojson_to_plan, plan_to_geojson
+from frinet_cli.writers.ifc import write_ifc_building
 from frinet_cli.writers.units import DEFAULT_OUT_UNITS
 
 GEOJSON_SUFFIXES = (".geojson", ".json")
@@ -41,6 +43,8 @@ def write_storeys(plans: list[Floorplan], path: str | Path, **options) -> list[P
     backgrounds = options.pop("background", None)
     if path.suffix.lower() in GEOJSON_SUFFIXES and (len(plans) > 1 or plans[0].storey is not None):
         return [write_storeys_geojson(plans, path, options.get("units", DEFAULT_OUT_UNITS))]
+    if path.suffix.lower() == ".ifc" and len(plans) > 1:  # one building model, a storey each
+        return [write_ifc_building(plans, path, **options)]
     if len(plans) == 1:
         if backgrounds is not None:
             options["background"] = backgrounds[0]
