@@ -141,3 +141,17 @@ def test_floor_hidden_under_the_scanner_counts_where_the_ceiling_above_was_seen(
     assert check.floor_covered == 1.0
     without_seen = check_plan(_plan(SCANNED), SceneEvidence(evidence.faces, free, evidence.footprint))
     assert without_seen.rooms_scanned == pytest.approx(1 - np.pi / SCANNED.area, abs=0.01)  # the disc of 1 m
+
+
+def test_a_room_not_scanned_is_drawn_hatched_in_the_svg(tmp_path):
+    import xml.etree.ElementTree as ET
+
+    from frinet_cli.writers.svg import write_svg
+
+    plan = _plan(SCANNED, box(7.5, 0.5, 9.5, 2.5))
+    record_check(plan, EVIDENCE)
+    root = ET.parse(write_svg(plan, tmp_path / "plan.svg")).getroot()
+    ns = {"svg": "http://www.w3.org/2000/svg"}
+    fills = {p.get("id"): p.get("fill") for p in root.iterfind(".//svg:g[@id='rooms']/svg:polygon", ns)}
+    assert fills["room-1"] == "url(#unscanned)" and fills["room-0"].startswith("#")
+    assert root.find(".//svg:defs/svg:pattern[@id='unscanned']", ns) is not None

@@ -58,12 +58,16 @@ def write_svg(
     rooms = drawing.g(id="rooms")
     labels = drawing.g(id="labels", font_family="sans-serif", text_anchor="middle")
     font = max(0.15 * scale, min(0.4 * scale, 0.03 * max(width, height)))
+    if any(room.scanned is False for room in plan.rooms):  # hatched: the check found no floor scanned there
+        hatch = drawing.pattern(id="unscanned", size=(0.2 * scale, 0.2 * scale), patternUnits="userSpaceOnUse")
+        hatch.add(drawing.line((0, 0.2 * scale), (0.2 * scale, 0), stroke="#555555", stroke_width=0.02 * scale))
+        drawing.defs.add(hatch)
     for index, room in enumerate(plan.rooms):
         points = [(float(x), float(-y)) for x, y in from_metres(room.coords, units)]
         outline = drawing.polygon(
             points,
             id=f"room-{room.id}",
-            fill=PALETTE[index % len(PALETTE)],
+            fill="url(#unscanned)" if room.scanned is False else PALETTE[index % len(PALETTE)],
             fill_opacity=0.6,
             stroke="#222222",
             stroke_width=stroke_m * scale,  # in user units: vector-effect is not honoured by every renderer
