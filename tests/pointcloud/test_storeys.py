@@ -188,3 +188,13 @@ def test_a_small_bitmap_budget_gives_the_same_report():
     cloud.storey(0, 0, 10, 8, 3.0, 5.8)
     points = cloud.points()
     assert find_storeys(points, config=StoreyConfig(bitmap_bytes=1)) == find_storeys(points)
+
+
+def test_a_storey_as_json():
+    import json
+
+    cloud = Cloud(11)
+    cloud.storey(0, 0, 10, 8, 0.0, 2.7)
+    storey = find_storeys(cloud.points()).storeys[0]
+    doc = json.loads(json.dumps(storey.as_dict()))
+    assert doc["index"] == 0 and abs(doc["height_m"] - 2.7) < 0.05 and doc["ceiling_source"] == "ceiling"

@@ -77,6 +77,18 @@ class Storey:
     def height(self) -> float:
         return self.ceiling_z - self.floor_z
 
+    def as_dict(self) -> dict:
+        """The storey for a plan file's header (GeoJSON, the printed table): plain JSON values."""
+        return {
+            "index": self.index,
+            "floor_z": self.floor_z,
+            "ceiling_z": self.ceiling_z,
+            "height_m": round(self.height, 4),
+            "area_m2": self.area_m2,
+            "points": self.point_count,
+            "ceiling_source": self.ceiling_source,
+        }
+
 
 @dataclass(frozen=True)
 class Level:
