@@ -329,7 +329,7 @@ def test_a_pathological_arrangement_is_bounded_in_time():
     start = time.perf_counter()
     result = fit_floorplan(plan_of([shrunk(ROOM_A)], TRANSFORM), evidence, FitConfig(time_limit_s=2.0))
     assert time.perf_counter() - start < 10.0
-    assert any("1000 wall faces" in w for w in result.warnings)
+    assert not any("fitting to the longest" in w for w in result.warnings)  # no face is dropped any more
     assert any("crossings" in w for w in result.warnings) and result.floorplan.rooms[0].source == "network"
 
 

@@ -33,6 +33,7 @@ from frinet_cli.core.floorplan import Floorplan, Room
 from frinet_cli.fitting.arrangement import (
     cells_of,
     face_pairs,
+    face_tiles,
     merged_intervals,
     network_edges,
     reach_out,
@@ -81,7 +82,8 @@ def fit_floorplan(
     return result
 
 
-def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, other_views) -> FitResult:
+def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, other_views,
+         in_tile: bool = False) -> FitResult:  # fmt: skip
     start = time.perf_counter()
     if evidence is None:
         return _fallback(plan, "no scene evidence for this input (an image without walls to fit to)")
@@ -91,13 +93,18 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     hidden = _unscanned_walls(evidence, faces, config)
     faces = sorted(faces + hidden, key=lambda f: -f.length)
     warnings = []
-    if len(faces) > config.max_faces:
-        warnings.append(f"{len(faces)} wall faces: fitting to the longest {config.max_faces}")
-        faces = faces[: config.max_faces]
+    if len(faces) > config.max_faces and not in_tile:
+        return _fit_in_tiles(plan, evidence, config, other_views)
     if len(faces) < 2:
         return _fallback(plan, f"only {len(faces)} wall face(s) found", warnings, evidence, config)
 
     lines = wall_lines(faces, config)
+    # Running lines on and adding the network's edges only adds crossings: an arrangement whose wall lines
+    # alone cross too often is refused before that work (quadratic in a pathological tangle of faces).
+    crossings = _crossings([s for line in lines for s in line.segments(config.extend_m)])
+    if crossings > config.max_crossings:
+        reason = f"{crossings} wall-line crossings (more than {config.max_crossings})"
+        return _fallback(plan, reason, warnings, evidence, config)
     network = open_edges_to_footprint([room.polygon for room in plan.rooms], lines, faces, evidence.footprint,
                                       plan.transform, config)
     moved_views = [
@@ -116,7 +123,7 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
         reaches += [config.wall_reach_m if both else config.reach_m] * len(extended)
     segments = reach_out(wall_segments, edges, reaches, config.overshoot_m)
     segments += edges
-    crossings = len(shapely.STRtree(segments).query(segments, predicate="crosses")[0]) // 2
+    crossings = _crossings(segments)
     if crossings > config.max_crossings:
         reason = f"{crossings} wall-line crossings (more than {config.max_crossings})"
         return _fallback(plan, reason, warnings, evidence, config)
@@ -155,6 +162,54 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
         "network_rooms": len(plan.rooms), "rooms": len(rooms), "seconds": time.perf_counter() - start,
     }  # fmt: skip
     return FitResult(fitted, warnings, stats)
+
+
+def _crossings(segments: list) -> int:
+    return len(shapely.STRtree(segments).query(segments, predicate="crosses")[0]) // 2
+
+
+def _fit_in_tiles(plan: Floorplan, evidence: SceneEvidence, config: FitConfig, other_views) -> FitResult:
+    """A plan with more than ``max_faces`` faces (a whole floor) fitted tile by tile, no face left out:
+    an arrangement's cost grows with the square of its faces (every face against every other), the
+    tiles' with their number. Each tile fits the network rooms that reach into it to the walls near it
+    and keeps the rooms whose centroid lies in its core (:func:`~frinet_cli.fitting.arrangement.face_tiles`)."""
+    tiles = face_tiles([*evidence.faces, *evidence.hidden_faces], [room.polygon for room in plan.rooms],
+                       max(config.max_faces // 2, 1), config.tile_margin_m)  # fmt: skip
+    rooms: list[Room] = []
+    warnings: list[str] = []
+    stats: dict = {"tiles": len(tiles)}
+    provenance = None
+    for tile in tiles:
+        region = box(*tile.reach)
+
+        def near(candidates, region=region):
+            return [room for room in candidates if room.polygon.intersects(region)]
+
+        network = near(plan.rooms)
+        part = _fit(
+            replace(plan, rooms=network),
+            replace(evidence, faces=tile.near(evidence.faces), hidden_faces=tile.near(evidence.hidden_faces)),
+            config, [near(rooms) for rooms in other_views], in_tile=True,
+        )  # fmt: skip
+        rooms += [room for room in part.floorplan.rooms if _owned(room, network, tile)]
+        warnings += [w for w in part.warnings if w not in warnings]
+        for key in ("wall_faces", "wall_lines", "cells", "hypotheses", "rooms"):
+            stats[key] = stats.get(key, 0) + part.stats.get(key, 0)
+        if provenance is None and "fit" in part.floorplan.provenance:
+            provenance = part.floorplan.provenance["fit"]
+    rooms = [replace(room, id=index, label=f"room {index + 1}") for index, room in enumerate(rooms)]
+    fit = {**(provenance or _provenance(config, evidence)), "tiles": len(tiles)}
+    return FitResult(replace(plan, rooms=rooms, provenance={**plan.provenance, "fit": fit}), warnings, stats)
+
+
+def _owned(room: Room, network: list[Room], tile) -> bool:
+    """Whether a room fitted in ``tile`` is the tile's to keep: a network room's fit where the tile owns
+    that network room's centroid (a neighbour's room fitted without all of its walls is the neighbour's),
+    a room the scan alone proposed where the tile owns its own centroid."""
+    if room.source != "scan" and network:
+        overlaps = [room.polygon.intersection(other.polygon).area for other in network]
+        room = network[int(np.argmax(overlaps))]
+    return tile.owns(*room.polygon.centroid.coords[0])
 
 
 def _full_height(faces, network: list[Polygon], config: FitConfig):

@@ -81,17 +81,32 @@ def wall_lines(faces: list[WallFace], config: FitConfig) -> list[WallLine]:
     order = sorted(range(len(faces)), key=lambda i: -faces[i].length * max(faces[i].points, 1))
     groups: list[list[WallFace]] = []
     lines: list[WallLine] = []
+    # The lines' normals and offsets as arrays: a vectorised pre-test finds the few lines that may take a
+    # face (a whole floor has hundreds of them), and ``takes`` decides, in the lines' order.
+    normals, offsets = np.zeros((len(faces), 2)), np.zeros(len(faces))
     for index in order:
         face = faces[index]
-        for k, line in enumerate(lines):
-            if line.takes(face, config):
+        for k in _may_take(normals[: len(lines)], offsets[: len(lines)], face, config):
+            if lines[k].takes(face, config):
                 groups[k].append(face)
                 lines[k] = _fitted_line(groups[k])
+                normals[k], offsets[k] = lines[k].normal, lines[k].offset
                 break
         else:
+            line = _fitted_line([face])
+            normals[len(lines)], offsets[len(lines)] = line.normal, line.offset
             groups.append([face])
-            lines.append(_fitted_line([face]))
+            lines.append(line)
     return lines
+
+
+def _may_take(normals: np.ndarray, offsets: np.ndarray, face: WallFace, config: FitConfig) -> np.ndarray:
+    """Indices, ascending, of the lines (normals, offsets) that pass :meth:`WallLine.takes`' tests
+    loosened by a rounding error: a superset of those that take ``face``."""
+    slack = 1e-9
+    middle = (np.asarray(face.start, dtype=np.float64) + np.asarray(face.end, dtype=np.float64)) / 2
+    parallel = normals @ np.asarray(face.normal, dtype=np.float64) >= np.cos(np.radians(config.merge_angle_deg)) - slack
+    return np.flatnonzero(parallel & (np.abs(normals @ middle + offsets) <= config.merge_offset_m + slack))
 
 
 def _fitted_line(faces: list[WallFace]) -> WallLine:
@@ -174,7 +189,13 @@ def two_faced(lines: list[WallLine], pairs: FacePairs, config: FitConfig) -> lis
     or a cupboard against a wall does not. Which way the other face looks is not asked: beside a barely
     visited room, too few floor points decide it, and it may come out turned."""
     faced = [f for f, hit in zip(pairs.tall, pairs.paired.any(axis=1)) if hit]
-    return [any(line.takes(f, config) for f in faced) for line in lines]
+    normals = np.array([line.normal for line in lines], dtype=np.float64).reshape(-1, 2)
+    offsets = np.array([line.offset for line in lines], dtype=np.float64)
+    both = [False] * len(lines)
+    for face in faced:
+        for k in _may_take(normals, offsets, face, config):
+            both[k] = both[k] or lines[k].takes(face, config)
+    return both
 
 
 def walls_between_rooms(pairs: FacePairs) -> list[LineString]:
@@ -268,3 +289,61 @@ def cells_of(segments: list[LineString], frame: Polygon) -> list[Polygon]:
     noded = shapely.unary_union(lines, grid_size=_NODING_GRID_M)
     cells = [c for c in shapely.get_parts(shapely.polygonize(shapely.get_parts(noded))) if c.area > 1e-6]
     return sorted(cells, key=lambda c: -c.area)
+
+
+
+@dataclass(frozen=True)
+class Tile:
+    """A part of a large plan fitted on its own: ``core`` (x0, y0, x1, y1; the outer tiles run on to
+    infinity) is its share of the plane, ``reach`` holds the walls and the network rooms that the rooms
+    it owns are fitted to."""
+
+    core: tuple[float, float, float, float]
+    reach: tuple[float, float, float, float]
+
+    def owns(self, x: float, y: float) -> bool:
+        x0, y0, x1, y1 = self.core
+        return x0 <= x < x1 and y0 <= y < y1
+
+    def near(self, faces: list[WallFace]) -> list[WallFace]:
+        """The faces whose bounding box meets ``reach``."""
+        x0, y0, x1, y1 = self.reach
+        return [f for f in faces if min(f.start[0], f.end[0]) <= x1 and max(f.start[0], f.end[0]) >= x0
+                and min(f.start[1], f.end[1]) <= y1 and max(f.start[1], f.end[1]) >= y0]  # fmt: skip
+
+
+def face_tiles(faces: list[WallFace], rooms: list[Polygon], max_faces: int, margin: float) -> list[Tile]:
+    """Tiles whose cores hold at most ``max_faces`` face midpoints each, where that leaves them wider
+    than twice ``margin``: the plane cut at the median midpoint across its longer side, and each half
+    again, as a k-d tree does. A tile reaches ``margin`` past its core and past every room of ``rooms``
+    (the network's) whose centroid it owns, so that it sees all the walls of a long corridor too."""
+    middles = np.array([[(f.start[0] + f.end[0]) / 2, (f.start[1] + f.end[1]) / 2] for f in faces]).reshape(-1, 2)
+    if not len(middles):
+        return [Tile((-np.inf, -np.inf, np.inf, np.inf), (-np.inf, -np.inf, np.inf, np.inf))]
+    lowest, highest = middles.min(axis=0), middles.max(axis=0)
+    centroids = np.array([p.centroid.coords[0] for p in rooms]).reshape(-1, 2)
+    bounds = np.array([p.bounds for p in rooms]).reshape(-1, 4)
+    tiles: list[Tile] = []
+
+    def split(index: np.ndarray, core: list[float]) -> None:
+        points = middles[index]
+        x0, y0, x1, y1 = core
+        box_ = np.array([max(x0, lowest[0]), max(y0, lowest[1]), min(x1, highest[0]), min(y1, highest[1])])
+        axis = int(np.argmax(box_[2:] - box_[:2]))
+        cut = float(np.median(points[:, axis])) if len(points) else 0.0
+        below = points[:, axis] < cut
+        wide = box_[axis + 2] - box_[axis] > 4 * margin  # narrower, each half would reach over most of it
+        if len(index) <= max_faces or not wide or below.all() or not below.any():
+            owned = (centroids[:, 0] >= x0) & (centroids[:, 0] < x1) & (centroids[:, 1] >= y0) & (centroids[:, 1] < y1)
+            if owned.any():
+                box_ = np.concatenate([np.minimum(box_[:2], bounds[owned, :2].min(axis=0)),
+                                       np.maximum(box_[2:], bounds[owned, 2:].max(axis=0))])  # fmt: skip
+            tiles.append(Tile((x0, y0, x1, y1), tuple(float(v) for v in (*box_[:2] - margin, *box_[2:] + margin))))
+            return
+        low, high = list(core), list(core)
+        low[axis + 2], high[axis] = cut, cut
+        split(index[below], low)
+        split(index[~below], high)
+
+    split(np.arange(len(faces)), [-np.inf, -np.inf, np.inf, np.inf])
+    return tiles

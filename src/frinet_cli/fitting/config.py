@@ -20,7 +20,8 @@ class FitConfig:
     extend_m: float = 0.6  # each face is extended this far at both ends: closes corners and door-sized gaps
     reach_m: float = 2.0  # beyond that, a wall line runs on to the first line it meets within this distance
     wall_reach_m: float = 4.0  # ...and one whose wall's other face was scanned too, within this distance
-    max_faces: int = 600  # more faces than this: the longest are kept, with a warning
+    max_faces: int = 600  # more faces than this (a whole floor): fitted in tiles of half as many faces...
+    tile_margin_m: float = 4.0  # ...each with the walls this far around it and around the rooms it owns
     max_crossings: int = 20_000  # an arrangement with more segment crossings is not built (it would take long)
     hidden_scanned_m: float = 0.35  # a hidden wall with a scanned face this close along half its length is that wall
     wall_thickness_min_m: float = 0.05  # two parallel faces this far apart...
