@@ -68,8 +68,8 @@ def write_ply_mesh(path, vertices, triangles, colours=None):
     return path
 
 
-def write_glb(path, vertices, triangles, colours=None):
-    """A one-mesh binary glTF 2.0 with positions, indices and (optionally) COLOR_0."""
+def write_glb(path, vertices, triangles, colours=None, translation=None):
+    """A one-mesh binary glTF 2.0 with positions, indices and (optionally) COLOR_0 and a node translation."""
     blobs = [np.asarray(vertices, np.float32).tobytes(), np.asarray(triangles, np.uint32).tobytes()]
     if colours is not None:
         blobs.append(np.asarray(colours, np.float32).tobytes())
@@ -84,7 +84,8 @@ def write_glb(path, vertices, triangles, colours=None):
         accessors.append({"bufferView": 2, "componentType": 5126, "count": len(vertices), "type": "VEC3"})
         attributes["COLOR_0"] = 2
     document = {
-        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0} | ({} if translation is None else {"translation": list(translation)})],
         "meshes": [{"primitives": [{"attributes": attributes, "indices": 1}]}],
         "buffers": [{"byteLength": int(offsets[-1])}],
         "bufferViews": [{"buffer": 0, "byteOffset": int(o), "byteLength": len(b)} for o, b in zip(offsets, blobs)],
@@ -161,6 +162,13 @@ def test_sampling_is_seeded_and_the_density_is_per_square_metre(tmp_path):
     assert abs(len(in_mm) - len(first)) < 0.01 * len(first)
     capped, _ = read_mesh(metres, sampling=MeshSampling(max_points=5000))
     assert abs(len(capped) - 5000) < 100
+
+
+def test_a_gltf_node_transform_is_applied(tmp_path):
+    path = write_glb(tmp_path / "moved.glb", CORNERS, TRIANGLES, translation=(10.0, -2.0, 0.0))
+    points, _ = read_points(path)
+    np.testing.assert_allclose(points.min(axis=0), [10.0, -2.0, 0.0], atol=1e-3)
+    np.testing.assert_allclose(points.max(axis=0), [10.0 + W, -2.0 + D, H], atol=1e-3)
 
 
 def test_a_ply_without_faces_stays_a_point_cloud(tmp_path):
