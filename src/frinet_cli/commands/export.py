@@ -94,7 +94,9 @@ def export(
         WRITERS[FORMATS[format.value]](floorplan, target, units=out_units, **options)
     for caught_warning in caught:
         warn(f"{target}: {caught_warning.message}")
-    info(f"wrote {target} ({len(floorplan.rooms)} rooms, {floorplan.total_area_m2:.1f} m², {UNIT_NAMES[out_units]})")
+    measured = sum(wall.thickness_measured for wall in floorplan.walls)
+    summary = f"{len(floorplan.rooms)} rooms, {floorplan.total_area_m2:.1f} m², {len(floorplan.walls)} walls"
+    info(f"wrote {target} ({summary}, {measured} measured, {UNIT_NAMES[out_units]})")
 
 
 def register(app: typer.Typer) -> None:

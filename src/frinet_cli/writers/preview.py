@@ -120,7 +120,10 @@ def _text_along(overlay, line, text: str) -> None:
     ImageDraw.Draw(label).text((2 - box[0], 2 - box[1]), text, fill=DIMENSION_COLOUR, font=font)
     label = label.rotate(angle, expand=True, resample=Image.BICUBIC)
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    overlay.alpha_composite(label, (int(round(cx - label.width / 2)), int(round(cy - label.height / 2))))
+    # kept on the canvas: the extent's labels lie outside the plan, near the image's edge
+    left = int(np.clip(round(cx - label.width / 2), 0, max(overlay.width - label.width, 0)))
+    top = int(np.clip(round(cy - label.height / 2), 0, max(overlay.height - label.height, 0)))
+    overlay.alpha_composite(label, (left, top))
 
 
 def _font(size: int):
