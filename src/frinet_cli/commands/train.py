@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from pathlib import Path
 
@@ -33,6 +32,7 @@ def _float_list(text: str | None, option: str) -> list[float] | None:
     return values
 
 
+# Over 80 lines for its signature alone: typer reads the 24 options from it; the body builds a TrainRun.
 def train(
     ctx: typer.Context,
     data: list[Path] = typer.Option(
@@ -141,90 +141,59 @@ def train(
 
         frinet train --data s3d/ --preset paper --out runs/paper --device cuda
     """
-    from frinet_cli.atomic import check_output_folder
-    from frinet_cli.checkpoints import run_config
-    from frinet_cli.checks import readable_file, readable_folder, torch_archive
-    from frinet_cli.model.config import get_preset
-    from frinet_cli.training.datasets import training_datasets
-    from frinet_cli.training.distributed import init_distributed, shutdown
-    from frinet_cli.training.trainer import Trainer, TrainOptions
+    from frinet_cli.training.run import PresetOverrides, TrainRun, train_run
 
-    # Everything given is checked before a dataset is read or a model built.
-    for folder in data:
-        readable_file(readable_folder(folder, "dataset folder") / "annotations" / "train.json",
-                      "training annotations")
-    check_output_folder(out)
-    if backbone_weights is not None:
-        readable_file(backbone_weights, "backbone weights")  # torchvision's older files are not zip archives
-    phase_list, minutes = _int_list(phases, "--phases"), _float_list(phase_minutes, "--phase-minutes")
-    config = get_preset(preset)
-    last = out / "last.pt"
-    if init is not None:
-        if resume and last.exists():
-            raise UsageError("--init starts a new run; --resume continues the one in --out: give one of them")
-        config = dataclasses.replace(config, model=run_config(torch_archive(init)).model)
-    if lr_scale is not None and resume and last.exists():
-        raise UsageError("--lr-scale sets a new run's learning rates; a resumed run keeps its own")
-    if warmup_steps is not None and resume and last.exists():
-        raise UsageError("--warmup-steps sets a new run's schedule; a resumed run keeps its own")
-    geometry = {key: value for key, value in {"image_size": image_size, "space_to_depth": space_to_depth}.items()
-                if value is not None}
-    if geometry and resume and last.exists():
-        raise UsageError("--image-size and --space-to-depth set a new run's model; a resumed run keeps its own")
-    if geometry:
-        config = dataclasses.replace(config, model=dataclasses.replace(config.model, **geometry))
-    if resume and last.exists():
-        # Continue with the run's own config; options given now override it explicitly.
-        config = run_config(torch_archive(last))
-        preset_given = ctx.get_parameter_source("preset").name == "COMMANDLINE"  # not the default
-        if config.name != preset and preset_given:
-            raise UsageError(f"{out} holds a '{config.name}' run; it cannot resume as '{preset}'")
-    overrides = {"time_budget_min": time_budget_min, "batch_size": batch_size, "num_workers": workers,
-                 "seed": seed, "checkpoint_every": checkpoint_every, "log_every": log_every, "query": query}
-    changes = {key: value for key, value in overrides.items() if value is not None}
-    if lr_scale is not None:
-        rates = config.train.lr
-        changes["lr"] = dataclasses.replace(rates, **{k: v * lr_scale for k, v in dataclasses.asdict(rates).items()})
-    phase_changes = {key: value for key, value in {"epochs": epochs, "warmup_steps": warmup_steps}.items()
-                     if value is not None}
-    if phase_changes:
-        changes["phases"] = tuple(dataclasses.replace(p, **phase_changes) for p in config.train.phases)
-    config = dataclasses.replace(config, train=dataclasses.replace(config.train, **changes)).validate()
-    run = init_distributed(device)
-    try:
-        options = TrainOptions(out=out, phases=phase_list, resume=resume, phase_minutes=minutes,
-                               backbone_weights=backbone_weights, init_from=init)
-        train_set, val_set, collate = training_datasets(data, config)
-        if run.is_main:
-            limit = config.train.val_max_images
-            validating = 0 if val_set is None else min(len(val_set), limit) if limit else len(val_set)
-            info(f"training preset '{config.name}' on {len(train_set)} images "
-                 f"({validating} for validation), device {run.device}"
-                 f"{f' x {run.world_size} processes' if run.distributed else ''}")
-            if val_set is None:
-                warn("no validation split: best.pt follows nothing, keep the last phase's weights")
-        started = time.perf_counter()
-        with _ProgressReporter(enabled=run.is_main and not settings.quiet) as reporter:
-            state = Trainer(config, train_set, val_set, collate, options, run, reporter).run()
-        if run.is_main:
-            minutes = (time.perf_counter() - started) / 60
-            best = f", best {config.train.best_metric} {state.best_value:.3f}" if state.best_value is not None else ""
-            info(f"done in {minutes:.1f} min: {state.step} steps{best}; checkpoints in {out}")
-    finally:
-        shutdown(run)
+    preset_given = ctx.get_parameter_source("preset").name == "COMMANDLINE"  # not the default
+    run = TrainRun(
+        data=data, out=out, preset=preset if preset_given else None, phases=_int_list(phases, "--phases"),
+        phase_minutes=_float_list(phase_minutes, "--phase-minutes"), resume=resume, device=device,
+        backbone_weights=backbone_weights, init=init,
+        overrides=PresetOverrides(
+            epochs=epochs, time_budget_min=time_budget_min, batch_size=batch_size, workers=workers,
+            checkpoint_every=checkpoint_every, log_every=log_every, seed=seed, query=query, lr_scale=lr_scale,
+            warmup_steps=warmup_steps, image_size=image_size, space_to_depth=space_to_depth,
+        ),
+    )  # fmt: skip
+    main = []  # (config, start time) on the main process; the others stay quiet
+    with _ProgressReporter(enabled=not settings.quiet) as reporter:
+
+        def on_start(start) -> None:  # on the main process alone, which alone shows the bar
+            main.append((_announce(start), time.perf_counter()))
+            reporter.show()
+
+        state = train_run(run, reporter, on_start=on_start)
+    if main:
+        config, started = main[0]
+        minutes = (time.perf_counter() - started) / 60
+        best = f", best {config.train.best_metric} {state.best_value:.3f}" if state.best_value is not None else ""
+        info(f"done in {minutes:.1f} min: {state.step} steps{best}; checkpoints in {out}")
+
+
+def _announce(start):
+    """The run's first line (and a warning without validation); returns its config."""
+    processes = f" x {start.processes} processes" if start.processes > 1 else ""
+    info(f"training preset '{start.config.name}' on {start.train_images} images "
+         f"({start.validation_images} for validation), device {start.device}{processes}")  # fmt: skip
+    if not start.has_validation:
+        warn("no validation split: best.pt follows nothing, keep the last phase's weights")
+    return start.config
 
 
 class _ProgressReporter:
-    """Rich progress per phase: steps, loss, images/s and the remaining time budget."""
+    """Rich progress per phase: steps, loss, images/s and the remaining time budget; shown from
+    :meth:`show` on (the main process's, once the run's first line is out)."""
 
     def __init__(self, enabled: bool):
         self.enabled = enabled
-        self.bar = progress() if enabled else None
+        self.bar = None
         self.task = None
 
-    def __enter__(self):
-        if self.bar is not None:
+    def show(self) -> None:
+        if self.enabled and self.bar is None:
+            self.bar = progress()
             self.bar.__enter__()
+
+    def __enter__(self):
         return self
 
     def __exit__(self, *exc):
