@@ -52,7 +52,7 @@ def test_bad_plan_gives_one_line_error_and_no_file(tmp_path, content, message):
 
 
 def test_unknown_format_is_a_usage_error(plan_file):
-    result = frinet("export", plan_file, "--format", "pdf")
+    result = frinet("export", plan_file, "--format", "docx")
     assert result.returncode == 2 and "Traceback" not in result.stderr
 
 
