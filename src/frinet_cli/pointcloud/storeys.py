@@ -458,7 +458,8 @@ def _roofed(floors: list[_Found], ceilings: list[_Found], config: StoreyConfig) 
 def _top_of_walls(grid: _ColumnGrid, group: list[_Found], low: float) -> float | None:
     """Where the walls over a floor end: the highest layer that holds at least half the voxels of a
     typical layer of its walls (stray returns above it do not count)."""
-    mask = _dilate(np.logical_or.reduce([f.mask for f in group]))
+    # The floor's own columns, not their neighbours: a facade or trees outside rise past the roof.
+    mask = np.logical_or.reduce([f.mask for f in group])
     k0 = min(f.layer for f in group) + 3
     profile = grid.count[mask][:, k0:].sum(axis=0)
     if profile.sum() == 0:
