@@ -70,14 +70,14 @@ def test_predict_batch_lists_failures(npz, rectangle_checkpoint, tmp_path):
 @pytest.mark.parametrize(
     "extra, message",
     [
-        (["--out", "plan.pdf"], "unknown output extension"),
+        (["--out", "plan.docx"], "unknown output extension"),
         (["--out", "missing/plan.dxf"], "does not exist"),
     ],
 )
 def test_predict_bad_outputs(npz, rectangle_checkpoint, tmp_path, extra, message):
     result = frinet("predict", npz[0], "--checkpoint", rectangle_checkpoint, *extra, cwd=tmp_path)
     assert result.returncode == 1 and message in result.stderr and "Traceback" not in result.stderr
-    assert not any(p.suffix in (".pdf", ".dxf") for p in tmp_path.rglob("*"))
+    assert not any(p.suffix in (".docx", ".dxf") for p in tmp_path.rglob("*"))
 
 
 def test_predict_refuses_hostile_checkpoint(npz, tmp_path):

@@ -24,7 +24,7 @@ USAGE = {
     "evaluate dataset": (["evaluate", "-d", "nowhere"], "'nowhere' is not one of"),
     "evaluate two sources": (["evaluate", "-d", "synthetic", "--predictions", "p", "--checkpoint", "c"],
                              "exactly one of --predictions"),
-    "export format": (["export", "{tmp}/plan.geojson", "-f", "pdf"], "'pdf' is not one of"),
+    "export format": (["export", "{tmp}/plan.geojson", "-f", "docx"], "'docx' is not one of"),
     "unknown option": (["export", "{tmp}/plan.geojson", "-f", "dxf", "--colour", "red"], "No such option: --colour"),
 }
 

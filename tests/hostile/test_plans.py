@@ -83,6 +83,6 @@ def test_non_utf8_plan_name(refused, tmp_path):
 
 
 def test_unknown_format_and_units_are_usage_errors(refused, plan_file, tmp_path):
-    refused(2, ["export", plan_file, "-f", "pdf", "--out", tmp_path / "out.pdf"], "pdf")
+    refused(2, ["export", plan_file, "-f", "docx", "--out", tmp_path / "out.docx"], "docx")
     refused(2, ["export", plan_file, "-f", "dxf", "--out-units", "yd", "--out", tmp_path / "out.dxf"],
             "--out-units must be one of m, cm, mm, ft, in")
