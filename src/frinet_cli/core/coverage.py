@@ -209,12 +209,13 @@ def _outline_against_faces(polygons, faces: list[WallFace], config: CheckConfig)
 
 
 def _closed(mask: np.ndarray, radius: int) -> np.ndarray:
-    """``mask`` with gaps up to ``2 * radius`` pixels wide closed (padded, so the image edge closes none)."""
-    if radius < 1:
+    """``mask`` with gaps up to ``2 * radius`` pixels wide closed: a dilation then an erosion by a disk, as
+    distance transforms (linear in the pixels, whatever the radius); padded, so the image edge closes none."""
+    if radius < 1 or not mask.any():
         return mask
-    disk = np.hypot(*np.mgrid[-radius : radius + 1, -radius : radius + 1]) <= radius
     padded = np.pad(mask, radius + 1)
-    closed = ndimage.binary_erosion(ndimage.binary_dilation(padded, disk), disk)
+    grown = ndimage.distance_transform_edt(~padded) <= radius
+    closed = ndimage.distance_transform_edt(grown) > radius
     return closed[radius + 1 : -radius - 1, radius + 1 : -radius - 1] | mask
 
 
