@@ -18,26 +18,28 @@ import pytest
 PACKAGE = "frinet_cli"
 SOURCE = Path(__file__).resolve().parents[1] / "src" / PACKAGE
 
-BASE = "base"
-# Each layer, the top-level modules or packages of frinet_cli it holds, and the layers it may import (its
-# own always). Read bottom to top; docs/architecture.md ("Imports") shows the same table.
-LAYERS: dict[str, tuple[set[str], set[str]]] = {
-    # errors, atomic writes, checks of paths and archives, JSON files, torch devices, the named choices
-    BASE: ({"", "errors", "atomic", "checks", "jsonfile", "devices", "memory", "choices"}, set()),
-    "core": ({"core"}, {BASE}),  # polygons, transforms, evidence, the floorplan: plain geometry in metres
-    "pointcloud": ({"pointcloud"}, {BASE, "core"}),  # scan -> image + transform + evidence
-    "model": ({"model"}, {BASE, "core"}),  # the network: image -> decoder output
-    "checkpoints": ({"checkpoints"}, {BASE, "model"}),  # the trained network on disk
-    "fitting": ({"fitting"}, {BASE, "core"}),  # network rooms + evidence -> rooms on the walls
-    "writers": ({"writers"}, {BASE, "core"}),  # floorplan -> DXF, SVG, GeoJSON, ...
-    "data": ({"data"}, {BASE, "core", "pointcloud"}),  # dataset folders, COCO polygons, training samples
-    "synth": ({"synth"}, {BASE, "core", "pointcloud", "data"}),  # synthetic scans and their ground truth
-    "training": ({"training"}, {BASE, "core", "data", "model", "checkpoints"}),
-    # the pipeline: input -> evidence -> network -> fitting -> plan
-    "inference": ({"inference"}, {BASE, "core", "pointcloud", "data", "model", "checkpoints", "fitting", "writers"}),
-    "evaluation": ({"evaluation"}, {BASE, "core", "pointcloud", "data", "synth", "fitting", "writers", "inference"}),
-    "commands": ({"commands", "cli"}, {"*"}),  # the CLI, on top of everything
-}
+FOUNDATIONS = frozenset({"", "errors", "atomic", "checks", "jsonfile", "devices", "memory", "choices"})
+
+
+@dataclass(frozen=True)
+class Layer:
+    packages: frozenset[str]  # top-level modules or packages of frinet_cli ("" is frinet_cli/__init__.py)
+    below: tuple[int, ...]  # the layers (indices into LAYERS) it may import
+    also: frozenset[str] = frozenset()  # the packages of its own layer it may import (each may import itself)
+
+
+# The table of docs/architecture.md ("Packages, one job each"), layer by layer, the foundations first.
+LAYERS = [
+    Layer(FOUNDATIONS, (), also=FOUNDATIONS),  # 0: errors, atomic writes, checks, JSON, devices, enums
+    Layer(frozenset({"core"}), (0,)),  # 1: the plan's types and geometry, in metres
+    Layer(frozenset({"pointcloud", "fitting", "writers"}), (0, 1)),  # 2: scan -> evidence; fitting; output files
+    Layer(frozenset({"data", "synth"}), (0, 1, 2), also=frozenset({"data"})),  # 3: datasets; synth also data
+    Layer(frozenset({"model", "checkpoints"}), (0, 1), also=frozenset({"model"})),  # 4: the network, on disk
+    Layer(frozenset({"training", "inference"}), (0, 1, 2, 3, 4)),  # 5: neither imports the other
+    Layer(frozenset({"evaluation"}), (0, 1, 2, 3, 4, 5)),  # 6
+    Layer(frozenset({"commands", "cli"}), (0, 1, 2, 3, 4, 5, 6), also=frozenset({"commands"})),  # 7: the CLI
+]
+
 # Packages whose import is heavy or fragile, and the only modules (or packages) that may import them.
 THIRD_PARTY = {
     "torch": {"model", "checkpoints", "training", "inference", "devices", "data.dataset"},  # the torch Dataset
@@ -151,23 +153,31 @@ def _closed_path(graph: dict[str, set[str]], part: set[str]) -> list[str]:
     raise AssertionError(f"no circle through {start}")  # a strongly connected part always has one
 
 
-def layer_of(module: str, layers: dict[str, tuple[set[str], set[str]]]) -> str | None:
-    top = module.partition(".")[0]
-    return next((name for name, (members, _) in layers.items() if top in members), None)
+def may_import(layers: list[Layer], source: str, target: str) -> bool | None:
+    """Whether module ``source`` may import module ``target`` (None: one of them is in no layer)."""
+    top, other = source.partition(".")[0], target.partition(".")[0]
+    where = {package: index for index, layer in enumerate(layers) for package in layer.packages}
+    if top not in where or other not in where:
+        return None
+    layer = layers[where[top]]
+    return top == other or where[other] in layer.below or other in layer.also
 
 
-def against_the_flow(edges: list[Import], layers: dict[str, tuple[set[str], set[str]]]) -> list[str]:
+def against_the_flow(edges: list[Import], layers: list[Layer]) -> list[str]:
     """One line per import from a layer into one it may not import, or from a module in no layer."""
     found = []
+    where = {package for layer in layers for package in layer.packages}
     for edge in edges:
         if not edge.internal:
             continue
-        source, target = layer_of(edge.source, layers), layer_of(edge.target, layers)
-        if source is None or target is None:
-            missing = edge.source if source is None else edge.target
-            found.append(f"{missing or PACKAGE}: in no layer of LAYERS")
-        elif source != target and "*" not in layers[source][1] and target not in layers[source][1]:
-            found.append(f"{edge.source}:{edge.line} imports {edge.target} ({source} may not import {target})")
+        allowed = may_import(layers, edge.source, edge.target)
+        if allowed is None:
+            missing = next(m for m in (edge.source, edge.target) if m.partition(".")[0] not in where)
+            found.append(f"{missing.partition('.')[0] or PACKAGE}: in no layer of LAYERS")
+        elif not allowed:
+            a, b = (next(i for i, layer in enumerate(layers) if m.partition(".")[0] in layer.packages)
+                    for m in (edge.source, edge.target))  # fmt: skip
+            found.append(f"{edge.source}:{edge.line} imports {edge.target} (layer {a} may not import layer {b})")
     return sorted(set(found))
 
 
@@ -194,7 +204,7 @@ def test_the_package_has_no_import_circle(package_imports):
 
 def test_no_import_runs_against_the_flow(package_imports):
     found = against_the_flow(package_imports, LAYERS)
-    assert not found, "imports against the flow (see LAYERS):\n" + "\n".join(found)
+    assert not found, "imports against the flow (LAYERS, as docs/architecture.md draws them):\n" + "\n".join(found)
 
 
 def test_torch_and_open3d_are_imported_only_where_they_belong(package_imports):
@@ -202,11 +212,12 @@ def test_torch_and_open3d_are_imported_only_where_they_belong(package_imports):
     assert not found, "\n".join(found)
 
 
-def test_every_layer_names_only_layers_of_the_table():
-    names = set(LAYERS) | {"*"}
-    assert all(allowed <= names for _, allowed in LAYERS.values())
-    members = [m for ms, _ in LAYERS.values() for m in ms]
-    assert len(members) == len(set(members)), "a module in two layers"
+def test_the_table_runs_one_way():
+    """Each layer imports only layers below it (lower index), and each package is in one layer."""
+    assert all(all(b < index for b in layer.below) for index, layer in enumerate(LAYERS))
+    assert all(layer.also <= layer.packages for layer in LAYERS)
+    packages = [p for layer in LAYERS for p in layer.packages]
+    assert len(packages) == len(set(packages)), "a package in two layers"
 
 
 def _package(root: Path, files: dict[str, str]) -> Path:
@@ -234,9 +245,7 @@ def test_the_checks_find_a_circle_a_backward_import_and_a_misplaced_torch(tmp_pa
     )
     edges = imports(root, "pkg")
     assert sorted(cycles(edges)) == [["high.c", "high.d", "high.c"], ["low.a", "low.b", "low.a"]]
-    layers = {BASE: ({""}, set()), "low": ({"low"}, {BASE}), "high": ({"high"}, {BASE, "low"})}
-    assert against_the_flow(edges, layers) == ["low.e:1 imports high.c (low may not import high)"]
+    layers = [Layer(frozenset({""}), ()), Layer(frozenset({"low"}), (0,)), Layer(frozenset({"high"}), (0, 1))]
+    assert against_the_flow(edges, layers) == ["low.e:1 imports high.c (layer 1 may not import layer 2)"]
     assert third_party_outside(edges, {"torch": {"high"}}) == ["low.b:2 imports torch (only high may)"]
-    assert against_the_flow(edges, {"low": ({"low"}, set())}) == [
-        "high.c: in no layer of LAYERS", "high.d: in no layer of LAYERS", "high: in no layer of LAYERS"
-    ]
+    assert against_the_flow(edges, [Layer(frozenset({"low"}), ())]) == ["high: in no layer of LAYERS"]
