@@ -60,9 +60,15 @@ def test_a_malformed_wall_is_a_format_error(plan, tmp_path):
     path = write_geojson(plan, tmp_path / "p.geojson")
     data = json.loads(path.read_text())
     wall = next(f for f in data["features"] if f["properties"].get("kind") == "wall")
-    wall["properties"]["thickness_m"] = -1
+    for key, value in (("thickness_m", -1), ("height_m", "tall"), ("openings", [7])):
+        broken = json.loads(json.dumps(data))
+        next(f for f in broken["features"] if f["properties"].get("kind") == "wall")["properties"][key] = value
+        path.write_text(json.dumps(broken))
+        with pytest.raises(FormatError, match="wall"):
+            read_geojson(path)
+    wall["geometry"]["coordinates"] = [[1, 1], [1, 1]]
     path.write_text(json.dumps(data))
-    with pytest.raises(FormatError, match="wall"):
+    with pytest.raises(FormatError, match="same point"):
         read_geojson(path)
 
 

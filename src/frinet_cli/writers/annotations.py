@@ -145,7 +145,7 @@ def wall_solids(plan: Floorplan) -> list[Polygon]:
     less the rooms and the openings; none for a plan without walls."""
     if not plan.walls:
         return []
-    solid = union_all([wall.body for wall in plan.walls])
+    solid = union_all([wall.body for wall in plan.walls if wall.length > 1e-6])
     cuts = [room.polygon for room in plan.rooms]
     for wall in plan.walls:
         for opening in wall.openings:

@@ -60,6 +60,8 @@ def read_wall_feature(feature: dict, index: int, units: str, openings: list[Open
         raise FormatError(f"feature {index}: a wall with malformed coordinates or properties", path) from None
     if coords.shape != (2, 2) or len(rooms) != 2 or not np.isfinite([*coords.ravel(), thickness, height]).all():
         raise FormatError(f"feature {index}: a wall needs two finite [x, y] points, a thickness and a height", path)
+    if np.hypot(*(coords[1] - coords[0])) < 1e-6:
+        raise FormatError(f"feature {index}: a wall whose two ends are the same point", path)
     if not 0 < thickness <= 2 or height < 0:
         raise FormatError(f"feature {index}: a wall {thickness} m thick and {height} m high", path)
     source = props.get("thickness_source")
