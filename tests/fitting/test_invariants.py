@@ -75,13 +75,16 @@ def test_a_room_inside_another_is_dropped_not_holed():
 
 
 @pytest.fixture(scope="module")
-def example_plans():
+def example_plans(tmp_path_factory):
     """Every plan the examples give: the example dataset's test scene (its images, walls found in them)
-    and the demo scan (its own evidence), with the bundled model and the default fit."""
+    and the demo scan (its own evidence), and a synthetic scan turned by an arbitrary angle, with the
+    bundled model and the default fit."""
     from frinet_cli.core.transform import ImageTransform
     from frinet_cli.evaluation.inputs import dataset_scene
     from frinet_cli.inference import Predictor
     from frinet_cli.inference.pipeline import Pipeline, PredictOptions, predict_file
+    from frinet_cli.synth.dataset import SynthConfig, make_scene
+    from frinet_cli.synth.ply import write_ply
 
     predictor = Predictor.from_checkpoint(None, "cpu")
     plans = {}
@@ -94,11 +97,16 @@ def example_plans():
         plans[f"dataset/{density.stem}"] = Pipeline(predictor).run(scene).prediction.floorplan
     result = predict_file(EXAMPLES / "scan.ply", [], None, PredictOptions(device="cpu"), predictor)
     plans["scan.ply"] = result.prediction.floorplan
+    # and a scan turned by an arbitrary angle (-28°), as the scan where the band around two rooms became one
+    _, _, scan = make_scene(SynthConfig(count=4, seed=41, points=100_000, generator=2), 3)
+    path = write_ply(tmp_path_factory.mktemp("rotated") / "scan.ply", scan.file_points(), scan.colors)
+    result = predict_file(path, [], None, PredictOptions(device="cpu"), predictor)
+    plans["synthetic rotated"] = result.prediction.floorplan
     return plans
 
 
 def test_every_example_plan_keeps_the_rules(example_plans):
-    assert len(example_plans) >= 2
+    assert len(example_plans) == 3
     for name, plan in example_plans.items():
         assert plan.rooms, name
         assert_plan_rules(plan.rooms)
