@@ -12,6 +12,7 @@ from shapely import Polygon, box
 
 from frinet_cli.core.floorplan import Room
 from frinet_cli.fitting.invariants import drawn_as_stated
+from frinet_cli.fitting.selection import without_overlaps
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -34,7 +35,9 @@ def _room(polygon, index: int, **kwargs) -> Room:
 def test_a_band_around_two_rooms_is_no_room():
     """The outer walls' band, less the two rooms inside it: a ring-shaped room that would be drawn over both."""
     left, right = box(0, 0, 4, 5), box(4.1, 0, 8, 5)
-    ring = box(-0.3, -0.3, 8.3, 5.3).difference(left.union(right))
+    # how the fitting made it: the band's cells, outlined with the hole filled, placed after the rooms
+    # inside it, which are cut out of it again
+    ring = without_overlaps([left, right, box(-0.3, -0.3, 8.3, 5.3)])[2]
     assert len(ring.interiors) == 2  # the two rooms are its holes
     rooms = [_room(left, 0), _room(ring, 1, source="scan"), _room(right, 2)]
     with pytest.raises(AssertionError, match="stated"):
