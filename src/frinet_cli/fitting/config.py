@@ -118,6 +118,10 @@ class FitConfig:
 class ImageEvidenceConfig:
     """How wall faces are found in the model's input images (inputs without a point cloud), in pixels."""
 
+    wall_density: float = 0.35  # a pixel this fraction of the densest (the percentile below) is a wall's...
+    wall_density_percentile: float = 99.5
+    min_wall_density: float = 0.1  # ...and never one below this density
+    footprint_closing: int = 3  # closing iterations that join the walls and the floor into the footprint
     inlier_px: float = 0.8  # a wall pixel this close to a RANSAC line supports it
     band_px: float = 2.5  # a wall's pixels lie this close to its line: both faces of a thin wall, and their spread
     max_gap_px: float = 3.0  # a line's run of pixels is cut where they stop for longer
@@ -130,3 +134,4 @@ class ImageEvidenceConfig:
     max_wall_pixels: int = 8000  # the densest are kept: a noisy image must not make the search quadratic
     time_limit_s: float = 1.0  # the search stops after this long with the lines it has
     free_probe_px: tuple[float, ...] = (1.5, 2.5, 3.5)  # beyond the band's edge: a face where free space is seen
+    free_probe_fraction: float = 0.3  # ...on this fraction of the probes

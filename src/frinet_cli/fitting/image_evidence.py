@@ -30,11 +30,13 @@ def image_evidence(
 ) -> SceneEvidence:  # fmt: skip
     density = np.asarray(density, dtype=np.float32)
     seen = density[density > 0]
-    threshold = max(0.1, 0.35 * float(np.percentile(seen, 99.5))) if len(seen) else 1.0
+    densest = float(np.percentile(seen, config.wall_density_percentile)) if len(seen) else 0.0
+    threshold = max(config.min_wall_density, config.wall_density * densest) if len(seen) else 1.0
     wall = density >= threshold
     if height is not None:
         wall |= np.asarray(height) > 0
-    footprint = ndimage.binary_fill_holes(ndimage.binary_closing(wall | (density > 0), iterations=3))
+    closed = ndimage.binary_closing(wall | (density > 0), iterations=config.footprint_closing)
+    footprint = ndimage.binary_fill_holes(closed)
     # An image holds no floor/ceiling distinction: the free space is the building less its walls.
     free = footprint & ~ndimage.binary_dilation(wall)
     rows, cols = np.nonzero(wall)
@@ -44,7 +46,7 @@ def image_evidence(
     pixels = np.stack([cols, rows], axis=1).astype(np.float64)
     faces = []
     for normal, offset, start, end, count, band in _wall_lines(pixels, np.random.default_rng(seed), config):
-        faces.extend(_faces(normal, offset, start, end, count, band, free, transform, config.free_probe_px))
+        faces.extend(_faces(normal, offset, start, end, count, band, free, transform, config))
     notes = [] if height is not None else ["walls from the density alone"]
     return SceneEvidence(faces, free, footprint, source="image", notes=notes, seen=density > 0)
 
@@ -131,7 +133,7 @@ def _run_around(t: np.ndarray, close: np.ndarray, t_seed: float, config: ImageEv
 
 
 def _faces(normal, offset, t0, t1, count, band, free: np.ndarray, transform: ImageTransform,
-           probe_px: tuple[float, ...]) -> list[WallFace]:  # fmt: skip
+           config: ImageEvidenceConfig) -> list[WallFace]:  # fmt: skip
     """A face on each side of the band that looks onto free space (probed beyond the band's outer pixel
     edge), through the centre of the band's outermost pixels."""
     direction = np.array([-normal[1], normal[0]])
@@ -139,10 +141,10 @@ def _faces(normal, offset, t0, t1, count, band, free: np.ndarray, transform: Ima
     along = foot + np.linspace(t0, t1, max(2, int(t1 - t0)))[:, None] * direction
     faces = []
     for sign, edge in ((1.0, band[1]), (-1.0, band[0])):
-        probes = np.concatenate([along + (edge + sign * (0.5 + d)) * normal for d in probe_px])
+        probes = np.concatenate([along + (edge + sign * (0.5 + d)) * normal for d in config.free_probe_px])
         cols, rows = np.rint(probes).astype(int).T
         inside = (cols >= 0) & (cols < free.shape[1]) & (rows >= 0) & (rows < free.shape[0])
-        if not inside.any() or free[rows[inside], cols[inside]].mean() < 0.3:
+        if not inside.any() or free[rows[inside], cols[inside]].mean() < config.free_probe_fraction:
             continue
         ends_px = np.array([foot + (t0 - 0.5) * direction, foot + (t1 + 0.5) * direction]) + edge * normal
         start, end = transform.pixel_to_world(ends_px)
