@@ -185,3 +185,19 @@ def test_ply_without_z_is_called_2d(tmp_path):
     )
     with pytest.raises(FormatError, match="no z coordinate"):
         read_points(path)
+
+
+@pytest.mark.parametrize("name", ["float32.ply", "big.ply", "cloud.las", "cloud.laz"])
+def test_reading_in_small_chunks_gives_the_whole_read(tmp_path, monkeypatch, name):
+    from frinet_cli.pointcloud import io, ply
+
+    path = WRITERS[name](tmp_path / name)
+    whole, whole_colors = read_points(path)
+    monkeypatch.setattr(ply, "CHUNK_ROWS", 7)  # 1500 points: 215 chunks, the last one short
+    monkeypatch.setattr(io, "_LAS_CHUNK_POINTS", 7)
+    chunked, chunked_colors = read_points(path)
+    assert np.array_equal(chunked, whole) and np.array_equal(chunked_colors, whole_colors)
+    if name.startswith("cloud.la"):
+        import laspy
+
+        assert np.array_equal(chunked, laspy.read(str(path)).xyz)  # laspy's own whole-file read

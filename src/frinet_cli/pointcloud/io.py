@@ -24,6 +24,7 @@ from frinet_cli.pointcloud.ply import read_ply, read_ply_header
 OPEN3D_EXTENSIONS = (".pcd", ".xyz", ".xyzn", ".xyzrgb")
 LAS_EXTENSIONS = (".las", ".laz")
 _LAS_MIN_HEADER = 227  # bytes of a LAS 1.0-1.2 header; 1.3 and 1.4 add to it
+_LAS_CHUNK_POINTS = 1 << 20
 SUPPORTED_EXTENSIONS = (".ply", *OPEN3D_EXTENSIONS, ".pts", *LAS_EXTENSIONS, ".e57", *MESH_EXTENSIONS)
 
 
@@ -90,15 +91,29 @@ def _read_las(path: Path, with_colors: bool) -> tuple[np.ndarray, np.ndarray | N
     try:
         with laspy.open(path) as reader:
             _check_las_count(reader.header, path)
-            las = reader.read()
+            count = reader.header.point_count
+            colored = with_colors and {"red", "green", "blue"} <= set(reader.header.point_format.dimension_names)
+            points = np.empty((count, 3), dtype=np.float64)
+            rgb = np.empty((count, 3), dtype=np.float32) if colored else None
+            # In chunks, into the arrays of the result: laspy's whole-file read holds every point record
+            # besides the coordinates (twice the memory of a 50 M-point file's xyz).
+            start = 0
+            for chunk in reader.chunk_iterator(_LAS_CHUNK_POINTS):
+                size = min(len(chunk), count - start)
+                for column, values in enumerate((chunk.x, chunk.y, chunk.z)):
+                    points[start : start + size, column] = np.asarray(values)[:size]
+                if rgb is not None:
+                    for column, values in enumerate((chunk.red, chunk.green, chunk.blue)):
+                        rgb[start : start + size, column] = np.asarray(values)[:size]
+                start += size
     except FormatError:
         raise
     except (LaspyException, OSError, ValueError, RuntimeError, EOFError, MemoryError):  # lazrs: RuntimeError
         raise FormatError("not a readable LAS/LAZ file (corrupt or truncated)", path) from None
-    points = np.ascontiguousarray(las.xyz, dtype=np.float64)
+    points = points[:start]
     colors = None
-    if with_colors and {"red", "green", "blue"} <= set(las.point_format.dimension_names):
-        rgb = np.stack([las.red, las.green, las.blue], axis=1).astype(np.float32)
+    if rgb is not None:
+        rgb = rgb[:start]
         # LAS colours are 16-bit by the spec, but many writers store 8-bit values.
         colors = rgb / np.float32(65535.0 if rgb.max(initial=0) > 255 else 255.0)
     return points, colors

@@ -23,6 +23,7 @@ _SCALAR_TYPES = {
 }  # fmt: skip
 _ENCODINGS = {"binary_little_endian": "<", "binary_big_endian": ">", "ascii": "ascii"}
 _MAX_HEADER_BYTES = 1 << 20
+CHUNK_ROWS = 1 << 20  # binary vertices read at a time
 
 
 @dataclass
@@ -56,18 +57,41 @@ def read_ply(path: Path, with_colors: bool = True) -> tuple[np.ndarray, np.ndarr
         raise FormatError(f"PLY vertices have no {', '.join(missing)} coordinate: it is not a 3-D point cloud", path)
     if vertex.has_lists:
         raise FormatError("PLY vertex element has list properties; only scalar vertex properties are supported", path)
+    colors_wanted = with_colors and all(c in names for c in ("red", "green", "blue"))
+    count, chunks = _vertex_chunks(path, header, vertex_index)
+    points = np.empty((count, 3), dtype=np.float64)
+    colors = np.empty((count, 3), dtype=np.float32) if colors_wanted else None
+    # A chunk of rows at a time: a 50 M-point file never holds more than the result and one chunk.
+    start = 0
+    for rows in chunks:
+        size = len(rows[names[0]])
+        for column, axis in enumerate("xyz"):
+            points[start : start + size, column] = rows[axis]
+        if colors is not None:
+            for column, channel in enumerate(("red", "green", "blue")):
+                colors[start : start + size, column] = rows[channel]
+        start += size
+    if colors is not None:
+        code = dict(vertex.properties)["red"]
+        colors /= np.float32(1.0 if code.startswith("f") else float(np.iinfo(np.dtype(code)).max))
+    return points, colors
+
+
+def _vertex_chunks(path: Path, header: _Header, vertex_index: int):
+    """(vertex count, an iterator of the vertex rows a chunk at a time, each a structured array or a
+    dict of columns)."""
     if header.encoding == "ascii":
         table = _read_ascii_vertices(path, header, vertex_index)
-    else:
-        table = _read_binary_vertices(path, header, vertex_index)
-    points = np.stack([np.asarray(table[axis], dtype=np.float64) for axis in "xyz"], axis=1)
-    colors = None
-    if with_colors and all(c in names for c in ("red", "green", "blue")):
-        code = dict(vertex.properties)["red"]
-        full_scale = 1.0 if code.startswith("f") else float(np.iinfo(np.dtype(code)).max)
-        colors = np.stack([np.asarray(table[c], dtype=np.float32) for c in ("red", "green", "blue")], axis=1)
-        colors /= np.float32(full_scale)
-    return points, colors
+        return header.elements[vertex_index].count, iter([table])
+    offset, dtype, count = _binary_vertices(path, header, vertex_index)
+
+    def chunks():
+        with open(path, "rb") as handle:
+            handle.seek(offset)
+            for start in range(0, count, CHUNK_ROWS):
+                yield np.fromfile(handle, dtype=dtype, count=min(CHUNK_ROWS, count - start))
+
+    return count, chunks()
 
 
 def read_ply_header(path: Path) -> _Header:
@@ -108,8 +132,9 @@ def read_ply_header(path: Path) -> _Header:
     return _Header(encoding, elements, newline + 1)
 
 
-def _read_binary_vertices(path: Path, header: _Header, vertex_index: int) -> np.ndarray:
-    """A structured array with one field per vertex property."""
+def _binary_vertices(path: Path, header: _Header, vertex_index: int) -> tuple[int, np.dtype, int]:
+    """(byte offset, structured dtype with one field per property, count) of the binary vertex block,
+    checked against the file's size."""
     offset = header.data_offset
     for element in header.elements[:vertex_index]:
         if element.has_lists:
@@ -122,7 +147,7 @@ def _read_binary_vertices(path: Path, header: _Header, vertex_index: int) -> np.
         raise FormatError(
             f"truncated PLY: the header promises {vertex.count} vertices but the file holds {max(available, 0)}", path
         )
-    return np.fromfile(path, dtype=dtype, count=vertex.count, offset=offset)
+    return offset, dtype, vertex.count
 
 
 def _read_ascii_vertices(path: Path, header: _Header, vertex_index: int) -> dict[str, np.ndarray]:
