@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from shapely import LineString, box
 
 from frinet_cli.core.evidence import WallFace
@@ -80,6 +82,17 @@ def test_a_wall_is_two_faced_only_with_a_full_height_face_a_wall_thickness_away(
     assert flag_at(2.0, 1.0) and flag_at(2.12, 1.0)  # the partition's two faces
     assert not any(flag_at(*p) for p in ((0.0, 1.0), (4.0, 1.0), (1.0, 0.0), (1.0, 3.0)))  # the outer walls
     assert not flag_at(1.0, 2.4) and not flag_at(3.0, 1.5) and not flag_at(3.2, 1.5)
+
+
+def test_the_wall_thickness_that_pairs_two_faces_is_the_configs():
+    """The partition's faces are 12 cm apart: a wall's two faces by default, not under a 10 cm limit."""
+    wall = [WallFace((2.0, 0.0), (2.0, 3.0), (-1.0, 0.0), 0.0, 2.5, 200),
+            WallFace((2.12, 3.0), (2.12, 0.0), (1.0, 0.0), 0.0, 2.5, 200)]  # fmt: skip
+    faces = _walls() + wall
+    assert face_pairs(faces, CONFIG).paired.sum() == 2  # each face of the partition the other's partner
+    thin = dataclasses.replace(CONFIG, wall_thickness_max_m=0.1)
+    assert face_pairs(faces, thin).paired.sum() == 0
+    assert face_pairs(faces, dataclasses.replace(CONFIG, other_face_min_m=3.5)).paired.sum() == 0  # 3 m side by side
 
 
 def test_a_wall_between_rooms_is_where_its_two_faces_run_side_by_side_only():

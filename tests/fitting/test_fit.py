@@ -336,6 +336,8 @@ def test_a_pathological_arrangement_is_bounded_in_time():
 def test_config_refuses_negative_values():
     with pytest.raises(Exception, match="extend_m"):
         FitConfig(extend_m=-1).validate()
+    with pytest.raises(Exception, match="enclosure_rays"):
+        FitConfig(enclosure_rays=0).validate()  # a cell's enclosure is a fraction of its rays
 
 
 @pytest.mark.parametrize("shift", [(0.0, 0.0), (0.3, 0.0), (-0.3, 0.0), (0.0, 0.3), (0.0, -0.3)])

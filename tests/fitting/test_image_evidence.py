@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from frinet_cli.core.transform import ImageTransform
+from frinet_cli.fitting.config import ImageEvidenceConfig
 from frinet_cli.fitting.image_evidence import image_evidence
 
 TRANSFORM = ImageTransform(128, 128, 20.0, 20.0, 0.0, 128.0)  # 5 cm pixels, world (0, 0) at pixel (0, 128)
@@ -51,3 +52,9 @@ def test_the_outer_walls_face_only_their_rooms_and_the_rows_too():
         assert along and all(f[4] == facing for f in along)
         assert all(f[1] == pytest.approx(row, abs=0.05) for f in along)
     assert evidence.source == "image" and evidence.notes == ["walls from the density alone"]
+
+
+def test_the_search_takes_its_thresholds_from_its_config():
+    """The flat's walls run 80 pixels: no wall is that short by default, every one under a 100-pixel minimum."""
+    assert len(image_evidence(_flat(), None, TRANSFORM).faces) >= 6
+    assert image_evidence(_flat(), None, TRANSFORM, config=ImageEvidenceConfig(min_run_px=100.0)).faces == []
