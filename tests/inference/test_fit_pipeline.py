@@ -24,7 +24,8 @@ def _walls_around(polygon: Polygon, transform, by: float = 0.15) -> SceneEvidenc
     ys, xs = np.mgrid[0 : transform.height, 0 : transform.width]
     world = transform.pixel_to_world(np.stack([xs.ravel(), ys.ravel()], axis=1))
     inside = shapely.contains_xy(room.buffer(0.1, join_style="mitre"), world[:, 0], world[:, 1]).reshape(xs.shape)
-    return SceneEvidence(faces, inside, inside, seen=inside), room
+    floor = shapely.contains_xy(room, world[:, 0], world[:, 1]).reshape(xs.shape)  # seen up to the walls
+    return SceneEvidence(faces, floor, inside, seen=inside), room
 
 
 def _npz(tmp_path, image, transform, evidence) -> PreprocessResult:
@@ -44,7 +45,9 @@ def test_fit_none_is_frinets_own_output(rectangle_checkpoint, image, transform, 
     assert len(rooms) == len(plain.rooms) == 1
     np.testing.assert_allclose(rooms[0].coords, plain.rooms[0].coords, atol=1e-9)
     assert rooms[0].source == "network" and rooms[0].support is None
-    assert "fit" not in result.timings and not result.warnings
+    assert "fit" not in result.timings
+    # the network drew the room 15 cm inside the walls the floor was seen up to: the plan check says so
+    assert len(result.warnings) == 1 and result.warnings[0].startswith("check: ")
 
 
 def test_fitted_room_moves_onto_its_walls(rectangle_checkpoint, image, transform, tmp_path):
