@@ -111,8 +111,9 @@ def test_room_heights_from_the_storey_and_a_dropped_ceiling(rooms, evidence):
     plan = attach_walls(Floorplan(rooms), evidence, LEVELS)
     living, bedroom = plan.rooms
     assert living.height_m == pytest.approx(2.6) and living.height_source == "storey"
-    # the faces reaching the storey ceiling stop 0.05 under it; so do the dropped ceiling's
-    assert bedroom.height_m == pytest.approx(2.3) and bedroom.height_source == "room"
+    # the faces reaching the storey ceiling stop 0.05 under it (the preprocess's band); the dropped
+    # ceiling lies outside that band, so its faces run right up to it
+    assert bedroom.height_m == pytest.approx(2.25) and bedroom.height_source == "room"
     assert plan.levels == LEVELS
 
 
@@ -140,3 +141,9 @@ def test_a_window_pane_is_not_taken_for_an_exterior_walls_outer_face(rooms, evid
     plan = attach_walls(Floorplan(rooms), evidence, LEVELS)
     south = [w for w in plan.walls if w.exterior and 0 in w.rooms and w.start[1] < 0 and abs(w.direction[1]) < 1e-9]
     assert len(south) == 1 and not south[0].thickness_measured
+
+
+def test_levels_from_the_points_z_range_give_measured_range_heights(rooms, evidence):
+    plan = attach_walls(Floorplan(rooms), evidence, StoreyLevels(0.0, 2.6, measured=False))
+    assert [r.height_source for r in plan.rooms] == ["range", "range"]
+    assert all(r.height_m == pytest.approx(2.6) and r.height_measured for r in plan.rooms)

@@ -14,9 +14,10 @@ from frinet_cli.core.transform import ImageTransform
 UNITS = "m"
 ROOM_SOURCES = ("network", "scan", "both")  # who proposed a room: FRI-Net, the scan's walls, or both
 # Where a room's height came from: its own wall faces stop under the storey's ceiling (a dropped ceiling),
-# the storey's floor and ceiling levels, the z range of its wall faces alone, or the stated default.
-HEIGHT_SOURCES = ("room", "storey", "faces", "default")
-MEASURED_HEIGHTS = ("room", "storey", "faces")
+# the storey's floor and ceiling levels, the z range of the scan's points (no clear floor or ceiling
+# surface), the z range of its wall faces alone, or the stated default.
+HEIGHT_SOURCES = ("room", "storey", "range", "faces", "default")
+MEASURED_HEIGHTS = ("room", "storey", "range", "faces")
 # Where a wall's thickness came from: its two scanned faces, the gap between its two rooms' outlines, or
 # the stated default (core.walls.WallConfig)
 THICKNESS_SOURCES = ("faces", "rooms", "default")

@@ -11,13 +11,14 @@ What is measured and what is not, wall by wall:
   takes the gap between its two room outlines ("rooms"), and an exterior wall, whose outer face a scan from
   inside never sees, the stated default :attr:`WallConfig.exterior_m` ("default"); neither is measured.
 * **Height**: the storey's floor to ceiling (:class:`~frinet_cli.core.floorplan.StoreyLevels`, from the
-  preprocess's z histogram); without the levels, the tallest of its rooms; ``height_measured`` says
-  whether a scan measured it.
+  preprocess's z histogram, or the z range of the points where it found no clear floor or ceiling);
+  without the levels, the tallest of its rooms; ``height_measured`` says whether a scan measured it.
 * **Room height** (:attr:`Room.height_m`): the storey's floor to the room's ceiling. A room whose wall faces
-  all stop well under the storey's ceiling has a lower ceiling of its own, put where they stop plus the
-  shortfall that faces reaching the storey ceiling show (the preprocess leaves the points next to the
-  floor and ceiling levels out of its walls). Without levels, the z range of its faces; without either,
-  :attr:`WallConfig.default_height_m`, flagged by ``height_source``.
+  all stop well under where the faces reaching the storey's ceiling stop (the preprocess leaves the points
+  next to the floor and ceiling levels out of its walls, so those stop a few centimetres short) has a lower
+  ceiling of its own, where its faces stop ("room"). Levels from the z range of the points (no clear
+  ceiling surface) give "range"; without levels, the z range of its faces ("faces"); without either,
+  :attr:`WallConfig.default_height_m` ("default"), flagged by ``height_source``.
 
 The centre line runs on through each junction to the far face of the wall it meets, so that the bodies
 (centre line +- half the thickness) close the corners and T-junctions without a gap.
@@ -52,7 +53,7 @@ class WallConfig:
     exterior_m: float = 0.20  # stated default thickness of an exterior wall with its outer face unseen
     interior_m: float = 0.10  # stated default of an interior wall between two rooms that touch
     default_height_m: float = 2.50  # stated default storey height when the scan gives none
-    dropped_ceiling_m: float = 0.08  # a room's faces stopping this far under the rest: a lower ceiling
+    dropped_ceiling_m: float = 0.05  # a room's faces stopping this far under the rest: a lower ceiling
     junction_m: float = 0.03  # a wall's end this close to another wall's body meets it
     opening_reach_m: float = 0.15  # an opening's centre this far off a wall's face is still in the wall
 
@@ -336,15 +337,15 @@ def _faces_into(room: Room, faces: list[WallFace], config: WallConfig) -> list[W
 def _room_height(room: Room, faces: list[WallFace], levels: StoreyLevels | None, config: WallConfig) -> dict:
     own = [f for f in _faces_into(room, faces, config) if f.z_max > f.z_min]
     weights = np.array([f.length for f in own])
-    if levels is not None and levels.measured:
-        ceiling, source = levels.ceiling_z, "storey"
+    if levels is not None:
+        ceiling, source = levels.ceiling_z, "storey" if levels.measured else "range"
         if own:
             shortfall = _ceiling_shortfall(faces, levels)
             top = _weighted_median(np.array([f.z_max for f in own]), weights)
             if top < levels.ceiling_z - shortfall - config.dropped_ceiling_m:
-                ceiling, source = top + shortfall, "room"
+                ceiling, source = top, "room"
         return {"height_m": round(ceiling - levels.floor_z, 4), "height_source": source}
-    if own:  # no storey levels (or only the z range of the points): the room's own faces
+    if own:  # no storey levels: the room's own faces (short of the floor and ceiling by the preprocess's band)
         bottom = _weighted_median(np.array([f.z_min for f in own]), weights)
         top = _weighted_median(np.array([f.z_max for f in own]), weights)
         return {"height_m": round(top - bottom, 4), "height_source": "faces"}
@@ -360,7 +361,7 @@ def _ceiling_shortfall(faces: list[WallFace], levels: StoreyLevels) -> float:
 
 def _storey_height(rooms: list[Room], levels: StoreyLevels | None, config: WallConfig) -> tuple[float, bool]:
     """The walls' height: the storey's floor to ceiling, else the tallest room, and whether it is measured."""
-    if levels is not None and levels.measured:
+    if levels is not None:
         return round(levels.height_m, 4), True
     heights = [(r.height_m, r.height_measured) for r in rooms if r.height_m is not None]
     return max(heights, default=(config.default_height_m, False))

@@ -74,7 +74,7 @@ class WallErrors:
 
         return (
             f"wall thickness (both faces scanned): median error {cm(s['thickness_median_error_m'])} over "
-            f"{s['thickness_measured_walls']} walls (of {s['walls']}; the others carry a stated default)\n"
+            f"{s['thickness_measured_walls']} walls (of {s['walls']}; the others are flagged measured: false)\n"
             f"room height: median error {cm(s['height_median_error_m'])} over {s['rooms_matched']} rooms "
             f"(of {s['rooms']})"
         )
