@@ -81,3 +81,15 @@ def test_png_preview_draws_walls_and_dimensions(plan, tmp_path):
     assert bare[pixel].max() < 50 and np.abs(walls[pixel].astype(int) - WALL_COLOUR[0]).max() < 25
     # dimension texts inside the rooms: pixels change between the two
     assert (np.abs(full.astype(int) - walls.astype(int)).sum(axis=2) > 0).sum() > 200
+
+
+def test_a_wall_between_rooms_that_touch_is_drawn_over_them():
+    rooms = [
+        Room.from_coords([[0, 0], [4, 0], [4, 3], [0, 3]], id=0),
+        Room.from_coords([[4, 0], [7, 0], [7, 3], [4, 3]], id=1),
+    ]
+    plan = attach_walls(Floorplan(rooms))
+    (interior,) = [w for w in plan.walls if not w.exterior]
+    assert interior.thickness_source == "default" and not interior.thickness_measured
+    solid = union_all(wall_solids(plan))
+    assert solid.contains(interior.body.buffer(-1e-6))  # not cut away by the two rooms it lies on

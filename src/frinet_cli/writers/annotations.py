@@ -145,8 +145,13 @@ def wall_solids(plan: Floorplan) -> list[Polygon]:
     less the rooms and the openings; none for a plan without walls."""
     if not plan.walls:
         return []
-    solid = union_all([wall.body for wall in plan.walls if wall.length > 1e-6])
-    cuts = [room.polygon for room in plan.rooms]
+    rooms = union_all([room.polygon for room in plan.rooms])
+    # A wall between two rooms that touch (a plan never fitted to a scan) lies on both: it is drawn over
+    # them; every other wall lies between its rooms and is trimmed to them at the junctions.
+    bodies = [wall.body if _on_its_rooms(wall) else wall.body.difference(rooms) for wall in plan.walls
+              if wall.length > 1e-6]  # fmt: skip
+    solid = union_all(bodies)
+    cuts = []
     for wall in plan.walls:
         for opening in wall.openings:
             fitted = in_wall(opening, wall)
@@ -154,6 +159,10 @@ def wall_solids(plan: Floorplan) -> list[Polygon]:
     solid = solid.difference(union_all(cuts)) if cuts else solid
     parts = [g for g in getattr(solid, "geoms", [solid]) if isinstance(g, Polygon) and g.area > 1e-6]
     return sorted(parts, key=lambda g: -g.area)
+
+
+def _on_its_rooms(wall: Wall) -> bool:
+    return not wall.exterior and wall.thickness_source == "default"
 
 
 def polygon_rings(polygon: Polygon) -> list[np.ndarray]:
