@@ -64,6 +64,7 @@ def export(
     """
     from frinet_cli.atomic import check_writable
     from frinet_cli.checks import readable_file
+    from frinet_cli.core.walls import wall_notes
     from frinet_cli.errors import UsageError
     from frinet_cli.writers import FORMATS, WRITERS, read_geojson
     from frinet_cli.writers.ifc import PlanWarning
@@ -97,6 +98,9 @@ def export(
     measured = sum(wall.thickness_measured for wall in floorplan.walls)
     summary = f"{len(floorplan.rooms)} rooms, {floorplan.total_area_m2:.1f} m², {len(floorplan.walls)} walls"
     info(f"wrote {target} ({summary}, {measured} measured, {UNIT_NAMES[out_units]})")
+    if format in (ExportFormat.ifc, ExportFormat.pdf):  # the deliverables: say what the scan did not measure
+        for note in wall_notes(floorplan):
+            info(note)
 
 
 def register(app: typer.Typer) -> None:
