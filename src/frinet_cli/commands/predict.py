@@ -93,6 +93,7 @@ def predict(
     from frinet_cli.inference.inputs import check_input
     from frinet_cli.inference.pipeline import PredictOptions
     from frinet_cli.inference.plan_config import PlanConfig
+    from frinet_cli.pointcloud.config import PreprocessConfig
     from frinet_cli.writers.units import check_out_units
 
     check_out_units(out_units)
@@ -103,9 +104,7 @@ def predict(
         device=device,
         metres_per_pixel=metres_per_pixel,
         height_image=height_image,
-        units=units.value,
-        up=up.value,
-        align=align,
+        preprocess=PreprocessConfig(units=units.value, up=up.value, align=align),
         dimensions=dimensions,
         out_units=out_units,
         plan=PlanConfig(fit=fit, views=views, openings=openings),

@@ -105,7 +105,7 @@ def _run_one(
     timings: dict[str, float] = {}
     scans = preprocess_storeys(scan, config, storey, timings=timings)
     building = len(scans.results) > 1 or bool(scans.failed) or storey is not None
-    for message in scans.report.warnings:
+    for message in scans.warnings:
         warn(f"{scan}: {message}")
     for result in scans.results:
         meta = result.meta

@@ -333,9 +333,8 @@ def evaluate_predictor(
     Default: :meth:`PlanConfig.scoring`, the rooms alone.
     """
     protocol, split, source = _open(dataset, data_root, split)
-    return _run_pipeline(
-        Pipeline(predictor, plan or PlanConfig.scoring()), protocol, split, source, images, save_predictions, on_scene, "predictor"
-    )
+    pipeline = Pipeline(predictor, plan or PlanConfig.scoring())
+    return _run_pipeline(pipeline, protocol, split, source, images, save_predictions, on_scene, "predictor")
 
 
 def evaluate_checkpoint(

@@ -99,17 +99,12 @@ class PredictOptions:
     device: str = "auto"
     metres_per_pixel: float | None = None
     height_image: Path | None = None
-    units: str = "auto"
-    up: str = "z"
-    align: bool = True
+    preprocess: PreprocessConfig = field(default_factory=PreprocessConfig)  # how a scan input is preprocessed
     out_units: str = "m"  # of the written plans; the prediction itself stays in metres
     dimensions: bool = True  # wall lengths, extent, scale bar and north arrow in the SVG and DXF
     inference: InferenceConfig = InferenceConfig()
     plan: PlanConfig = PlanConfig()
     storey: int | None = None  # that storey of a building alone (0 = the lowest); None: every storey
-
-    def preprocess_config(self) -> PreprocessConfig:
-        return PreprocessConfig(units=self.units, up=self.up, align=self.align)
 
     def load_predictor(self) -> Predictor:
         return Predictor.from_checkpoint(self.checkpoint, self.device, self.inference)
@@ -137,7 +132,7 @@ def read_scenes(source: Path, options: PredictOptions, timings: dict[str, float]
     clock = time.perf_counter()
     stages: dict[str, float] = {}
     scans = load_input(
-        source, options.preprocess_config(), options.metres_per_pixel, options.height_image, stages, options.storey
+        source, options.preprocess, options.metres_per_pixel, options.height_image, stages, options.storey
     )
     if timings is not None:
         timings.update({f"preprocess:{k}": v for k, v in stages.items()} or {"read": time.perf_counter() - clock})
@@ -164,7 +159,7 @@ def predict_file(
         raise InputError(f"no storey could be preprocessed ({failures})", source)
     pipeline = Pipeline(predictor, options.plan)
     building = len(scans.results) > 1 or bool(scans.failed)
-    warnings = list(scans.report.warnings) if scans.report is not None else []
+    warnings = list(scans.warnings)
     predictions, scenes = [], []
     for result in scans.results:
         scene = SceneInput.from_preprocess(result)

@@ -59,6 +59,7 @@ __all__ = [
     "preprocess_file", "preprocess_storeys", "read_points",
 ]  # fmt: skip
 
+TRAINING_IMAGE_PX = 256  # the side of the images frinet synth writes and the network is trained on
 MAX_EXTENT_M = 1000.0
 MIN_EXTENT_M = 1.0
 MIN_HEIGHT_M = 0.3
@@ -318,14 +319,16 @@ def _fit_transform(
         (float(lower[0]), float(lower[1])), (float(upper[0]), float(upper[1])),
         size=config.size, margin=config.margin, yaw=yaw, stretch=config.stretch,
     )  # fmt: skip
-    if config.stretch or transform.metres_per_pixel <= config.max_metres_per_pixel:
+    # The resolutions are those of the training flats' 256² images; another --size scales them with it.
+    relative = TRAINING_IMAGE_PX / config.size
+    if config.stretch or transform.metres_per_pixel <= config.max_metres_per_pixel * relative:
         return transform
     # A floor larger than the flats the network learned: drawn at their resolution into a larger image,
     # which the network sees in windows (frinet_cli.inference.windows).
-    margin = config.large_margin_m
-    width, height = (int(np.ceil((upper[i] - lower[i] + 2 * margin) / config.large_metres_per_pixel)) for i in (0, 1))
+    metres_per_pixel, margin = config.large_metres_per_pixel * relative, config.large_margin_m
+    width, height = (int(np.ceil((upper[i] - lower[i] + 2 * margin) / metres_per_pixel)) for i in (0, 1))
     width, height = max(width, config.size), max(height, config.size)
-    scale = 1.0 / config.large_metres_per_pixel
+    scale = 1.0 / metres_per_pixel
     cu, cv = (lower + upper) / 2
     return ImageTransform(width, height, scale, scale, (width - 1) / 2 - scale * cu, (height - 1) / 2 + scale * cv, yaw)
 
@@ -352,8 +355,9 @@ class StoreyScans:
     ``failed``: the storeys whose preprocess failed, by index, with the reason (the others still stand)."""
 
     results: list[PreprocessResult]
-    report: StoreyReport | None  # None for an input that is one image already
+    report: StoreyReport | None  # None for an input that is one image already, or where none was found
     failed: list[tuple[int, str]] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
 
 
 def preprocess_storeys(
@@ -378,7 +382,10 @@ def preprocess_storeys(
     try:
         points, units = _metric_points(points, config)
         with timer("storeys"):
-            report = find_storeys(points, config=storey_config or StoreyConfig())
+            try:
+                report = find_storeys(points, config=storey_config or StoreyConfig())
+            except InputError as exc:  # no slab (a partial room scan from a phone, say): as before storeys
+                return _one_storey(points, config, provenance, timer, units, storey, exc.reason)
         count = len(report.storeys)
         if storey is not None and not 0 <= storey < count:
             storeys = f"{count} storeys (0-{count - 1})" if count > 1 else "one storey (0)"
@@ -386,8 +393,8 @@ def preprocess_storeys(
         if count == 1:
             result = _preprocess(points, config, provenance, timer, units=units)
             _record_storeys(result, report, report.storeys[0])
-            return StoreyScans([result], report)
-        scans = StoreyScans([], report)
+            return StoreyScans([result], report, warnings=list(report.warnings))
+        scans = StoreyScans([], report, warnings=list(report.warnings))
         for found in report.storeys if storey is None else [report.storeys[storey]]:
             try:
                 result = _preprocess(points[storey_points(points, found)], config, provenance, timer, units=units)
@@ -401,6 +408,17 @@ def preprocess_storeys(
         if exc.path is None:
             exc.path = str(path)
         raise
+
+
+def _one_storey(points, config, provenance, timer, units, storey: int | None, reason: str) -> StoreyScans:
+    """A scan whose storeys could not be told from its slabs, preprocessed whole as one storey (index 0)."""
+    if storey not in (None, 0):
+        raise UsageError(f"--storey {storey}: no storeys found in this scan ({reason}); it is taken as one (0)")
+    result = _preprocess(points, config, provenance, timer, units=units)
+    message = f"{reason}: the scan is taken as one storey"
+    result.meta["storey"] = {"index": 0, "found": False}
+    result.meta["storey_warnings"] = [message]
+    return StoreyScans([result], None, warnings=[message])
 
 
 def _record_storeys(result: PreprocessResult, report: StoreyReport, storey: Storey) -> None:
