@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+_BLOCK = 200_000  # points whose normals are solved at once
+
 
 @dataclass
 class Neighbours:
@@ -40,7 +42,18 @@ def normals_and_curvature(points: np.ndarray, neighbours: Neighbours) -> tuple[n
     if len(points) == 0:
         return np.zeros((0, 3), dtype=np.float32), np.zeros(0, dtype=np.float32)
     # float32 after centring keeps full precision at room scale and halves the memory traffic.
-    local = (points - points.mean(axis=0)).astype(np.float32)[neighbours.index]  # (N, k, 3)
+    centred = (points - points.mean(axis=0)).astype(np.float32)
+    normals, curvature = np.empty((len(points), 3), dtype=np.float32), np.empty(len(points), dtype=np.float32)
+    # In blocks: the neighbourhoods and the eigen-solver's temporaries of a whole floor's millions of
+    # points would take gigabytes at once; each point's result depends on its own neighbourhood alone.
+    for start in range(0, len(points), _BLOCK):
+        block = slice(start, start + _BLOCK)
+        normals[block], curvature[block] = _normals_of(centred, neighbours.index[block])
+    return normals, curvature
+
+
+def _normals_of(centred: np.ndarray, index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    local = centred[index]  # (n, k, 3)
     local -= local.mean(axis=1, keepdims=True)
     xx, yy, zz, xy, yz, xz = (
         np.einsum("nk,nk->n", local[:, :, a], local[:, :, b]).astype(np.float64)
