@@ -175,57 +175,67 @@ class _ColumnGrid:
         while (extent[0] / cell + 1) * (extent[1] / cell + 1) * nz > config.max_grid_cells:
             cell *= 1.5  # the voxels widen with the column, so a column always holds per_cell**2 of them
         shape = (int(extent[0] / cell) + 1, int(extent[1] / cell) + 1, nz)
-        plan, iz, rows = _voxel_index(points, lower, cell / per_cell, config.voxel, shape, per_cell)
-        count = _occupied(plan, iz, shape, per_cell, config.bitmap_bytes)
+        keys = _voxel_keys(points, lower, cell / per_cell, config.voxel, shape, per_cell)
+        count = _occupied(keys, shape, per_cell, config.bitmap_bytes)
         flat = None
         if horizontal is not None:
-            on = horizontal if rows is None else horizontal[rows]
-            flat = _occupied(plan[on], iz[on], shape, per_cell, config.bitmap_bytes)
+            outside = np.prod(shape) * per_cell * per_cell
+            flat = _occupied(np.where(horizontal, keys, outside), shape, per_cell, config.bitmap_bytes)
         return cls(count, lower, cell, config, flat)
 
     def layer_z(self, k: int) -> float:
         return float(self.lower[2] + (k + 0.5) * self.layer)
 
 
-def _voxel_index(points, lower, voxel_xy: float, voxel_z: float, shape, per_cell: int):
-    """(plan voxel, layer) of the points inside the grid, and which rows those are (None: all); one axis
-    at a time, so that a 50 M-point cloud makes no (N, 3) temporaries."""
-    index, inside = [], None
-    for axis, (size, limit) in enumerate(((voxel_xy, shape[0] * per_cell), (voxel_xy, shape[1] * per_cell),
-                                          (voxel_z, shape[2]))):  # fmt: skip
-        t = points[:, axis] - lower[axis]
-        t *= 1.0 / size
-        ok = (t >= 0) & (t < limit)  # false for NaN too
-        inside = ok if inside is None else inside & ok
-        with np.errstate(invalid="ignore"):  # a non-finite row casts to garbage, and is outside
-            index.append(t.astype(np.int32))
-    rows = None
-    if not inside.all():
-        rows = np.flatnonzero(inside)
-        index = [i[rows] for i in index]
-    ix, iy, iz = index
-    # Each column's voxels together, so that counting them is a sum over the bitmap's last axis.
-    column = (ix // per_cell).astype(np.int64) * shape[1] + iy // per_cell
-    plan = (column * per_cell + ix % per_cell) * per_cell + iy % per_cell
-    return plan, iz, rows
+def _voxel_keys(points, lower, voxel_xy: float, voxel_z: float, shape, per_cell: int, block: int = 250_000):
+    """Every point's voxel as one integer, the grid's size outside it (and for a non-finite row): layer by
+    layer, and within a layer each column's ``per_cell**2`` voxels together, so that counting a column's
+    voxels is a sum over a bitmap's last axis. Worked out a block of points at a time, so the only array
+    as long as the cloud is the keys themselves (4 bytes a point for a grid under 2**31 voxels)."""
+    nx, ny, nz = shape
+    per_layer = nx * ny * per_cell * per_cell
+    dtype = np.int32 if nz * per_layer < 2**31 - 2 else np.int64
+    keys = np.empty(len(points), dtype=dtype)
+    for start in range(0, len(points), block):
+        chunk = points[start : start + block]
+        inside = np.ones(len(chunk), dtype=bool)
+        index = []
+        for axis, (size, limit) in enumerate(((voxel_xy, nx * per_cell), (voxel_xy, ny * per_cell), (voxel_z, nz))):
+            t = chunk[:, axis] - lower[axis]
+            t *= 1.0 / size
+            inside &= (t >= 0) & (t < limit)  # false for NaN too
+            with np.errstate(invalid="ignore"):  # a non-finite row casts to garbage, and is outside
+                index.append(t.astype(dtype))
+        (cx, sx), (cy, sy) = np.divmod(index[0], per_cell), np.divmod(index[1], per_cell)
+        key = index[2] * per_layer + ((cx * ny + cy) * per_cell + sx) * per_cell + sy
+        key[~inside] = nz * per_layer
+        keys[start : start + len(key)] = key
+    return keys
 
 
-def _occupied(plan, iz, shape, per_cell: int, budget: int) -> np.ndarray:
+def _occupied(keys, shape, per_cell: int, budget: int, block: int = 1_000_000) -> np.ndarray:
     """Occupied voxels per column and layer, (nx, ny, nz) int32: a voxel bitmap a few layers at a time
     (the slices sized to ``budget`` bytes), so the cost is linear in the points and memory follows the
     grid, not the point count."""
     nx, ny, nz = shape
     per_layer = nx * ny * per_cell * per_cell
-    key = iz.astype(np.int64) * per_layer + plan  # layer by layer, each column's voxels together
     step = max(1, budget // per_layer)
     count = np.zeros((nx, ny, nz), dtype=np.int32)
     for first in range(0, nz, step):
         last = min(nz, first + step)
-        part = key if step >= nz else key[(key >= first * per_layer) & (key < last * per_layer)]
-        bitmap = np.zeros((last - first) * per_layer, dtype=bool)
-        bitmap[part - first * per_layer] = True
-        per_column = bitmap.reshape(last - first, nx, ny, per_cell * per_cell).sum(axis=3, dtype=np.int32)
+        low, high = first * per_layer, last * per_layer
+        # One slot past the slice takes the points outside the grid, so that the whole cloud's keys
+        # scatter without a copy when the grid fits in one slice.
+        bitmap = np.zeros(high - low + 1, dtype=bool)
+        if step >= nz:
+            bitmap[keys] = True
+        else:
+            for i in range(0, len(keys), block):
+                part = keys[i : i + block]
+                bitmap[part[(part >= low) & (part < high)] - low] = True
+        per_column = bitmap[:-1].reshape(last - first, nx, ny, per_cell * per_cell).sum(axis=3, dtype=np.int32)
         count[:, :, first:last] = per_column.transpose(1, 2, 0)
+        del bitmap  # before the next slice's is allocated
     return count
 
 
@@ -374,7 +384,6 @@ def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config
         else:
             groups.append([f])
     drafts, warnings, splits = [], [], []
-    z_all = points[:, 2]
     for g, group in enumerate(groups):
         low = group[0].level.z
         high = max(f.level.z for f in group)
@@ -413,7 +422,7 @@ def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config
         next_low = drafts[i + 1][0] if i + 1 < len(drafts) else np.inf
         bottom_z = max(low - config.crop_margin, (prev_top + low) / 2)
         top_z = min(top + config.crop_margin, (top + next_low) / 2)
-        count = int(np.count_nonzero((z_all >= bottom_z) & (z_all <= top_z)))
+        count = _count_between(points[:, 2], bottom_z, top_z)
         storeys.append(
             Storey(i, round(low, 4), round(ceiling, 4), round(area, 2), count, source, round(bottom_z, 4),
                    round(top_z, 4))
@@ -434,6 +443,12 @@ def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config
         elif source == "top of walls":
             warnings.append(f"storey {i}: no ceiling seen; its top is taken at the top of its walls")
     return StoreyReport(tuple(storeys), tuple(f.level for f in levels), tuple(splits), tuple(warnings))
+
+
+def _count_between(z: np.ndarray, low: float, high: float, block: int = 1_000_000) -> int:
+    """Points with low <= z <= high, a block at a time (no mask as long as the cloud)."""
+    return sum(int(np.count_nonzero((part >= low) & (part <= high))) for part in
+               (z[i : i + block] for i in range(0, len(z), block)))  # fmt: skip
 
 
 def _roofed(floors: list[_Found], ceilings: list[_Found], config: StoreyConfig) -> list[_Found]:
