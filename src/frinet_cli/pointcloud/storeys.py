@@ -6,14 +6,15 @@ next floor a slab's thickness above that ceiling. A storey is a floor with its c
 ceiling was not scanned, with the next floor's underside.
 
 The cloud is counted once into voxels (``voxel``) and the voxels into columns (``cell`` x ``cell`` in
-plan, one voxel per layer), so the cost is one pass and one sort over the points and then the size of
-that grid. In every column a layer is *horizontal* when it holds many more voxels than the layers a
-little above or below it (a wall has the same count in every layer; a floor piles up in one). A level
-is a height at which horizontal columns cover a large part of the building in a solid patch: the patch
-must survive an erosion by one column, which a wall's top edge or a shelf does not, and cover
-``min_area_fraction`` of the largest level, which stair treads, a landing, a gallery's edge or
-furniture tops do not. Each level faces up (a floor: the wall voxels are above it) or down (a ceiling:
-they are below it).
+plan, one voxel per layer), through a voxel bitmap filled a slice of layers at a time: the cost is a
+pass over the points (no sort) and then the size of that grid, and the memory beyond the cloud is its
+voxel keys (4 bytes a point) and the bitmap slice (``bitmap_bytes``). In every column a layer is
+*horizontal* when it holds many more voxels than the layers a little above or below it (a wall has the
+same count in every layer; a floor piles up in one). A level is a height at which horizontal columns
+cover a large part of the building in a solid patch: the patch must survive an erosion by one column,
+which a wall's top edge or a shelf does not, and cover ``min_area_fraction`` of the largest level, which
+stair treads, a landing, a gallery's edge or furniture tops do not. Each level faces up (a floor: the
+wall voxels are above it) or down (a ceiling: they are below it).
 
 Floors closer together than ``min_storey_height`` are one storey; when they are more than
 ``split_level_offset`` apart, each over its own part of the plan, the storey is a split level: it is
