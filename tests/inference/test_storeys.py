@@ -43,7 +43,7 @@ def test_a_one_storey_scan_is_preprocessed_as_before():
 def test_each_storey_is_predicted_and_written_with_its_storey(two_storeys, rectangle_checkpoint, tmp_path):
     scan, building = two_storeys
     predictor = Predictor.from_checkpoint(rectangle_checkpoint, "cpu")
-    outputs = [tmp_path / "plan.geojson", tmp_path / "plan.svg"]
+    outputs = [tmp_path / "plan.geojson", tmp_path / "plan.svg", tmp_path / "plan.dxf", tmp_path / "plan.ifc"]
     options = PredictOptions(device="cpu", plan=PlanConfig(views=1))
     result = predict_file(scan, outputs, tmp_path / "plan.png", options, predictor)
 
@@ -53,7 +53,16 @@ def test_each_storey_is_predicted_and_written_with_its_storey(two_storeys, recta
         assert levels.floor_z == pytest.approx(truth.floor_z + building.translation[2], abs=0.05)
         assert levels.ceiling_z == pytest.approx(truth.ceiling_z + building.translation[2], abs=0.05)
     names = sorted(path.name for path in result.written)
-    assert names == ["plan.geojson", "plan.storey-0.png", "plan.storey-0.svg", "plan.storey-1.png", "plan.storey-1.svg"]
+    assert names == ["plan.dxf", "plan.geojson", "plan.ifc", "plan.storey-0.png", "plan.storey-0.svg",
+                     "plan.storey-1.png", "plan.storey-1.svg"]
+    import ezdxf
+    import ifcopenshell
+
+    layers = {entity.dxf.layer for entity in ezdxf.readfile(tmp_path / "plan.dxf").modelspace()}
+    assert {"S0-A-AREA", "S1-A-AREA", "S0-A-WALL", "S1-A-WALL"} <= layers and "A-AREA" not in layers
+    model = ifcopenshell.open(str(tmp_path / "plan.ifc"))
+    elevations = sorted(storey.Elevation for storey in model.by_type("IfcBuildingStorey"))
+    assert elevations == pytest.approx([p.floorplan.levels.floor_z for p in result.predictions], abs=1e-6)
 
     data = json.loads((tmp_path / "plan.geojson").read_text())
     assert [s["index"] for s in data["frinet"]["storeys"]] == [0, 1]

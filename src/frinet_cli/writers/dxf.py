@@ -15,10 +15,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import ezdxf
-from ezdxf import bbox, zoom
-from ezdxf.enums import TextEntityAlignment
-
 from frinet_cli.atomic import atomic_path
 from frinet_cli.core import Floorplan
 from frinet_cli.errors import OutputError
@@ -43,13 +39,48 @@ def write_dxf(
     """Write ``plan`` as DXF in ``units`` (m, cm, mm, ft, in). ``hatch`` adds a solid fill per room on its own
     layer; the walls go on A-WALL (outlines) and A-WALL-PATT (solid hatch), the openings on A-DOOR and
     A-GLAZ; ``dimensions`` adds wall lengths and the overall extent on A-ANNO-DIMS."""
+    doc = _new_document(units)
+    add_plan(doc, plan, hatch, units, text_height_m, dimensions)
+    return _save(doc, path)
+
+
+def write_dxf_storeys(
+    plans: list[Floorplan],
+    path: str | Path,
+    hatch: bool = False,
+    units: str = DEFAULT_OUT_UNITS,
+    text_height_m: float = 0.2,
+    dimensions: bool = False,
+) -> Path:
+    """A building's storeys in one DXF, each on its own group of layers: ``S0-A-WALL``, ``S1-A-WALL``, ...
+    (the storey's index before the AIA / NCS name), so that a CAD user shows one storey by its layers."""
+    doc = _new_document(units)
+    for index, plan in enumerate(plans):
+        before = {layer.dxf.name for layer in doc.layers}
+        add_plan(doc, plan, hatch, units, text_height_m, dimensions)
+        storey = plan.storey if plan.storey is not None else index
+        for layer in [layer for layer in doc.layers if layer.dxf.name not in before]:
+            layer.rename(f"S{storey}-{layer.dxf.name}")  # the storey's entities move with their layer
+    return _save(doc, path)
+
+
+def _new_document(units: str):
+    import ezdxf  # here: ezdxf's import takes a third of a second that no other output needs
+
     # ezdxf.new sets $MEASUREMENT from the unit too: metric, or imperial for ft and in.
     doc = ezdxf.new(dxfversion="R2013", setup=True, units=DXF_INSUNITS[check_out_units(units)])
+    doc.appids.add(APPID)  # room id, label and score travel with each outline as extended data
+    return doc
+
+
+def add_plan(doc, plan: Floorplan, hatch: bool, units: str, text_height_m: float, dimensions: bool) -> None:
+    from ezdxf.enums import TextEntityAlignment
+
+    """The plan's walls, rooms, labels, openings and dimensions into ``doc``'s model space."""
     doc.layers.add(ROOMS, color=9)  # light: the area boundary, under the walls' solid
     doc.layers.add(LABELS, color=7)
     if hatch:
         doc.layers.add(FILL, color=254)
-    doc.appids.add(APPID)  # room id, label and score travel with each outline as extended data
     msp = doc.modelspace()
     _add_walls(doc, msp, plan, units)
     for room in plan.rooms:
@@ -75,6 +106,12 @@ def write_dxf(
         add_openings(doc, msp, plan, units)
     if dimensions and plan.rooms:
         add_dimensions(doc, msp, plan, units, 0.6 * text_height_m)
+
+
+def _save(doc, path: str | Path) -> Path:
+    from ezdxf import bbox, zoom
+
+    msp = doc.modelspace()
     # ezdxf copies the layout's stored extents into the header on save, so set them there; the
     # zoom makes CAD programs open on the plan instead of the origin.
     zoom.extents(msp)

@@ -21,6 +21,7 @@ from frinet_cli.core import Floorplan
 from frinet_cli.errors import FormatError, OutputError
 from frinet_cli.jsonfile import read_json
 from frinet_cli.writers import write_plan
+from frinet_cli.writers.dxf import write_dxf_storeys
 from frinet_cli.writers.geojson import geojson_to_plan, plan_to_geojson
 from frinet_cli.writers.ifc import write_ifc_building
 from frinet_cli.writers.units import DEFAULT_OUT_UNITS
@@ -49,6 +50,10 @@ def write_storeys(plans: list[Floorplan], path: str | Path, **options) -> list[P
         if backgrounds is not None:
             options["background"] = backgrounds[0]
         return [write_plan(plans[0], path, **options)]
+    if path.suffix.lower() == ".dxf":
+        return [write_dxf_storeys(plans, path, **options)]
+    if path.suffix.lower() == ".ifc":
+        return [write_ifc_building(plans, path, **options)]
     written = []
     for index, plan in enumerate(plans):
         extra = {"background": backgrounds[index]} if backgrounds is not None else {}
