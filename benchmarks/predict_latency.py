@@ -13,6 +13,13 @@ For reference the benchmark also times what the official inference does per scen
 polygon step: every room's hard occupancy on the dense 256^2 grid (n = 65,536 points). That is the
 cost frinet skips by building polygons from the lines and T directly.
 
+From process start: ``frinet predict scan.ply -o plan.geojson -v`` as a user runs it, a fresh process per
+run on flats of ``--process-points`` points (default 2 M), timed by the wall clock from the spawn to the
+exit (imports, model load, every stage, files written); its CPU seconds and peak memory come from
+``os.wait4``, the stage split from its ``-v`` output, and "start-up" is the wall time not spent in a
+stage after the model load: the imports before the first stage. Medians of ``--runs`` runs.
+``--process-only`` skips the in-process table.
+
 Run: ``.venv/bin/python benchmarks/predict_latency.py`` (a few minutes on 2 cores). Prints a table and
 writes ``benchmarks/results/predict_latency.json``.
 """
@@ -57,6 +64,24 @@ def random_predictor(preset_name: str, device: torch.device) -> Predictor:
     model = FRINet(preset.model)
     model.set_phase("all", "hard")
     return Predictor(model.to(device), preset, device, source=f"random {preset_name}")
+
+
+def time_process(scan: Path, points: int, folder: Path, runs: int) -> dict:
+    """Medians over ``runs`` fresh ``frinet predict`` processes on ``scan`` (one untimed run first, so
+    that the file and the libraries are in the page cache as for a user's second run)."""
+    from buildings import run_command  # the benchmarks' shared way of timing a command
+
+    args = ["predict", str(scan), "-o", str(folder / "process-plan.geojson")]
+    run_command(args)
+    samples = [run_command(args) for _ in range(runs)]
+    for sample in samples:
+        stages = sample["stages_s"]
+        sample["startup_s"] = sample["wall_s"] - sum(v for k, v in stages.items() if k != "load model")
+    keys = ("wall_s", "cpu_s", "peak_rss_mb", "startup_s")
+    median = {key: statistics.median(s[key] for s in samples) for key in keys}
+    names = sorted({name for s in samples for name in s["stages_s"]})
+    median["stages_s"] = {name: statistics.median(s["stages_s"].get(name, 0.0) for s in samples) for name in names}
+    return {"points": points, "runs": runs, **median}
 
 
 def stage_times(timings: dict[str, float]) -> dict[str, float]:
@@ -124,15 +149,25 @@ def main() -> None:
                         help="trained checkpoint timed beside the random presets ('bundled', a path, or 'none')")
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--out", type=Path, default=RESULTS)
+    parser.add_argument("--process-points", type=int, nargs="*", default=[2_000_000],
+                        help="flat sizes timed as whole 'frinet predict' processes (none: skip)")
+    parser.add_argument("--process-only", action="store_true", help="only the whole-process timing")
     args = parser.parse_args()
     device = torch.device(args.device)
 
-    rows = []
+    rows, process_rows = [], []
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
+        for n in args.process_points:
+            process_rows.append(time_process(make_scan(n, folder, 11), n, folder, args.runs))
+            row = process_rows[-1]
+            print(f"frinet predict, {n / 1e6:g} M points, from process start: {row['wall_s']:.2f} s wall "
+                  f"({row['startup_s']:.2f} s start-up, {row['stages_s'].get('load model', 0):.2f} s model load), "
+                  f"{row['cpu_s']:.2f} s CPU, {row['peak_rss_mb']:.0f} MB peak; median of {args.runs}", flush=True)
+            print("  stages: " + ", ".join(f"{k} {v:.2f}" for k, v in row["stages_s"].items()), flush=True)
         seeds = range(11, 11 + args.flats)
-        scans = {n: [make_scan(n, folder, seed) for seed in seeds] for n in args.points}
-        for name, predictor, random_weights in predictors(args.presets, args.checkpoint, device):
+        scans = {} if args.process_only else {n: [make_scan(n, folder, seed) for seed in seeds] for n in args.points}
+        for name, predictor, random_weights in predictors(args.presets, args.checkpoint, device) if scans else []:
             for n, flats in scans.items():
                 timed = [time_flat(scan, folder, predictor, args.device, args.runs) for scan in flats]
                 per_flat = [times for times, _ in timed]
@@ -162,7 +197,7 @@ def main() -> None:
                 }
             )
 
-    width = max(len(row["preset"]) for row in rows) + 2
+    width = max((len(row["preset"]) for row in rows), default=5) + 2
     header = f"{'model':<{width}}{'points':>9}" + "".join(f"{s:>12}" for s in STAGES)
     print(
         f"predict latency on {args.device} ({platform.processor() or platform.machine()}), "
@@ -187,6 +222,7 @@ def main() -> None:
                 "device": args.device,
                 "torch": torch.__version__,
                 "threads": torch.get_num_threads(),
+                "process_rows": process_rows,
                 "rows": rows,
             },
             indent=1,
