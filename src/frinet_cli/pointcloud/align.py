@@ -14,7 +14,7 @@ import numpy as np
 
 _QUARTER = np.pi / 2
 _BINS = 90
-_REFINE_WINDOW = np.radians(5.0)
+_REFINE_WINDOW_RAD = np.radians(5.0)
 
 
 def dominant_direction(normal_angles: np.ndarray, weights: np.ndarray) -> float:
@@ -29,7 +29,7 @@ def dominant_direction(normal_angles: np.ndarray, weights: np.ndarray) -> float:
     peak = (np.argmax(smoothed) + 0.5) * _QUARTER / _BINS
     # Circular distance in the folded space, then a mean of 4*angle (period 90 degrees) near the peak.
     offset = np.mod(folded - peak + _QUARTER / 2, _QUARTER) - _QUARTER / 2
-    near = np.abs(offset) <= _REFINE_WINDOW
+    near = np.abs(offset) <= _REFINE_WINDOW_RAD
     mean = np.angle(np.sum(weights[near] * np.exp(4j * folded[near]))) / 4
     return float(np.mod(mean + np.pi / 4, _QUARTER) - np.pi / 4)
 

@@ -27,16 +27,16 @@ from frinet_cli.pointcloud.raster import pixel_index
 from frinet_cli.pointcloud.wall_strips import hidden_wall_faces
 from frinet_cli.pointcloud.walls import WallPlane, wall_directions
 
-_SURFACE_CELL = 0.03  # metres: grid of floor/ceiling points for the facing test
-_FACING_BAND = (0.03, 0.09)  # metres in front of / behind a face
-_SAMPLE_STEP = 0.05  # metres between facing samples along a face
-_MIN_FACE_LENGTH = 0.2  # metres
+_SURFACE_CELL_M = 0.03  # metres: grid of floor/ceiling points for the facing test
+_FACING_BAND_M = (0.03, 0.09)  # metres in front of / behind a face
+_SAMPLE_STEP_M = 0.05  # metres between facing samples along a face
+_MIN_FACE_LENGTH_M = 0.2  # metres
 _MIN_FACE_POINTS = 8
 _STEP_MIN_M = 0.012  # metres: a face's points this far apart on either side of a split are a step
 _STEP_MIN_RUN_M = 0.3  # metres: ...where both sides run this long...
 _STEP_MIN_POINTS = 20  # ...with this many points each...
 _STEP_SIGMAS = 8.0  # ...and the step this many standard errors of its estimate...
-_STEP_MIN_HEIGHT = 0.6  # ...and each side covering this much of the face's height
+_STEP_MIN_HEIGHT_SHARE = 0.6  # ...and each side covering this much of the face's height
 _RING_CLOSURE_M = 1.0  # faces drawn this far past their ends close the footprint's rings at corners
 
 
@@ -110,7 +110,7 @@ def _faces_of_plane(plane: WallPlane, inliers: np.ndarray, surfaces: _SurfaceGri
     cuts = np.flatnonzero(np.diff(along) > max_gap) + 1
     faces = []
     for piece, points in zip(np.split(along, cuts), np.split(inliers, cuts)):
-        if len(piece) < _MIN_FACE_POINTS or piece[-1] - piece[0] < _MIN_FACE_LENGTH:
+        if len(piece) < _MIN_FACE_POINTS or piece[-1] - piece[0] < _MIN_FACE_LENGTH_M:
             continue
         for step_normal, step_offset, part in _steps(points, piece, normal, offset):
             step_direction = np.array([-step_normal[1], step_normal[0]])
@@ -136,7 +136,7 @@ def _steps(points: np.ndarray, along: np.ndarray, normal: np.ndarray, offset: fl
     neighbours that the refit puts less than ``_STEP_MIN_M`` apart are one run."""
     parts = _step_parts(points[:, :2] @ normal + offset, along, 0, len(along), depth=2)
     height = float(np.ptp(points[:, 2]))
-    if any(np.ptp(points[a:b, 2]) < _STEP_MIN_HEIGHT * height for a, b in parts):
+    if any(np.ptp(points[a:b, 2]) < _STEP_MIN_HEIGHT_SHARE * height for a, b in parts):
         return [(normal, offset, np.arange(len(along)))]  # furniture against the wall, not the wall stepping
     while len(parts) > 1:
         centred = np.concatenate([points[a:b, :2] - points[a:b, :2].mean(axis=0) for a, b in parts])
@@ -197,21 +197,21 @@ class _SurfaceGrid:
 
     def __init__(self, xy: np.ndarray):
         self.origin = xy.min(axis=0) if len(xy) else np.zeros(2)
-        cells = np.floor((xy - self.origin) / _SURFACE_CELL).astype(np.int64) if len(xy) else np.zeros((0, 2), np.int64)
+        cells = np.floor((xy - self.origin) / _SURFACE_CELL_M).astype(np.int64) if len(xy) else np.zeros((0, 2), int)
         self.shape = tuple(cells.max(axis=0) + 1) if len(cells) else (1, 1)
         self.occupied = np.zeros(self.shape, dtype=bool)
         self.occupied[cells[:, 0], cells[:, 1]] = True
 
     def hits(self, xy: np.ndarray) -> int:
-        cells = np.floor((xy - self.origin) / _SURFACE_CELL).astype(np.int64)
+        cells = np.floor((xy - self.origin) / _SURFACE_CELL_M).astype(np.int64)
         inside = (cells >= 0).all(axis=1) & (cells[:, 0] < self.shape[0]) & (cells[:, 1] < self.shape[1])
         return int(self.occupied[cells[inside, 0], cells[inside, 1]].sum())
 
     def facing(self, start: np.ndarray, end: np.ndarray, normal: np.ndarray) -> float:
         """+1 when the face looks along ``normal``, -1 when against it."""
-        count = max(2, int(np.linalg.norm(end - start) / _SAMPLE_STEP))
+        count = max(2, int(np.linalg.norm(end - start) / _SAMPLE_STEP_M))
         along = start + np.linspace(0.0, 1.0, count)[:, None] * (end - start)
-        depths = np.linspace(*_FACING_BAND, 3)
+        depths = np.linspace(*_FACING_BAND_M, 3)
         ahead = sum(self.hits(along + d * normal) for d in depths)
         behind = sum(self.hits(along - d * normal) for d in depths)
         return 1.0 if ahead >= behind else -1.0

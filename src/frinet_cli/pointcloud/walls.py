@@ -163,7 +163,7 @@ def _fit_plane(points: np.ndarray, criteria: WallCriteria,
 
 _DIRECTION_TOLERANCE_DEG = 3.0  # a recovered plane runs this parallel to a wall the regions found
 _NORMAL_TOLERANCE_DEG = 10.0  # a point joins a direction's search when its normal is this close to it
-_RECOVERED_MIN_LENGTH = 2.0  # x min_length: a recovered piece is a wall's run, not a jamb or a corner
+_RECOVERED_MIN_LENGTH_FACTOR = 2.0  # x min_length: a recovered piece is a wall's run, not a jamb or a corner
 _OFFSET_BIN_M = 0.01
 _DIRECTION_MIN_LENGTH_M = 1.5  # only walls this long give the directions searched
 
@@ -256,7 +256,7 @@ def _plane_from_members(members: np.ndarray, direction: np.ndarray, criteria: Wa
     keep = np.zeros(len(members), dtype=bool)
     for piece in np.split(order, breaks):
         if (len(piece) >= criteria.min_points and np.ptp(members[piece, 2]) >= criteria.min_height
-                and np.ptp(along[piece]) >= _RECOVERED_MIN_LENGTH * criteria.min_length):
+                and np.ptp(along[piece]) >= _RECOVERED_MIN_LENGTH_FACTOR * criteria.min_length):
             keep[piece] = True
     if not keep.any():
         return None
