@@ -81,6 +81,20 @@ def views_option():
     )
 
 
+def scale_option():
+    return typer.Option(
+        None, "--scale", help="PDF only: the drawing scale 1:N, N one of 50, 100, 200. Default: the most detailed fit."
+    )
+
+
+def paper_option():
+    return typer.Option(None, "--paper", help="PDF only: A4 or A3. Default: the smaller that fits.")
+
+
+def orientation_option():
+    return typer.Option(None, "--orientation", help="PDF only: landscape or portrait. Default: the one that fits.")
+
+
 def storey_option():
     """``--storey N|all``: one storey of a building scan (0 = the lowest), or every storey."""
     return typer.Option(

@@ -9,7 +9,16 @@ from pathlib import Path
 
 import typer
 
-from frinet_cli.commands.common import info, out_units_option, quiet_option, verbose_option, warn
+from frinet_cli.commands.common import (
+    info,
+    orientation_option,
+    out_units_option,
+    paper_option,
+    quiet_option,
+    scale_option,
+    verbose_option,
+    warn,
+)
 
 
 class ExportFormat(str, Enum):
@@ -34,13 +43,9 @@ def export(
     dimensions: bool = typer.Option(
         True, "--dimensions/--no-dimensions", help="SVG and DXF: wall lengths, extent, scale bar, north arrow."
     ),
-    scale: int | None = typer.Option(
-        None, "--scale", help="PDF only: the drawing scale 1:N, N one of 50, 100, 200. Default: the most detailed fit."
-    ),
-    paper: str | None = typer.Option(None, "--paper", help="PDF only: A4 or A3. Default: the smaller that fits."),
-    orientation: str | None = typer.Option(
-        None, "--orientation", help="PDF only: landscape or portrait. Default: the one that fits."
-    ),
+    scale: int | None = scale_option(),
+    paper: str | None = paper_option(),
+    orientation: str | None = orientation_option(),
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
 ) -> None:

@@ -17,9 +17,12 @@ from frinet_cli.commands.common import (
     detail,
     info,
     one_line,
+    orientation_option,
     out_units_option,
+    paper_option,
     progress,
     quiet_option,
+    scale_option,
     settings,
     storey_option,
     verbose_option,
@@ -28,7 +31,7 @@ from frinet_cli.commands.common import (
 )
 from frinet_cli.errors import InputError, OutputError, UsageError, printable_path
 
-SCAN_SUFFIXES = (".ply", ".pcd", ".xyz", ".xyzn", ".xyzrgb", ".pts", ".las", ".laz", ".e57")
+BATCH_FORMATS = ("geojson", "dxf", "svg", "ifc", "pdf")
 
 
 def predict(
@@ -38,7 +41,7 @@ def predict(
         "them for batch mode. Default: the one .frinet.npz in the current folder.",
     ),
     out: list[Path] = typer.Option(
-        [], "--out", "-o", help="Output plan; the extension picks the format (.dxf, .svg, .geojson). Repeatable."
+        [], "--out", "-o", help="Output plan, format by extension: .geojson .dxf .svg .ifc .pdf (repeatable)."
     ),
     out_units: str = out_units_option(),
     preview: Path | None = typer.Option(None, "--preview", help="Also write a PNG of the input with the rooms drawn."),
@@ -70,18 +73,22 @@ def predict(
     ),
     dimensions: bool = typer.Option(
         True, "--dimensions/--no-dimensions",
-        help="Wall lengths and the overall extent (SVG, DXF), a scale bar (SVG, preview) and a north arrow (SVG).",
+        help="Wall lengths and the overall extent (SVG, DXF, PDF), a scale bar (SVG, preview) and a north arrow.",
     ),
+    scale: int | None = scale_option(),
+    paper: str | None = paper_option(),
+    orientation: str | None = orientation_option(),
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
-) -> None:
+) -> None:  # typer reads every option from this signature: its length is the options'
     """Predict a floorplan from a scan: rooms as polygons in the scan's own frame.
 
     Plans are in metres unless --out-units names another unit (the scan's own, say, so that a CAD
-    program overlays plan and scan without scaling); --units is the unit of the input scan. With -v,
-    the time of every stage is printed. Examples:
+    program overlays plan and scan without scaling); --units is the unit of the input scan. A scan of
+    several storeys gives every storey's plan (--storey N for one). With -v, the time of every stage and
+    the plan's check against the scan are printed. Examples:
 
-        frinet predict scan.ply -o plan.dxf -o plan.geojson --preview plan.png
+        frinet predict scan.ply -o plan.dxf -o plan.geojson -o plan.ifc -o plan.pdf --preview plan.png
 
         frinet predict scan_mm.ply --units mm --out-units mm --out plan.dxf
 
@@ -89,9 +96,18 @@ def predict(
 
         frinet predict "scans/*.ply" --out-dir plans --formats geojson,dxf
     """
+    options = _options(
+        checkpoint, device, metres_per_pixel, height_image, units, up, align, fit, views, storey, openings,
+        dimensions, out_units, (scale, paper, orientation),
+    )  # fmt: skip
+    _run(input, out, preview, out_dir, formats, workers, options)
+
+
+def _options(checkpoint, device, metres_per_pixel, height_image, units, up, align, fit, views, storey, openings,
+             dimensions, out_units, sheet):  # fmt: skip
+    """The command line's choices as :class:`PredictOptions`, checked before any input is read."""
     from frinet_cli.checks import torch_archive
-    from frinet_cli.inference.inputs import check_input
-    from frinet_cli.inference.pipeline import PredictOptions
+    from frinet_cli.inference.pipeline import PredictOptions, SheetOptions
     from frinet_cli.inference.plan_config import PlanConfig
     from frinet_cli.pointcloud.config import PreprocessConfig
     from frinet_cli.writers.units import check_out_units
@@ -99,7 +115,7 @@ def predict(
     check_out_units(out_units)
     if checkpoint is not None:
         torch_archive(checkpoint)  # before any input is read, so a wrong file fails in a second
-    options = PredictOptions(
+    return PredictOptions(
         checkpoint=checkpoint,
         device=device,
         metres_per_pixel=metres_per_pixel,
@@ -109,7 +125,14 @@ def predict(
         out_units=out_units,
         plan=PlanConfig(fit=fit, views=views, openings=openings),
         storey=storey,
+        sheet=SheetOptions(*sheet),
     )
+
+
+def _run(input, out, preview, out_dir, formats, workers, options) -> None:
+    """One input, or a folder or glob of them (batch mode)."""
+    from frinet_cli.inference.inputs import check_input
+
     batch = _batch_inputs(input)
     if batch is not None:
         if out or preview:
@@ -119,7 +142,7 @@ def predict(
         _run_batch(batch, out_dir, formats, options, workers)
         return
     source = _single_input(input)
-    check_input(source, metres_per_pixel, height_image)
+    check_input(source, options.metres_per_pixel, options.height_image)
     if not out and preview is None:
         out = [source.with_name(_stem(source) + ".geojson")]
         info(f"no --out given: writing {out[0]}")
@@ -165,7 +188,10 @@ def _batch_inputs(input: str | None) -> list[Path] | None:
 
 
 def _is_predictable(path: Path) -> bool:
-    return path.is_file() and (path.name.endswith(".frinet.npz") or path.suffix.lower() in SCAN_SUFFIXES + (".png",))
+    from frinet_cli.pointcloud.io import SUPPORTED_EXTENSIONS
+
+    suffix = path.suffix.lower()
+    return path.is_file() and (path.name.endswith(".frinet.npz") or suffix in SUPPORTED_EXTENSIONS + (".png",))
 
 
 def _check_outputs(paths: list[Path]) -> None:
@@ -179,6 +205,7 @@ def _check_outputs(paths: list[Path]) -> None:
 
 
 def _run_single(source: Path, outputs: list[Path], preview: Path | None, options) -> None:
+    from frinet_cli.core.coverage import describe_check
     from frinet_cli.inference.pipeline import predict_file
     from frinet_cli.writers.units import UNIT_NAMES
 
@@ -192,6 +219,11 @@ def _run_single(source: Path, outputs: list[Path], preview: Path | None, options
         result = predict_file(source, outputs, preview, options)
     for stage, seconds in result.timings.items():
         detail(f"{stage:>12}: {seconds * 1000:8.1f} ms")
+    for prediction in result.predictions:  # the check without ground truth (core.coverage)
+        check = prediction.floorplan.provenance.get("check")
+        if check is not None:
+            storey = f" {prediction.floorplan.storey}" if len(result.predictions) > 1 else ""
+            detail(f"{'check' + storey:>12}: {describe_check(check)}")
     for message in result.warnings:
         warn(f"{source}: {message}")
     for path in result.written:
@@ -235,8 +267,8 @@ def _run_batch(files: list[Path], out_dir: Path, formats: str, options, workers:
 
     suffixes = []
     for name in (f.strip().lower() for f in formats.split(",") if f.strip()):
-        if name not in ("geojson", "dxf", "svg"):
-            raise UsageError(f"--formats: unknown format {name!r} (use geojson, dxf, svg)")
+        if name not in BATCH_FORMATS:
+            raise UsageError(f"--formats: unknown format {name!r} (use {', '.join(BATCH_FORMATS)})")
         suffixes.append("." + name)
     check_output_folder(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -10,8 +10,9 @@ from __future__ import annotations
 import time
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
+from warnings import catch_warnings, simplefilter
 
 from frinet_cli.core.coverage import record_check
 from frinet_cli.core.floorplan import StoreyLevels
@@ -92,6 +93,16 @@ class Pipeline:
 
 
 @dataclass(frozen=True)
+class SheetOptions:
+    """A PDF drawing's sheet: the scale 1:N (50, 100, 200), the paper (A4, A3) and its orientation
+    (landscape, portrait); each left None is chosen to fit (:func:`frinet_cli.writers.pdf.write_pdf`)."""
+
+    scale: int | None = None
+    paper: str | None = None
+    orientation: str | None = None
+
+
+@dataclass(frozen=True)
 class PredictOptions:
     """``frinet predict``'s choices: the model, how to read the input, the plan's stages, what to write."""
 
@@ -105,6 +116,7 @@ class PredictOptions:
     inference: InferenceConfig = InferenceConfig()
     plan: PlanConfig = PlanConfig()
     storey: int | None = None  # that storey of a building alone (0 = the lowest); None: every storey
+    sheet: SheetOptions = SheetOptions()  # of a PDF output
 
     def load_predictor(self) -> Predictor:
         return Predictor.from_checkpoint(self.checkpoint, self.device, self.inference)
@@ -173,30 +185,40 @@ def predict_file(
         scenes.append(scene)
 
     clock = time.perf_counter()
-    written = write_outputs(predictions, scenes, outputs, preview, options)
+    written = write_outputs(predictions, scenes, outputs, preview, options, warnings)
     timings["export"] = time.perf_counter() - clock
     return PredictResult(predictions, written, timings, warnings, list(scans.failed))
 
 
 def write_outputs(
     predictions: list[Prediction], scenes: list[SceneInput], outputs: list[Path], preview: Path | None,
-    options: PredictOptions,
+    options: PredictOptions, notes: list[str] | None = None,
 ) -> list[Path]:
     """The plan in every format asked for (a building's storeys together where the format holds several,
     one file per storey where it does not: :func:`frinet_cli.writers.write_storeys`), and the preview PNG
-    of each storey's input with its rooms drawn."""
+    of each storey's input with its rooms drawn. What a writer warns of (an IFC of no room) is added to
+    ``notes``."""
+    from frinet_cli.writers.ifc import PlanWarning
     from frinet_cli.writers.preview import write_preview
+
+    notes = [] if notes is None else notes
     from frinet_cli.writers.storeys import storey_path, write_storeys
 
     plans = [prediction.floorplan for prediction in predictions]
     written = []
     for path in outputs:
+        suffix = path.suffix.lower()
         options_for = {}
-        if path.suffix.lower() == ".svg":
+        if suffix == ".svg":
             options_for["background"] = [scene.fused() for scene in scenes]
-        if path.suffix.lower() in (".svg", ".dxf"):
+        if suffix in (".svg", ".dxf", ".pdf"):
             options_for["dimensions"] = options.dimensions
-        written += write_storeys(plans, path, units=options.out_units, **options_for)
+        if suffix == ".pdf":
+            options_for |= asdict(options.sheet)
+        with catch_warnings(record=True) as caught:
+            simplefilter("always", PlanWarning)
+            written += write_storeys(plans, path, units=options.out_units, **options_for)
+        notes += [f"{path.name}: {w.message}" for w in caught if issubclass(w.category, PlanWarning)]
     if preview is not None:
         for prediction, scene in zip(predictions, scenes):
             plan = prediction.floorplan
