@@ -16,6 +16,7 @@ from frinet_cli.commands.common import (
     paper_option,
     quiet_option,
     scale_option,
+    storey_option,
     verbose_option,
     warn,
 )
@@ -46,6 +47,7 @@ def export(
     scale: int | None = scale_option(),
     paper: str | None = paper_option(),
     orientation: str | None = orientation_option(),
+    storey: str = storey_option(),
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
 ) -> None:
@@ -66,13 +68,16 @@ def export(
         frinet export plan.geojson --format ifc --out plan.ifc
 
         frinet export plan.geojson --format pdf --scale 100 --paper A3
+
+        frinet export building.geojson --format svg --storey 1
     """
     from frinet_cli.atomic import check_writable
     from frinet_cli.checks import readable_file
     from frinet_cli.core.walls import wall_notes
     from frinet_cli.errors import UsageError
-    from frinet_cli.writers import FORMATS, WRITERS, read_geojson
+    from frinet_cli.writers import FORMATS
     from frinet_cli.writers.ifc import PlanWarning
+    from frinet_cli.writers.storeys import read_storeys, write_storeys
     from frinet_cli.writers.units import UNIT_NAMES, check_out_units
 
     check_out_units(out_units)
@@ -82,12 +87,13 @@ def export(
     if suffix != FORMATS[format.value] and not (format.value == "geojson" and suffix == ".json"):
         warn(f"{target}: extension does not match --format {format.value}; writing {format.value} anyway")
     problems: list[str] = []
-    floorplan = read_geojson(plan, problems)
-    for message in problems:
+    storeys = _storeys(read_storeys(plan, problems), storey, plan)
+    for message in dict.fromkeys(problems):
         warn(f"{plan}: {message}")
     if not openings:
-        floorplan.openings = []
-        floorplan.walls = [replace(wall, openings=()) for wall in floorplan.walls]
+        for floorplan in storeys:
+            floorplan.openings = []
+            floorplan.walls = [replace(wall, openings=()) for wall in floorplan.walls]
     options = {"hatch": hatch} if format is ExportFormat.dxf else {}
     if format in (ExportFormat.dxf, ExportFormat.svg, ExportFormat.pdf):
         options["dimensions"] = dimensions
@@ -97,15 +103,33 @@ def export(
         raise UsageError("--scale, --paper and --orientation apply to --format pdf only")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", PlanWarning)
-        WRITERS[FORMATS[format.value]](floorplan, target, units=out_units, **options)
+        written = write_storeys(storeys, target, units=out_units, **options)
     for caught_warning in caught:
         warn(f"{target}: {caught_warning.message}")
-    measured = sum(wall.thickness_measured for wall in floorplan.walls)
-    summary = f"{len(floorplan.rooms)} rooms, {floorplan.total_area_m2:.1f} m², {len(floorplan.walls)} walls"
-    info(f"wrote {target} ({summary}, {measured} measured, {UNIT_NAMES[out_units]})")
+    rooms = sum(len(p.rooms) for p in storeys)
+    walls = [wall for p in storeys for wall in p.walls]
+    summary = f"{rooms} rooms, {sum(p.total_area_m2 for p in storeys):.1f} m², {len(walls)} walls"
+    if len(storeys) > 1:
+        summary = f"{len(storeys)} storeys, {summary}"
+    measured = sum(wall.thickness_measured for wall in walls)
+    info(f"wrote {', '.join(map(str, written))} ({summary}, {measured} measured, {UNIT_NAMES[out_units]})")
     if format in (ExportFormat.ifc, ExportFormat.pdf):  # the deliverables: say what the scan did not measure
-        for note in wall_notes(floorplan):
-            info(note)
+        for floorplan in storeys:
+            for note in wall_notes(floorplan):
+                info(note)
+
+
+def _storeys(plans: list, storey: int | None, path: Path) -> list:
+    """The storeys ``--storey`` picks of a saved plan's (all of them for None)."""
+    from frinet_cli.errors import UsageError
+
+    if storey is None:
+        return plans
+    picked = [p for p in plans if (p.storey if p.storey is not None else 0) == storey]
+    if not picked:
+        have = ", ".join(str(p.storey if p.storey is not None else 0) for p in plans)
+        raise UsageError(f"{path}: --storey {storey}: the plan has storeys {have}")
+    return picked
 
 
 def register(app: typer.Typer) -> None:

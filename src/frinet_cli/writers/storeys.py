@@ -2,8 +2,8 @@
 storey where it does not.
 
 * GeoJSON: one FeatureCollection; every room, door and window feature has ``storey`` (0 = the lowest) and
-  ``frinet.storeys`` lists each storey's floor and ceiling elevations (metres, the scan's z), its pixel
-  transform and its provenance. :func:`read_storeys` reads it back, storey by storey.
+  ``frinet.storeys`` lists each storey's floor and ceiling elevations (metres, the scan's z), its
+  levels, pixel transform and provenance. :func:`read_storeys` reads it back, storey by storey.
 * IFC: one model, an IfcBuildingStorey per storey at its elevation (:func:`~frinet_cli.writers.ifc.write_ifc_building`).
 * SVG, PDF, DXF and any other format: one file per storey, named ``plan.storey-N.ext`` so that a
   user sees which is which (:func:`storey_path`).
@@ -27,6 +27,7 @@ from frinet_cli.writers.ifc import write_ifc_building
 from frinet_cli.writers.units import DEFAULT_OUT_UNITS
 
 GEOJSON_SUFFIXES = (".geojson", ".json")
+PER_STOREY = ("transform", "provenance", "levels")  # members of a plan's frinet object that each storey has
 
 
 def storey_path(path: str | Path, storey: int | None) -> Path:
@@ -78,13 +79,12 @@ def storeys_to_geojson(plans: list[Floorplan], units: str = DEFAULT_OUT_UNITS) -
                 "ceiling_z": plan.levels.ceiling_z if plan.levels is not None else None,
                 "rooms": len(plan.rooms),
                 "area_m2": round(plan.total_area_m2, 6),
-                "transform": collection["frinet"]["transform"],
-                "provenance": collection["frinet"]["provenance"],
+                **{key: collection["frinet"].get(key) for key in PER_STOREY},
             }
         )
-    if len(plans) > 1:  # each storey has its own image, so its own transform
-        meta.pop("transform", None)
-        meta.pop("provenance", None)
+    if len(plans) > 1:  # each storey has its own image, so its own transform, and its own levels
+        for key in PER_STOREY:
+            meta.pop(key, None)
     meta["storeys"] = storeys
     return {"type": "FeatureCollection", "features": features, "frinet": meta}
 
@@ -116,7 +116,7 @@ def read_storeys(path: str | Path, warnings: list[str] | None = None) -> list[Fl
         part = {
             "type": "FeatureCollection",
             "features": own,
-            "frinet": {**meta, "transform": entry.get("transform"), "provenance": entry.get("provenance") or {}},
+            "frinet": {**meta, **{key: entry.get(key) for key in PER_STOREY}},
         }
         plan = geojson_to_plan(part, path, warnings)
         plan.storey = index
