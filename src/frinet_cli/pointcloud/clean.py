@@ -42,7 +42,10 @@ def voxelise(
     starts = _group_starts(fine_keys[order])
     rows = order if inside is None else inside[order]
     sizes = np.diff(np.append(starts, len(rows)))
-    fine = np.add.reduceat(points[rows], starts, axis=0) / sizes[:, None]
+    # one axis at a time: gathering all three coordinates in voxel order would copy the whole cloud
+    fine = np.empty((len(starts), 3))
+    for axis in range(3):
+        fine[:, axis] = np.add.reduceat(points[rows, axis], starts) / sizes
     # A centroid can sit past the coarse grid's end when the fine grid's last voxel reaches further:
     # it belongs to the last coarse voxel, so clip rather than drop.
     coarse_keys, _ = _voxel_keys(fine, lower, upper, coarse_size, drop_outside=False)
