@@ -198,3 +198,28 @@ def test_a_storey_as_json():
     storey = find_storeys(cloud.points()).storeys[0]
     doc = json.loads(json.dumps(storey.as_dict()))
     assert doc["index"] == 0 and abs(doc["height_m"] - 2.7) < 0.05 and doc["ceiling_source"] == "ceiling"
+
+
+def test_a_ceiling_without_a_floor_is_a_storey_down_to_its_walls():
+    cloud = Cloud(12)  # a phone held high: ceiling and walls, no floor
+    cloud.horizontal(0, 0, 9, 7, 2.6)
+    cloud.room_walls(0, 0, 9, 7, 0.0, 2.6)
+    report = find_storeys(cloud.points())
+    assert len(report.storeys) == 1
+    storey = report.storeys[0]
+    assert storey.floor_source == "bottom of walls" and abs(storey.floor_z) < 0.1
+    assert abs(storey.ceiling_z - 2.6) < 0.05 and any("no floor seen" in w for w in report.warnings)
+
+
+REAL = Path("/work/shared/realscans")
+
+
+@pytest.mark.skipif(not REAL.is_dir(), reason="the real scans are not on this machine")
+@pytest.mark.parametrize("name", ["pcl_room_scan1.pcd", "pcl_room_scan2.pcd", "ipad_room_430.ply"])
+def test_real_single_room_scans_are_one_storey(name):
+    from frinet_cli.pointcloud.io import read_points
+
+    points, _ = read_points(REAL / name, with_colors=False)
+    storeys = find_storeys(points.astype(np.float64)).storeys
+    assert len(storeys) == 1
+    assert 2.2 < storeys[0].height < 3.5

@@ -73,6 +73,7 @@ class Storey:
     ceiling_source: str = "ceiling"  # "ceiling" | "next floor" (not scanned) | "top of walls" (no ceiling)
     bottom_z: float = 0.0  # the slab storey_points keeps: the floor minus a margin ...
     top_z: float = 0.0  # ... to the highest ceiling plus a margin, never into the next storey's slab
+    floor_source: str = "floor"  # "floor" | "bottom of walls" (no floor scanned)
 
     @property
     def height(self) -> float:
@@ -88,6 +89,7 @@ class Storey:
             "area_m2": self.area_m2,
             "points": self.point_count,
             "ceiling_source": self.ceiling_source,
+            "floor_source": self.floor_source,
         }
 
 
@@ -384,7 +386,7 @@ def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config
             groups[-1].append(f)
         else:
             groups.append([f])
-    drafts, warnings, splits = [], [], []
+    drafts, warnings, splits, used = [], [], [], []
     for g, group in enumerate(groups):
         low = group[0].level.z
         high = max(f.level.z for f in group)
@@ -411,14 +413,18 @@ def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config
         if ceiling - low < config.min_storey_height:
             continue
         area = float(np.logical_or.reduce([f.mask for f in group]).sum() * grid.cell**2)
-        drafts.append((low, ceiling, top, area, source, group))
+        drafts.append((low, ceiling, top, area, source, group, "floor"))
+        used.extend(own)
+    drafts += _floorless(ceilings, used, floors, grid, config)
+    drafts.sort(key=lambda d: d[0])
+    drafts = [d for i, d in enumerate(drafts) if i == 0 or d[0] > drafts[i - 1][2]]  # never overlapping
     if not drafts:
         raise InputError(
             "no storey found: the scan has no floor with a ceiling or walls above it "
             "(an outdoor scan, a single wall, or a scan in the wrong units or with another axis up?)"
         )
     storeys = []
-    for i, (low, ceiling, top, area, source, group) in enumerate(drafts):
+    for i, (low, ceiling, top, area, source, group, floor_source) in enumerate(drafts):
         prev_top = drafts[i - 1][2] if i else -np.inf
         next_low = drafts[i + 1][0] if i + 1 < len(drafts) else np.inf
         bottom_z = max(low - config.crop_margin, (prev_top + low) / 2)
@@ -426,7 +432,7 @@ def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config
         count = _count_between(points[:, 2], bottom_z, top_z)
         storeys.append(
             Storey(i, round(low, 4), round(ceiling, 4), round(area, 2), count, source, round(bottom_z, 4),
-                   round(top_z, 4))
+                   round(top_z, 4), floor_source)
         )  # fmt: skip
         offsets = [f.level.z for f in group]
         if len(group) > 1 and max(offsets) - min(offsets) > config.split_level_offset:
@@ -437,6 +443,8 @@ def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config
                 f"storey {i} is a split level: floors at {floors_text}; kept as one storey from "
                 f"{low:.2f} m to {top:.2f} m"
             )
+        if floor_source == "bottom of walls":
+            warnings.append(f"storey {i}: no floor seen; its floor is taken at the bottom of its walls")
         if source == "next floor":
             warnings.append(
                 f"storey {i}: no ceiling seen; its top is taken {config.unseen_slab} m under the next floor"
@@ -444,6 +452,49 @@ def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config
         elif source == "top of walls":
             warnings.append(f"storey {i}: no ceiling seen; its top is taken at the top of its walls")
     return StoreyReport(tuple(storeys), tuple(f.level for f in levels), tuple(splits), tuple(warnings))
+
+
+def _floorless(ceilings, used, floors, grid: _ColumnGrid, config: StoreyConfig) -> list[tuple]:
+    """Storeys of ceilings with no floor under them (a phone held high sees little of the floor): the
+    floor is taken where the walls under the ceiling end."""
+    orphans = [
+        c for c in ceilings
+        if c not in used
+        and not any(config.min_storey_height / 2 <= c.level.z - f.level.z <= config.max_storey_height for f in floors)
+    ]  # fmt: skip
+    groups: list[list[_Found]] = []
+    for c in orphans:
+        if groups and c.level.z - groups[-1][0].level.z < config.min_storey_height:
+            groups[-1].append(c)
+        else:
+            groups.append([c])
+    drafts = []
+    for group in groups:
+        main = max(group, key=lambda c: c.level.area_m2)
+        low = _bottom_of_walls(grid, group)
+        if low is None or not config.min_storey_height <= main.level.z - low <= config.max_storey_height:
+            continue
+        area = float(np.logical_or.reduce([c.mask for c in group]).sum() * grid.cell**2)
+        drafts.append((low, main.level.z, max(c.level.z for c in group), area, "ceiling", [], "bottom of walls"))
+    return drafts
+
+
+def _bottom_of_walls(grid: _ColumnGrid, group: list[_Found]) -> float | None:
+    """Where the walls under a ceiling end, going down: walls seen by a phone held high thin out
+    towards the floor, so the run of layers under the ceiling is followed to its first 20 cm without
+    voxels, and the floor put where all but 1 % of the run's voxels lie above."""
+    mask = np.logical_or.reduce([c.mask for c in group])
+    k1 = min(c.layer for c in group) - 2
+    if k1 <= 0:
+        return None
+    profile = grid.count[mask][:, :k1].sum(axis=0)[::-1]  # from under the ceiling downwards
+    filled = np.flatnonzero(profile > 0)
+    if len(filled) == 0:
+        return None
+    gaps = np.flatnonzero(np.diff(filled) > 4)
+    run = profile[: (filled[gaps[0]] if len(gaps) else filled[-1]) + 1]
+    last = int(np.searchsorted(np.cumsum(run), 0.99 * run.sum()))
+    return grid.layer_z(k1 - 1 - last) - grid.layer / 2
 
 
 def _count_between(z: np.ndarray, low: float, high: float, block: int = 1_000_000) -> int:
