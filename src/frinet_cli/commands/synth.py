@@ -115,8 +115,10 @@ def synth(
     from frinet_cli.synth.options import SynthOptions, SynthProgress, plan_synth, run_synth
 
     plan = plan_synth(SynthOptions(
-        out_dir, count, seed, split_counts, points, units.value, size, workers, no_images, preview, only_splits,
-        scenes, generator, annotate_only, buildings, storeys, flats_per_floor, density,
+        out_dir=out_dir, count=count, seed=seed, split_counts=split_counts, points=points, units=units.value,
+        size=size, workers=workers, no_images=no_images, preview=preview, only_splits=only_splits, scenes=scenes,
+        generator=generator, annotate_only=annotate_only, buildings=buildings, storeys=storeys,
+        flats_per_floor=flats_per_floor, density=density,
     ))  # fmt: skip
     if plan.finished is not None:
         for line in plan.finished:
