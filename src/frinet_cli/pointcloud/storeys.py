@@ -50,6 +50,9 @@ class StoreyConfig:
     facing_margin: float = 0.2  # a level faces up when above/(above+below) >= 0.5 + margin
     unseen_slab: float = 0.25  # ceiling = next floor minus this, for a storey whose ceiling was not scanned
     crop_margin: float = 0.1  # storey_points keeps this much below the floor and above the ceiling
+    normal_tilt_deg: float = 25.0  # with normals given: a point on a horizontal surface, within this of vertical
+    roof_coverage: float = 0.3  # of a floor's columns under a ceiling, for a second floor of a storey to count
+    wall_gap: float = 0.2  # empty height that ends a storey's walls, for the top (bottom) of walls
     max_grid_cells: int = 40_000_000  # the column grid's size; the cell grows for a larger scan
     bitmap_bytes: int = 64_000_000  # the voxel bitmap is filled this many bytes' worth of layers at a time
 
@@ -143,7 +146,7 @@ def find_storeys(
         normals = np.asarray(normals)
         if normals.shape != points.shape:
             raise InputError(f"normals must be {points.shape}, got {normals.shape}")
-        horizontal = np.abs(normals[:, 2]) >= np.cos(np.radians(25.0))
+        horizontal = np.abs(normals[:, 2]) >= np.cos(np.radians(config.normal_tilt_deg))
     # Non-finite rows fall outside every grid and window below, so they need no pass of their own.
     if len(points) < 100:
         raise InputError(f"no storey found: {len(points)} points is too few for a building scan")
@@ -405,7 +408,7 @@ def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config
             ceiling = top = next_floor - config.unseen_slab
             source = "next floor"
         else:
-            ceiling = _top_of_walls(grid, group, low)
+            ceiling = _top_of_walls(grid, group, config)
             if ceiling is None or not (config.min_storey_height <= ceiling - low <= config.max_storey_height):
                 continue  # ground under an open sky, or a floor with nothing built on it
             top = ceiling
@@ -471,7 +474,7 @@ def _floorless(ceilings, used, floors, grid: _ColumnGrid, config: StoreyConfig) 
     drafts = []
     for group in groups:
         main = max(group, key=lambda c: c.level.area_m2)
-        low = _bottom_of_walls(grid, group)
+        low = _bottom_of_walls(grid, group, config)
         if low is None or not config.min_storey_height <= main.level.z - low <= config.max_storey_height:
             continue
         area = float(np.logical_or.reduce([c.mask for c in group]).sum() * grid.cell**2)
@@ -479,10 +482,10 @@ def _floorless(ceilings, used, floors, grid: _ColumnGrid, config: StoreyConfig) 
     return drafts
 
 
-def _bottom_of_walls(grid: _ColumnGrid, group: list[_Found]) -> float | None:
+def _bottom_of_walls(grid: _ColumnGrid, group: list[_Found], config: StoreyConfig) -> float | None:
     """Where the walls under a ceiling end, going down: walls seen by a phone held high thin out
-    towards the floor, so the run of layers under the ceiling is followed to its first 20 cm without
-    voxels, and the floor put where all but 1 % of the run's voxels lie above."""
+    towards the floor, so the run of layers under the ceiling is followed to its first ``wall_gap``
+    without voxels, and the floor put where all but 1 % of the run's voxels lie above."""
     mask = np.logical_or.reduce([c.mask for c in group])
     k1 = min(c.layer for c in group) - 2
     if k1 <= 0:
@@ -491,7 +494,7 @@ def _bottom_of_walls(grid: _ColumnGrid, group: list[_Found]) -> float | None:
     filled = np.flatnonzero(profile > 0)
     if len(filled) == 0:
         return None
-    gaps = np.flatnonzero(np.diff(filled) > 4)
+    gaps = np.flatnonzero(np.diff(filled) > config.wall_gap / grid.layer)
     run = profile[: (filled[gaps[0]] if len(gaps) else filled[-1]) + 1]
     last = int(np.searchsorted(np.cumsum(run), 0.99 * run.sum()))
     return grid.layer_z(k1 - 1 - last) - grid.layer / 2
@@ -517,12 +520,14 @@ def _roofed(floors: list[_Found], ceilings: list[_Found], config: StoreyConfig) 
             if config.min_storey_height / 2 <= c.level.z - f.level.z <= config.max_storey_height
         ]  # fmt: skip
         covered = np.logical_or.reduce(over).astype(bool) & f.mask if over else np.zeros_like(f.mask)
-        if covered.sum() >= 0.3 * f.mask.sum() or f.level.area_m2 >= max(g.level.area_m2 for g in near):
+        if covered.sum() >= config.roof_coverage * f.mask.sum() or f.level.area_m2 >= max(
+            g.level.area_m2 for g in near
+        ):
             keep.append(f)
     return keep
 
 
-def _top_of_walls(grid: _ColumnGrid, group: list[_Found], low: float) -> float | None:
+def _top_of_walls(grid: _ColumnGrid, group: list[_Found], config: StoreyConfig) -> float | None:
     """Where the walls over a floor end: the highest layer that holds at least half the voxels of a
     typical layer of its walls (stray returns above it do not count)."""
     # The floor's own columns, not their neighbours: a facade or trees outside rise past the roof.
@@ -533,6 +538,6 @@ def _top_of_walls(grid: _ColumnGrid, group: list[_Found], low: float) -> float |
         return None
     typical = np.median(profile[profile > 0])
     solid = np.flatnonzero(profile >= 0.5 * typical)
-    gaps = np.flatnonzero(np.diff(solid) > 4)  # past a gap of 20 cm the points are not its walls
+    gaps = np.flatnonzero(np.diff(solid) > config.wall_gap / grid.layer)  # past a gap: not its walls
     last = solid[gaps[0]] if len(gaps) else solid[-1]
     return grid.layer_z(k0 + int(last)) + grid.layer / 2
