@@ -93,8 +93,11 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     hidden = _unscanned_walls(evidence, faces, config)
     faces = sorted(faces + hidden, key=lambda f: -f.length)
     warnings = []
-    if len(faces) > config.max_faces and not in_tile:
-        return _fit_in_tiles(plan, evidence, config, other_views)
+    if (len(faces) > config.max_faces or len(plan.rooms) > config.max_rooms) and not in_tile:
+        # The room selection's cost grows faster than its rooms: a floor of flats is fitted a few rooms at
+        # a time, in tiles of about tile_rooms network rooms' worth of faces each.
+        rooms_share = len(faces) * config.tile_rooms // max(len(plan.rooms), 1)
+        return _fit_in_tiles(plan, evidence, config, other_views, max(min(config.max_faces // 2, rooms_share), 1))
     if len(faces) < 2:
         return _fallback(plan, f"only {len(faces)} wall face(s) found", warnings, evidence, config)
 
@@ -168,13 +171,15 @@ def _crossings(segments: list) -> int:
     return len(shapely.STRtree(segments).query(segments, predicate="crosses")[0]) // 2
 
 
-def _fit_in_tiles(plan: Floorplan, evidence: SceneEvidence, config: FitConfig, other_views) -> FitResult:
+def _fit_in_tiles(
+    plan: Floorplan, evidence: SceneEvidence, config: FitConfig, other_views, faces_per_tile: int
+) -> FitResult:
     """A plan with more than ``max_faces`` faces (a whole floor) fitted tile by tile, no face left out:
     an arrangement's cost grows with the square of its faces (every face against every other), the
     tiles' with their number. Each tile fits the network rooms that reach into it to the walls near it
     and keeps the rooms whose centroid lies in its core (:func:`~frinet_cli.fitting.arrangement.face_tiles`)."""
     tiles = face_tiles([*evidence.faces, *evidence.hidden_faces], [room.polygon for room in plan.rooms],
-                       max(config.max_faces // 2, 1), config.tile_margin_m)  # fmt: skip
+                       faces_per_tile, config.tile_margin_m)  # fmt: skip
     rooms: list[Room] = []
     warnings: list[str] = []
     stats: dict = {"tiles": len(tiles)}

@@ -22,6 +22,8 @@ class FitConfig:
     wall_reach_m: float = 4.0  # ...and one whose wall's other face was scanned too, within this distance
     max_faces: int = 600  # more faces than this (a whole floor): fitted in tiles of half as many faces...
     tile_margin_m: float = 4.0  # ...each with the walls this far around it and around the rooms it owns
+    max_rooms: int = 16  # more network rooms than this (a floor of flats; a flat has up to 12): tiles too,
+    tile_rooms: int = 6  # ...each with about this many network rooms' worth of faces
     max_crossings: int = 20_000  # an arrangement with more segment crossings is not built (it would take long)
     hidden_scanned_m: float = 0.35  # a hidden wall with a scanned face this close along half its length is that wall
     wall_thickness_min_m: float = 0.05  # two parallel faces this far apart...
