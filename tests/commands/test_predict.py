@@ -36,15 +36,17 @@ def test_predict_writes_metric_dxf_geojson_and_preview(npz, rectangle_checkpoint
     assert result.returncode == 0, result.stderr
     expected = Polygon(transform.pixel_to_world(np.asarray(box(*rect_px).exterior.coords)))
     plan = json.loads((tmp_path / "plan.geojson").read_text())
-    assert plan["frinet"]["units"] == "m" and len(plan["features"]) == 1
-    room = Polygon(plan["features"][0]["geometry"]["coordinates"][0])
+    rooms = [f for f in plan["features"] if f["properties"].get("kind") not in ("wall", "door", "window")]
+    assert plan["frinet"]["units"] == "m" and len(rooms) == 1
+    assert {f["properties"]["kind"] for f in plan["features"] if f not in rooms} == {"wall"}
+    room = Polygon(rooms[0]["geometry"]["coordinates"][0])
     assert room.symmetric_difference(expected).area < 1e-6
     corners = np.array([[-0.5, -0.5], [255.5, -0.5], [255.5, 255.5], [-0.5, 255.5]])
     scan_extent = Polygon(transform.pixel_to_world(corners))
     assert room.within(scan_extent)
     doc = ezdxf.readfile(tmp_path / "plan.dxf")
     assert doc.header["$INSUNITS"] == 6 and not doc.audit().has_errors
-    (outline,) = doc.modelspace().query("LWPOLYLINE")
+    (outline,) = doc.modelspace().query("LWPOLYLINE[layer=='A-AREA']")
     assert Polygon([v[:2] for v in outline.vertices()]).symmetric_difference(expected).area < 1e-6
     assert (tmp_path / "p.png").stat().st_size > 0 and (tmp_path / "plan.svg").stat().st_size > 0
 

@@ -11,6 +11,7 @@ from frinet_cli.data.folders import read_gray
 from frinet_cli.errors import ConfigError
 from frinet_cli.evaluation.predictions import read_prediction
 from frinet_cli.evaluation.runner import evaluate_predictor
+from frinet_cli.fitting.config import ImageEvidenceConfig
 from frinet_cli.inference import FitMode, PlanConfig, Predictor, bundled_checkpoint
 from frinet_cli.inference.pipeline import Pipeline, PredictOptions, predict_file
 from frinet_cli.pointcloud.result import PreprocessResult
@@ -28,7 +29,9 @@ def predictor():
 
 @pytest.mark.parametrize("fit", [FitMode.evidence, FitMode.none])
 def test_evaluate_and_predict_give_the_same_rooms(predictor, tmp_path, fit):
-    plan = PlanConfig(fit=fit)  # predict's own choices: evaluate scores the same rooms
+    # predict's own choices: evaluate scores the same rooms. The image evidence's search is timed (it stops
+    # after a second with the lines it has), so on a busy machine two runs could differ: no time limit here.
+    plan = PlanConfig(fit=fit, image_evidence=ImageEvidenceConfig(time_limit_s=1e9))
     saved = tmp_path / "saved"
     result = evaluate_predictor(predictor, "synthetic", EXAMPLE, split="test", save_predictions=saved, plan=plan)
     (record,) = result.scored

@@ -71,7 +71,7 @@ class Pipeline:
         if config.walls:  # walls, their thickness and the heights (core.walls)
             prediction.floorplan = plan = attach_walls(plan, scene.evidence, plan.levels)
         if config.check:  # how well the plan covers what was scanned: no ground truth needed (core.coverage)
-            check = record_check(plan, scene.fitting_evidence(config.evidence))
+            check = record_check(plan, scene.fitting_evidence(config.evidence, config.image_evidence))
             warnings += check.warnings if check is not None else []
         return PlanResult(prediction, warnings)
 
@@ -82,7 +82,7 @@ class Pipeline:
         plan = prediction.floorplan
         if self.config.fit is FitMode.cells:
             plan = replace(plan, rooms=[])
-        evidence = scene.fitting_evidence(self.config.evidence)
+        evidence = scene.fitting_evidence(self.config.evidence, self.config.image_evidence)
         result = fit_floorplan(plan, evidence, self.config.fit_config, other_views)
         prediction.floorplan = result.floorplan
         transform = result.floorplan.transform

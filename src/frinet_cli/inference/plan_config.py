@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from frinet_cli.choices import EvidenceSource, FitMode
 from frinet_cli.errors import ConfigError
 from frinet_cli.fitting import FIT_VIEWS, FitConfig
+from frinet_cli.fitting.config import ImageEvidenceConfig
 from frinet_cli.inference.windows import WindowConfig
 
 __all__ = ["EvidenceSource", "FitMode", "PlanConfig"]
@@ -28,6 +29,7 @@ class PlanConfig:
     walls: bool = True
     check: bool = True
     windows: WindowConfig = field(default_factory=WindowConfig)  # a floor larger than the network's view
+    image_evidence: ImageEvidenceConfig = field(default_factory=ImageEvidenceConfig)  # walls an image shows
 
     def __post_init__(self) -> None:
         # Python callers may name the choices by their values; the Enum is what the stages compare.

@@ -13,6 +13,7 @@ import numpy as np
 
 from frinet_cli.core.evidence import SceneEvidence
 from frinet_cli.core.transform import ImageTransform
+from frinet_cli.fitting.config import ImageEvidenceConfig
 from frinet_cli.fitting.image_evidence import image_evidence
 from frinet_cli.inference.plan_config import EvidenceSource
 from frinet_cli.pointcloud.result import PreprocessResult, model_channels
@@ -48,7 +49,9 @@ class SceneInput:
         """max(density, height): what the previews draw under the rooms."""
         return self.density if self.height is None else np.maximum(self.density, self.height)
 
-    def fitting_evidence(self, source: EvidenceSource) -> SceneEvidence | None:
+    def fitting_evidence(
+        self, source: EvidenceSource, config: ImageEvidenceConfig = ImageEvidenceConfig()
+    ) -> SceneEvidence | None:
         """What the fitting fits to: the scan's evidence where there is one and ``source`` is ``auto``,
         else the walls the images show. None without a transform (nothing relates pixels to metres)."""
         if self.transform is None:
@@ -56,5 +59,5 @@ class SceneInput:
         if source is EvidenceSource.auto and self.evidence is not None:
             return self.evidence
         if self._image_evidence is None:  # asked for by the fitting and the plan check: made once
-            self._image_evidence = image_evidence(self.density, self.height, self.transform)
+            self._image_evidence = image_evidence(self.density, self.height, self.transform, config=config)
         return self._image_evidence
