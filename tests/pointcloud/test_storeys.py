@@ -223,3 +223,22 @@ def test_real_single_room_scans_are_one_storey(name):
     storeys = find_storeys(points.astype(np.float64)).storeys
     assert len(storeys) == 1
     assert 2.2 < storeys[0].height < 3.5
+
+
+def test_ground_with_trees_seen_from_an_upper_flat_is_no_storey():
+    cloud = Cloud(13)
+    cloud.storey(0, 0, 10, 8, 7.0, 9.7)  # a flat on the third floor
+    cloud.horizontal(-2, -8, 14, -1, 0.0)  # the street below, seen through its windows
+    for x in (0.0, 5.0, 10.0):  # trees and a lamp post standing on it
+        cloud.room_walls(x, -5.0, x + 0.3, -4.7, 0.0, 5.0)
+    report = find_storeys(cloud.points())
+    _assert_storeys(report, [(7.0, 9.7)])
+
+
+def test_ground_with_trees_alone_is_no_storey():
+    cloud = Cloud(14)
+    cloud.horizontal(0, 0, 20, 15, 0.0)
+    for x, y in ((3, 3), (10, 8), (16, 4), (6, 12)):
+        cloud.room_walls(x, y, x + 0.4, y + 0.4, 0.0, 6.0)
+    with pytest.raises(InputError, match="no storey found"):
+        find_storeys(cloud.points())

@@ -53,6 +53,7 @@ class StoreyConfig:
     normal_tilt_deg: float = 25.0  # with normals given: a point on a horizontal surface, within this of vertical
     roof_coverage: float = 0.3  # of a floor's columns under a ceiling, for a second floor of a storey to count
     wall_gap: float = 0.2  # empty height that ends a storey's walls, for the top (bottom) of walls
+    min_wall_share: float = 0.2  # of a floor's columns with points 1.0-1.6 m up, for a storey with no ceiling
     max_grid_cells: int = 40_000_000  # the column grid's size; the cell grows for a larger scan
     bitmap_bytes: int = 64_000_000  # the voxel bitmap is filled this many bytes' worth of layers at a time
 
@@ -404,13 +405,18 @@ def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config
             ceiling = max(own, key=lambda c: c.level.area_m2).level.z
             top = max(c.level.z for c in own)
             source = "ceiling"
+        elif _wall_share(grid, group) < config.min_wall_share:
+            continue  # no ceiling and hardly a wall: ground seen through a window or under an open sky
         elif np.isfinite(next_floor):
+            walls = _top_of_walls(grid, group, config)
+            if walls is None or walls - low < config.min_storey_height:
+                continue  # no walls stand on it: ground seen through a window, far under the storey
             ceiling = top = next_floor - config.unseen_slab
             source = "next floor"
         else:
             ceiling = _top_of_walls(grid, group, config)
             if ceiling is None or not (config.min_storey_height <= ceiling - low <= config.max_storey_height):
-                continue  # ground under an open sky, or a floor with nothing built on it
+                continue  # a floor with nothing built on it
             top = ceiling
             source = "top of walls"
         if ceiling - low < config.min_storey_height:
@@ -525,6 +531,15 @@ def _roofed(floors: list[_Found], ceilings: list[_Found], config: StoreyConfig) 
         ):
             keep.append(f)
     return keep
+
+
+def _wall_share(grid: _ColumnGrid, group: list[_Found]) -> float:
+    """The share of a floor's columns (and their neighbours) with points 1.0-1.6 m over it: rooms have
+    walls and furniture everywhere, ground outside has a tree or a facade here and there."""
+    mask = _dilate(np.logical_or.reduce([f.mask for f in group]))
+    k = min(f.layer for f in group)
+    band = grid.count[mask][:, k + int(round(1.0 / grid.layer)) : k + int(round(1.6 / grid.layer))]
+    return float(np.mean(band.sum(axis=1) > 0)) if band.size else 0.0
 
 
 def _top_of_walls(grid: _ColumnGrid, group: list[_Found], config: StoreyConfig) -> float | None:
