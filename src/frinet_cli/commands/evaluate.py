@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 
@@ -52,7 +53,7 @@ def evaluate(
     views: int = views_option(),
     verbose: bool = verbose_option(),
     quiet: bool = quiet_option(),
-) -> None:
+) -> None:  # typer reads every option from this signature: its length is the options'
     """Score floorplans with the exact Structured3D / SceneCAD metrics.
 
     Protocol (MonteFloor / RoomFormer): room IoU > 0.5 with greedy largest-first matching (walls ignored
@@ -73,41 +74,74 @@ def evaluate(
 
         frinet evaluate -d synthetic --data-root synth/ --checkpoint model.pt
     """
-    from frinet_cli.atomic import check_output_folder, check_writable, write_text
+    request = EvaluateRequest(dataset, data_root, split, predictions, checkpoint, images, device, save_predictions,
+                              json_path, report, fit, views)  # fmt: skip
+    result = _evaluate(_checked(request))
+    _print_result(result)
+    _write(result, json_path, report)
+
+
+@dataclass
+class EvaluateRequest:
+    """``frinet evaluate``'s options: what to score, on which data, with which plan choices, and where to."""
+
+    dataset: Dataset
+    data_root: Path | None
+    split: str | None
+    predictions: Path | None
+    checkpoint: Path | None
+    images: Path | None
+    device: str
+    save_predictions: Path | None
+    json_path: Path | None
+    report: Path | None
+    fit: FitMode
+    views: int
+
+
+def _checked(request: EvaluateRequest) -> EvaluateRequest:
+    """Everything given, checked before a model loads or a scene is scored; the bundled model by default."""
+    from frinet_cli.atomic import check_output_folder, check_writable
     from frinet_cli.checks import readable_folder, torch_archive
     from frinet_cli.evaluation.inputs import check_data_root
-    from frinet_cli.evaluation.runner import evaluate_checkpoint, evaluate_predictions
-    from frinet_cli.inference.plan_config import PlanConfig
-    if predictions is not None and checkpoint is not None:
+
+    r = request
+    if r.predictions is not None and r.checkpoint is not None:
         raise UsageError("give exactly one of --predictions DIR or --checkpoint CKPT")
-    bundled = predictions is None and checkpoint is None
+    bundled = r.predictions is None and r.checkpoint is None
     if bundled:
         from frinet_cli.inference import bundled_checkpoint
 
-        checkpoint = bundled_checkpoint()
-        if checkpoint is None:
+        r.checkpoint = bundled_checkpoint()
+        if r.checkpoint is None:
             raise UsageError("give --predictions DIR or --checkpoint CKPT (this build has no bundled model)")
-    if predictions is not None and (images is not None or save_predictions is not None):
+    if r.predictions is not None and (r.images is not None or r.save_predictions is not None):
         raise UsageError("--images and --save-predictions only apply to --checkpoint")
-    # Everything given is checked before a model loads or a scene is scored.
-    check_data_root(dataset.value, data_root, split)
-    if predictions is not None:
-        readable_folder(predictions, "predictions folder")
+    check_data_root(r.dataset.value, r.data_root, r.split)
+    if r.predictions is not None:
+        readable_folder(r.predictions, "predictions folder")
     else:
-        torch_archive(checkpoint)
-    if images is not None:
-        readable_folder(images, "images folder")
-    if json_path is not None:
-        check_writable(json_path)
-    for folder in (report, save_predictions):
+        torch_archive(r.checkpoint)
+    if r.images is not None:
+        readable_folder(r.images, "images folder")
+    if r.json_path is not None:
+        check_writable(r.json_path)
+    for folder in (r.report, r.save_predictions):
         if folder is not None:
             check_output_folder(folder)
     if bundled:
-        info(f"no --predictions or --checkpoint: running the bundled model ({checkpoint.name})")
-    if checkpoint is not None and dataset is Dataset.structured3d and images is None:
+        info(f"no --predictions or --checkpoint: running the bundled model ({r.checkpoint.name})")
+    if r.checkpoint is not None and r.dataset is Dataset.structured3d and r.images is None:
         warn("no --images: using MonteFloor's density.png as the model input (no wall-height channel)")
+    return r
 
-    bar = progress()  # started on the first scored scene, so that set-up errors print cleanly
+
+def _evaluate(r: EvaluateRequest):
+    """The scores, with a progress bar started on the first scored scene (set-up errors print cleanly)."""
+    from frinet_cli.evaluation.runner import evaluate_checkpoint, evaluate_predictions
+    from frinet_cli.inference.plan_config import PlanConfig
+
+    bar = progress()
     task = None
 
     def on_scene(record, index: int, total: int) -> None:
@@ -118,20 +152,24 @@ def evaluate(
         bar.update(task, completed=index, status=f"{record.scene_id:05d} {record.status}")
 
     try:
-        if predictions is not None:
-            result = evaluate_predictions(dataset.value, data_root, predictions, split, on_scene)
+        if r.predictions is not None:
+            result = evaluate_predictions(r.dataset.value, r.data_root, r.predictions, r.split, on_scene)
         else:
             result = evaluate_checkpoint(
-                checkpoint, dataset.value, data_root, split, device, images, save_predictions, on_scene,
-                plan=PlanConfig.scoring(fit=fit, views=views),
-            )
+                r.checkpoint, r.dataset.value, r.data_root, r.split, r.device, r.images, r.save_predictions,
+                on_scene, plan=PlanConfig.scoring(fit=r.fit, views=r.views),
+            )  # fmt: skip
     finally:
         bar.stop()
-
     if not result.scored:
         first = result.failed[0].reason if result.failed else "no scene had a prediction"
         raise InputError(f"no scene could be scored ({len(result.failed)} failed; first: {first})")
-    _print_result(result)
+    return result
+
+
+def _write(result, json_path: Path | None, report: Path | None) -> None:
+    from frinet_cli.atomic import write_text
+
     if json_path is not None:
         write_text(json_path, json.dumps(result.to_dict(), indent=2))
         info(f"wrote {json_path}")
