@@ -14,12 +14,20 @@ import numpy as np
 
 from frinet_cli.core.transform import ImageTransform
 
+_BLOCK = 1 << 20  # points mapped to pixels at once
+
 
 def pixel_index(xy: np.ndarray, transform: ImageTransform) -> np.ndarray:
-    """Flat pixel index (row * W + column) of every point; points outside the image get -1."""
-    px = np.rint(transform.world_to_pixel(xy)).astype(np.int64)
-    inside = (px[:, 0] >= 0) & (px[:, 0] < transform.width) & (px[:, 1] >= 0) & (px[:, 1] < transform.height)
-    return np.where(inside, px[:, 1] * transform.width + px[:, 0], -1)
+    """Flat pixel index (row * W + column) of every point; points outside the image get -1.
+
+    In blocks of points: the transform's temporaries for a whole floor's tens of millions of points
+    would be several times the points' own memory."""
+    index = np.empty(len(xy), dtype=np.int64)
+    for start in range(0, len(xy), _BLOCK):
+        px = np.rint(transform.world_to_pixel(xy[start : start + _BLOCK])).astype(np.int64)
+        inside = (px[:, 0] >= 0) & (px[:, 0] < transform.width) & (px[:, 1] >= 0) & (px[:, 1] < transform.height)
+        index[start : start + _BLOCK] = np.where(inside, px[:, 1] * transform.width + px[:, 0], -1)
+    return index
 
 
 def density_image(xy: np.ndarray, transform: ImageTransform) -> np.ndarray:

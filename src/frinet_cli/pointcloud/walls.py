@@ -17,6 +17,7 @@ import numpy as np
 
 _MAX_RANSAC_POINTS = 10_000
 _MAX_PLANES_PER_REGION = 8
+_SNAP_BLOCK = 1 << 20  # wall points snapped onto their planes at once
 _CANDIDATES_PER_PASS = 64  # RANSAC candidates scored at once: a [points, 64] distance block
 
 
@@ -113,11 +114,17 @@ def snap_to_planes(
     """Project each point within ``max_distance`` of its plane onto it; others are left where they are."""
     if not planes:
         return points
-    normals = np.array([p.normal for p in planes])[plane_index]
-    offsets = np.array([p.offset for p in planes])[plane_index]
-    residual = np.einsum("nd,nd->n", points, normals) + offsets
-    residual[np.abs(residual) > max_distance] = 0.0
-    return points - residual[:, None] * normals
+    all_normals, all_offsets = np.array([p.normal for p in planes]), np.array([p.offset for p in planes])
+    snapped = np.empty_like(points, dtype=np.result_type(points, all_normals))
+    # in blocks: each point's own plane normal, gathered for millions of wall points at once, is
+    # several copies of the points' memory
+    for start in range(0, len(points), _SNAP_BLOCK):
+        rows = slice(start, start + _SNAP_BLOCK)
+        normals, offsets = all_normals[plane_index[rows]], all_offsets[plane_index[rows]]
+        residual = np.einsum("nd,nd->n", points[rows], normals) + offsets
+        residual[np.abs(residual) > max_distance] = 0.0
+        snapped[rows] = points[rows] - residual[:, None] * normals
+    return snapped
 
 
 def _fit_plane(points: np.ndarray, criteria: WallCriteria,
