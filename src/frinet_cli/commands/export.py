@@ -73,12 +73,10 @@ def export(
     """
     from frinet_cli.atomic import check_writable
     from frinet_cli.checks import readable_file
-    from frinet_cli.core.walls import wall_notes
-    from frinet_cli.errors import UsageError
     from frinet_cli.writers import FORMATS
     from frinet_cli.writers.ifc import PlanWarning
     from frinet_cli.writers.storeys import read_storeys, write_storeys
-    from frinet_cli.writers.units import UNIT_NAMES, check_out_units
+    from frinet_cli.writers.units import check_out_units
 
     check_out_units(out_units)
     readable_file(plan, "plan")
@@ -94,6 +92,18 @@ def export(
         for floorplan in storeys:
             floorplan.openings = []
             floorplan.walls = [replace(wall, openings=()) for wall in floorplan.walls]
+    options = _writer_options(format, hatch, dimensions, scale, paper, orientation)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", PlanWarning)
+        written = write_storeys(storeys, target, units=out_units, **options)
+    for caught_warning in caught:
+        warn(f"{target}: {caught_warning.message}")
+    _summary(storeys, written, out_units, format)
+
+
+def _writer_options(format: ExportFormat, hatch, dimensions, scale, paper, orientation) -> dict:
+    from frinet_cli.errors import UsageError
+
     options = {"hatch": hatch} if format is ExportFormat.dxf else {}
     if format in (ExportFormat.dxf, ExportFormat.svg, ExportFormat.pdf):
         options["dimensions"] = dimensions
@@ -101,11 +111,14 @@ def export(
         options |= {"scale": scale, "paper": paper, "orientation": orientation}
     elif (scale, paper, orientation) != (None, None, None):
         raise UsageError("--scale, --paper and --orientation apply to --format pdf only")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", PlanWarning)
-        written = write_storeys(storeys, target, units=out_units, **options)
-    for caught_warning in caught:
-        warn(f"{target}: {caught_warning.message}")
+    return options
+
+
+def _summary(storeys: list, written: list, out_units: str, format: ExportFormat) -> None:
+    """What was written; for the deliverables, what the scan did not measure."""
+    from frinet_cli.core.walls import wall_notes
+    from frinet_cli.writers.units import UNIT_NAMES
+
     rooms = sum(len(p.rooms) for p in storeys)
     walls = [wall for p in storeys for wall in p.walls]
     summary = f"{rooms} rooms, {sum(p.total_area_m2 for p in storeys):.1f} m², {len(walls)} walls"
@@ -113,7 +126,7 @@ def export(
         summary = f"{len(storeys)} storeys, {summary}"
     measured = sum(wall.thickness_measured for wall in walls)
     info(f"wrote {', '.join(map(str, written))} ({summary}, {measured} measured, {UNIT_NAMES[out_units]})")
-    if format in (ExportFormat.ifc, ExportFormat.pdf):  # the deliverables: say what the scan did not measure
+    if format in (ExportFormat.ifc, ExportFormat.pdf):
         for floorplan in storeys:
             for note in wall_notes(floorplan):
                 info(note)
