@@ -94,10 +94,7 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     faces = sorted(faces + hidden, key=lambda f: -f.length)
     warnings = []
     if (len(faces) > config.max_faces or len(plan.rooms) > config.max_rooms) and not in_tile:
-        # The room selection's cost grows faster than its rooms: a floor of flats is fitted a few rooms at
-        # a time, in tiles of about tile_rooms network rooms' worth of faces each.
-        rooms_share = len(faces) * config.tile_rooms // max(len(plan.rooms), 1)
-        return _fit_in_tiles(plan, evidence, config, other_views, max(min(config.max_faces // 2, rooms_share), 1))
+        return _fit_in_tiles(plan, evidence, config, other_views, _faces_per_tile(len(faces), plan, config))
     if len(faces) < 2:
         return _fallback(plan, f"only {len(faces)} wall face(s) found", warnings, evidence, config)
 
@@ -169,6 +166,14 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
 
 def _crossings(segments: list) -> int:
     return len(shapely.STRtree(segments).query(segments, predicate="crosses")[0]) // 2
+
+
+def _faces_per_tile(faces: int, plan: Floorplan, config: FitConfig) -> int:
+    """The arrangement's cost grows with the square of its faces and the room selection's faster than its
+    rooms: a floor is fitted in tiles of half ``max_faces`` faces at most, and of about ``tile_rooms``
+    network rooms' worth of faces."""
+    rooms_share = faces * config.tile_rooms // max(len(plan.rooms), 1)
+    return max(min(config.max_faces // 2, rooms_share), 1)
 
 
 def _fit_in_tiles(
