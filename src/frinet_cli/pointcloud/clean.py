@@ -40,19 +40,23 @@ def voxelise(
     fine_keys, inside = _voxel_keys(points, lower, upper, fine_size)
     order = np.argsort(fine_keys)
     starts = _group_starts(fine_keys[order])
+    del fine_keys  # each of these is as long as the cloud: freed as soon as it is used
     rows = order if inside is None else inside[order]
+    del order, inside
     sizes = np.diff(np.append(starts, len(rows)))
     # one axis at a time: gathering all three coordinates in voxel order would copy the whole cloud
     fine = np.empty((len(starts), 3))
     for axis in range(3):
         fine[:, axis] = np.add.reduceat(points[rows, axis], starts) / sizes
+    kept = len(rows)
+    del rows
     # A centroid can sit past the coarse grid's end when the fine grid's last voxel reaches further:
     # it belongs to the last coarse voxel, so clip rather than drop.
     coarse_keys, _ = _voxel_keys(fine, lower, upper, coarse_size, drop_outside=False)
     coarse_of_fine, coarse_counts = _unique_inverse(coarse_keys)
     sums = [np.bincount(coarse_of_fine, weights=fine[:, axis], minlength=len(coarse_counts)) for axis in range(3)]
     coarse = np.stack(sums, axis=1) / coarse_counts[:, None]
-    return VoxelCloud(fine, coarse, coarse_of_fine, coarse_counts, len(points) - len(rows))
+    return VoxelCloud(fine, coarse, coarse_of_fine, coarse_counts, len(points) - kept)
 
 
 def statistical_inliers(mean_neighbour_distance: np.ndarray, std_ratio: float, min_distance: float) -> np.ndarray:
