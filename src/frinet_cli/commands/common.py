@@ -39,6 +39,8 @@ class ScanUnits(str, Enum):
 class UpAxis(str, Enum):
     z = "z"
     y = "y"
+    minus_z = "-z"  # upside down
+    minus_y = "-y"
 
 
 def _set_verbose(value: bool) -> None:

@@ -56,7 +56,7 @@ def predict(
         None, "--height-image", help="Wall-height PNG that goes with a density PNG."
     ),
     units: ScanUnits = typer.Option(ScanUnits.auto, "--units", help="Units of the input scan; 'auto' decides."),
-    up: UpAxis = typer.Option(UpAxis.z, "--up", help="The scan's vertical axis."),
+    up: UpAxis = typer.Option(UpAxis.z, "--up", help="The scan's up axis: z, y, -z or -y."),
     align: bool = typer.Option(
         True, "--align/--no-align", help="Axis-align the main walls before the model sees the scan."
     ),

@@ -44,7 +44,9 @@ def preprocess(
     units: ScanUnits = typer.Option(
         ScanUnits.auto, "--units", help="Units of the scan; 'auto' decides from its size and says so."
     ),
-    up: UpAxis = typer.Option(UpAxis.z, "--up", help="The scan's vertical axis; 'y' maps (x, y, z) to (x, -z, y)."),
+    up: UpAxis = typer.Option(
+        UpAxis.z, "--up", help="The scan's up axis: z, y, -z or -y; 'y' maps (x, y, z) to (x, -z, y)."
+    ),
     size: int = typer.Option(256, "--size", help="Image size in pixels (size x size)."),
     margin: float = typer.Option(0.1, "--margin", help="Fraction of the scan's extent added on each side."),
     stretch: bool = typer.Option(False, "--stretch", help="Scale x and y separately to fill the image (RoomFormer)."),

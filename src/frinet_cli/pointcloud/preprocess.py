@@ -51,7 +51,7 @@ from frinet_cli.pointcloud.raster import density_image, height_image
 from frinet_cli.pointcloud.regions import grow_regions
 from frinet_cli.pointcloud.result import OUTPUT_SUFFIX, PreprocessResult, default_output_path
 from frinet_cli.pointcloud.storeys import Storey, StoreyConfig, StoreyReport, find_storeys, storey_points
-from frinet_cli.pointcloud.units import UnitDecision, decide_units, robust_size, to_z_up
+from frinet_cli.pointcloud.units import Z_UP_AXES, UnitDecision, decide_units, robust_size, to_z_up
 from frinet_cli.pointcloud.walls import WallCriteria, find_walls, recover_fragmented_walls, snap_to_planes
 
 __all__ = [
@@ -194,7 +194,7 @@ def _preprocess(
         "unit_scale": units.scale,
         "units_reason": units.reason,
         "up": config.up,
-        "axes": "x, y, z" if config.up == "z" else "x, -z, y",
+        "axes": Z_UP_AXES[config.up],
         "yaw": yaw,
         "yaw_deg": float(np.degrees(yaw)),
         "floor_z": levels.floor_z,

@@ -18,7 +18,9 @@ import numpy as np
 from frinet_cli.errors import ConfigError
 
 UNIT_SCALES = {"m": 1.0, "cm": 0.01, "mm": 0.001}
-UP_AXES = ("z", "y")
+# The scan's up axis -> how its (x, y, z) become frinet's z-up frame (right-handed: a proper rotation).
+Z_UP_AXES = {"z": "x, y, z", "y": "x, -z, y", "-z": "x, -y, -z", "-y": "x, z, -y"}
+UP_AXES = tuple(Z_UP_AXES)
 
 _PLAUSIBLE_HEIGHT_M = (1.5, 60.0)
 _PLAUSIBLE_EXTENT_M = (1.0, 1000.0)
@@ -34,11 +36,15 @@ class UnitDecision:
 
 
 def to_z_up(points: np.ndarray, up: str) -> np.ndarray:
-    """The points with z up (a view-free copy for ``up='y'``, the same array for ``up='z'``)."""
+    """The points with z up (the same array for ``up='z'``, a rotated copy otherwise: ``Z_UP_AXES``)."""
     if up == "z":
         return points
     if up == "y":
         return np.stack([points[:, 0], -points[:, 2], points[:, 1]], axis=1)
+    if up == "-z":  # a scan upside down (some phone apps): turned half a turn about x
+        return np.stack([points[:, 0], -points[:, 1], -points[:, 2]], axis=1)
+    if up == "-y":
+        return np.stack([points[:, 0], points[:, 2], -points[:, 1]], axis=1)
     raise ConfigError(f"up axis must be one of {', '.join(UP_AXES)}, got {up!r}")
 
 

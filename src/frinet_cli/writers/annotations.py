@@ -114,13 +114,27 @@ def drawing_bounds(plan: Floorplan) -> tuple[float, float, float, float]:
 
 
 def extent_dimensions(plan: Floorplan) -> list[Dimension]:
-    """The overall width (below the plan) and depth (left of it), over the walls' outer faces."""
+    """The overall width (below the plan) and depth (left of it), over the walls' outer faces, measured
+    along the building's own axes: those the preprocess aligned the image to (the transform's yaw), so a
+    scan taken at an angle to its x and y is measured along its walls, not across them."""
     if not plan.rooms:
         return []
-    min_x, min_y, max_x, max_y = drawing_bounds(plan)
+    yaw = plan.transform.yaw if plan.transform is not None else 0.0
+    c, s = np.cos(yaw), np.sin(yaw)
+
+    def aligned(xy):  # world -> the building's axes (u along its width, v its depth)
+        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        return np.stack([c * xy[:, 0] - s * xy[:, 1], s * xy[:, 0] + c * xy[:, 1]], axis=1)
+
+    def world(u: float, v: float) -> np.ndarray:
+        return np.array([c * u + s * v, -s * u + c * v])
+
+    points = [room.coords for room in plan.rooms] + [np.asarray(w.body.exterior.coords) for w in plan.walls]
+    uv = aligned(np.concatenate(points))
+    (min_u, min_v), (max_u, max_v) = uv.min(axis=0), uv.max(axis=0)
     return [
-        Dimension(np.array([max_x, min_y]), np.array([min_x, min_y]), EXTENT_OFFSET_M),  # leftwards: offset goes down
-        Dimension(np.array([min_x, min_y]), np.array([min_x, max_y]), EXTENT_OFFSET_M),  # upwards: offset goes left
+        Dimension(world(max_u, min_v), world(min_u, min_v), EXTENT_OFFSET_M),  # leftwards: offset goes down
+        Dimension(world(min_u, min_v), world(min_u, max_v), EXTENT_OFFSET_M),  # upwards: offset goes left
     ]
 
 
