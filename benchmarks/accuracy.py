@@ -14,6 +14,10 @@ and its openings are scored against the GT under the metric rule and RoomFormer'
 depend on the checkpoint; ``--openings-only`` prints it alone. It is written to
 ``benchmarks/results/openings.json`` (``--openings-out``: elsewhere, as for generator 2's split).
 
+Walls and heights (``--no-walls`` leaves them out): the median error of the wall thickness where both
+faces are scanned and of the room heights, on the ground truth's rooms, against the generator's truth
+(:mod:`frinet_cli.evaluation.walls`), written to ``benchmarks/results/walls.json``.
+
 Run: ``.venv/bin/python benchmarks/accuracy.py --data /path/to/synth --checkpoint CKPT`` (default:
 the bundled model). Prints a table and writes ``benchmarks/results/accuracy.json``. ``--evidence image``
 fits to the walls the images show instead of the scan's (the path of Structured3D and density PNGs).
@@ -43,6 +47,7 @@ from frinet_cli.synth.ground_truth import TAGS, read_ground_truth
 
 RESULTS = Path(__file__).resolve().parent / "results" / "accuracy.json"
 OPENINGS_RESULTS = Path(__file__).resolve().parent / "results" / "openings.json"
+WALLS_RESULTS = Path(__file__).resolve().parent / "results" / "walls.json"
 SUBSETS = TAGS  # generator 1's five scene kinds, then generator 2's capture switches
 METHOD_NAMES = {FitMode.none: "FRI-Net alone", FitMode.evidence: "fitted", FitMode.cells: "cells alone"}
 PAPER_STRUCTURED3D = {"room": (99.5, 98.7, 99.1), "corner": (90.8, 84.9, 87.8), "angle": (89.6, 84.3, 86.9)}
@@ -66,6 +71,8 @@ def main() -> None:
     )
     parser.add_argument("--openings-only", action="store_true", help="only the doors and windows table")
     parser.add_argument("--no-openings", action="store_true", help="leave out the doors and windows table")
+    parser.add_argument("--no-walls", action="store_true", help="leave out the wall thickness and room height lines")
+    parser.add_argument("--walls-out", type=Path, default=WALLS_RESULTS, help="where the walls' errors are written")
     parser.add_argument(
         "--fit-config", type=_fit_config, default=FitConfig(), metavar="JSON",
         help='fitting parameters to change, as JSON, e.g. \'{"grow_m": 2.0}\' (fields of frinet_cli.fitting.FitConfig)',
@@ -182,6 +189,21 @@ def main() -> None:
     )
     if not args.no_openings:
         _openings_table(args.data, args.split, args.openings_out)
+    if not args.no_walls:
+        _walls_table(args.data, args.split, args.walls_out)
+
+
+def _walls_table(data: Path, split: str, out: Path) -> None:
+    """Wall thickness where both faces are scanned, and room heights, against the generator's truth
+    (:func:`frinet_cli.evaluation.walls.synthetic_wall_errors`: the measurement alone, on the true rooms)."""
+    from frinet_cli.evaluation.walls import synthetic_wall_errors
+
+    start = time.perf_counter()
+    errors = synthetic_wall_errors(data, split)
+    print(errors.describe())
+    out.parent.mkdir(parents=True, exist_ok=True)
+    summary = {"benchmark": "walls", "data": str(data), "split": split, "seconds": time.perf_counter() - start}
+    write_text(out, json.dumps({**summary, **errors.summary()}, indent=1))
 
 
 def _openings_table(data: Path, split: str, out: Path) -> None:
