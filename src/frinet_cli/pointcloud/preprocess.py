@@ -142,12 +142,14 @@ def _preprocess(
             normals, curvature, neighbours, candidate_inliers, config.smoothness_deg,
             _curvature_gate(curvature, config), 2.5 * config.analysis_voxel,
         )  # fmt: skip
+        del neighbours  # (N, k) twice: on a whole floor, hundreds of megabytes no later stage needs
     with timer("ransac"):
         criteria = _wall_criteria(config, levels)
         walls = find_walls(candidates, labels, criteria)
         # The images keep the regions' planes, the input the bundled model was trained on; the evidence
         # also gets the walls that region growing broke into fragments.
         evidence_walls = recover_fragmented_walls(candidates, normals, walls, criteria)
+        del normals, curvature
     if not walls.planes and not config.allow_no_walls:
         raise InputError(
             "no vertical structure (no wall planes) found: is this an interior scan with the right --up axis? "
@@ -164,6 +166,10 @@ def _preprocess(
         kept = inliers[voxels.coarse_of_fine]
         fine = voxels.fine[kept]
         plane_of_fine = plane_of_coarse[voxels.coarse_of_fine[kept]]
+        # every fine voxel and its coarse voxel: as large as the cloud, and only counted from here on
+        fine_voxels = len(voxels.fine)
+        voxels.fine, voxels.coarse_of_fine = np.zeros((0, 3)), np.zeros(0, dtype=np.int64)  # (a view would keep them)
+        del kept
         on_wall = plane_of_fine >= 0
         wall_fine = snap_to_planes(fine[on_wall], plane_of_fine[on_wall], walls.planes, config.wall_snap_distance)
         floor_level = np.abs(fine[:, 2] - levels.floor_z) <= 0.75 * config.analysis_voxel
@@ -180,7 +186,7 @@ def _preprocess(
     counts = {
         "points": raw_count,
         "outside_points": voxels.dropped,
-        "fine_voxels": int(len(voxels.fine)),
+        "fine_voxels": int(fine_voxels),
         "coarse_voxels": int(len(voxels.coarse)),
         "wall_candidates": int(len(candidates)),
         "outlier_voxels": int((~candidate_inliers).sum()),
