@@ -42,3 +42,20 @@ def test_voxel_centroids_are_the_means_of_their_points():
     first = np.all(keys == keys[0], axis=1)
     assert any(np.allclose(centre, POINTS[first].mean(axis=0)) for centre in cloud.fine)
     assert len(cloud.fine) == len(np.unique(keys, axis=0)) and cloud.dropped == 0
+
+
+def test_regions_grown_in_small_blocks_are_those_of_one_block(monkeypatch):
+    from frinet_cli.pointcloud import regions
+
+    # two walls and a floor, so that there are regions to grow
+    wall = np.c_[RNG.random(3000) * 5, np.zeros(3000), RNG.random(3000) * 2.5]
+    other = np.c_[np.zeros(3000), RNG.random(3000) * 4, RNG.random(3000) * 2.5]
+    floor = np.c_[RNG.random(3000) * 5, RNG.random(3000) * 4, np.zeros(3000)]
+    cloud = np.concatenate([wall, other, floor]) + RNG.normal(0, 0.002, (9000, 3))
+    neighbours = normals.nearest_neighbours(cloud, 12)
+    unit, curvature = normals.normals_and_curvature(cloud, neighbours)
+    valid = np.ones(len(cloud), dtype=bool)
+    whole = regions.grow_regions(unit, curvature, neighbours, valid, 15.0, 0.1, 0.5)
+    monkeypatch.setattr(regions, "_BLOCK", 1000)
+    assert np.array_equal(regions.grow_regions(unit, curvature, neighbours, valid, 15.0, 0.1, 0.5), whole)
+    assert whole.max() >= 2  # the three planes at least

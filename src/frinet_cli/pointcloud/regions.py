@@ -16,6 +16,8 @@ from scipy.sparse.csgraph import connected_components
 
 from frinet_cli.pointcloud.normals import Neighbours
 
+_BLOCK = 200_000  # points whose neighbourhoods are compared at once
+
 
 def grow_regions(
     normals: np.ndarray,
@@ -29,13 +31,19 @@ def grow_regions(
     """Region label per point, 0..R-1 in order of decreasing size, -1 for points in no region."""
     count, k = neighbours.index.shape
     index = neighbours.index
-    agree = np.abs(np.einsum("nkc,nc->nk", normals[index], normals)) >= np.cos(np.radians(smoothness_deg))
-    agree &= neighbours.distance <= max_edge
-    agree &= valid[index]
     smooth = valid & (curvature <= max_curvature)
-    edge = agree & smooth[:, None] & smooth[index]
-    # Rows of the kNN table are the CSR rows; a non-edge becomes a harmless self loop.
-    columns = np.where(edge, index, np.arange(count)[:, None])
+    cos_limit = np.cos(np.radians(smoothness_deg))
+    agree = np.empty((count, k), dtype=bool)
+    columns = np.empty((count, k), dtype=np.int32 if count < 2**31 else np.int64)
+    # In blocks of rows: the neighbours' normals and masks of a whole floor at once would take gigabytes.
+    for start in range(0, count, _BLOCK):
+        rows = slice(start, start + _BLOCK)
+        near = index[rows]
+        agree[rows] = np.abs(np.einsum("nkc,nc->nk", normals[near], normals[rows])) >= cos_limit
+        agree[rows] &= (neighbours.distance[rows] <= max_edge) & valid[near]
+        edge = agree[rows] & smooth[rows, None] & smooth[near]
+        # Rows of the kNN table are the CSR rows; a non-edge becomes a harmless self loop.
+        columns[rows] = np.where(edge, near, np.arange(start, start + len(near))[:, None])
     graph = csr_matrix(
         (np.ones(count * k, dtype=np.int8), columns.ravel(), np.arange(0, count * k + 1, k)), shape=(count, count)
     )
