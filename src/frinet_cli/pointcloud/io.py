@@ -151,23 +151,27 @@ def _read_e57(path: Path, with_colors: bool) -> tuple[np.ndarray, np.ndarray | N
 
     if _not_utf8(path):
         raise FormatError("the E57 reader needs a UTF-8 file name: rename the file", path)
+    # One scan at a time, each copied into the result at once: a list of every scan's columns and their
+    # concatenation would hold the cloud three times over.
+    points_parts, rgb_parts = [], []
     try:
         e57 = pye57.E57(str(path))
-        scans = [
-            e57.read_scan(i, colors=with_colors, ignore_missing_fields=True, transform=True)
-            for i in range(e57.scan_count)
-        ]
+        for i in range(e57.scan_count):
+            scan = e57.read_scan(i, colors=with_colors, ignore_missing_fields=True, transform=True)
+            points_parts.append(np.stack([scan["cartesianX"], scan["cartesianY"], scan["cartesianZ"]], axis=1))
+            if with_colors and "colorRed" in scan:
+                rgb_parts.append(np.stack([scan["colorRed"], scan["colorGreen"], scan["colorBlue"]], axis=1)
+                                 .astype(np.float32))  # fmt: skip
+            del scan
     except (E57Exception, RuntimeError, ValueError, OSError, KeyError):
         raise FormatError("not a readable E57 file (corrupt or truncated)", path) from None
-    if not scans:
+    if not points_parts:
         raise FormatError("the E57 file holds no scans", path)
-    points = np.concatenate(
-        [np.stack([s["cartesianX"], s["cartesianY"], s["cartesianZ"]], axis=1) for s in scans]
-    ).astype(np.float64)
+    points = np.concatenate(points_parts).astype(np.float64, copy=False)
+    del points_parts
     colors = None
-    if with_colors and all("colorRed" in s for s in scans):
-        rgb = np.concatenate([np.stack([s["colorRed"], s["colorGreen"], s["colorBlue"]], axis=1) for s in scans])
-        rgb = rgb.astype(np.float32)
+    if with_colors and len(rgb_parts) == e57.scan_count:
+        rgb = np.concatenate(rgb_parts)
         colors = rgb / np.float32(255.0 if rgb.max(initial=0) > 1 else 1.0)
     return points, colors
 
