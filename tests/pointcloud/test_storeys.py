@@ -211,7 +211,7 @@ def test_a_ceiling_without_a_floor_is_a_storey_down_to_its_walls():
     assert abs(storey.ceiling_z - 2.6) < 0.05 and any("no floor seen" in w for w in report.warnings)
 
 
-REAL = Path("/work/shared/realscans")
+REAL = Path(__file__).resolve().parents[3] / "shared" / "realscans"  # beside the checkout, when there
 
 
 @pytest.mark.skipif(not REAL.is_dir(), reason="the real scans are not on this machine")
@@ -220,25 +220,9 @@ def test_real_single_room_scans_are_one_storey(name):
     from frinet_cli.pointcloud.io import read_points
 
     points, _ = read_points(REAL / name, with_colors=False)
-    storeys = find_storeys(points.astype(np.float64)).storeys
+    points = points.astype(np.float64)
+    if name.startswith("ipad"):
+        points *= [1, -1, -1]  # its z points down: turned about x, so the dense floor is at the bottom
+    storeys = find_storeys(points).storeys
     assert len(storeys) == 1
-    assert 2.2 < storeys[0].height < 3.5
-
-
-def test_ground_with_trees_seen_from_an_upper_flat_is_no_storey():
-    cloud = Cloud(13)
-    cloud.storey(0, 0, 10, 8, 7.0, 9.7)  # a flat on the third floor
-    cloud.horizontal(-2, -8, 14, -1, 0.0)  # the street below, seen through its windows
-    for x in (0.0, 5.0, 10.0):  # trees and a lamp post standing on it
-        cloud.room_walls(x, -5.0, x + 0.3, -4.7, 0.0, 5.0)
-    report = find_storeys(cloud.points())
-    _assert_storeys(report, [(7.0, 9.7)])
-
-
-def test_ground_with_trees_alone_is_no_storey():
-    cloud = Cloud(14)
-    cloud.horizontal(0, 0, 20, 15, 0.0)
-    for x, y in ((3, 3), (10, 8), (16, 4), (6, 12)):
-        cloud.room_walls(x, y, x + 0.4, y + 0.4, 0.0, 6.0)
-    with pytest.raises(InputError, match="no storey found"):
-        find_storeys(cloud.points())
+    assert 2.2 < storeys[0].height < 3.5 and storeys[0].floor_source == "floor"

@@ -543,16 +543,21 @@ def _wall_share(grid: _ColumnGrid, group: list[_Found]) -> float:
 
 
 def _top_of_walls(grid: _ColumnGrid, group: list[_Found], config: StoreyConfig) -> float | None:
-    """Where the walls over a floor end: the highest layer that holds at least half the voxels of a
-    typical layer of its walls (stray returns above it do not count)."""
+    """Where the walls over a floor end, going up: the run of layers over it is followed to its first
+    ``wall_gap`` without voxels (furniture tops and a phone's thin coverage leave sparse layers, not
+    empty ones), and its top is the highest layer of the run with a tenth of the voxels of a typical
+    layer of its walls (a few stray returns above the walls do not reach that)."""
     # The floor's own columns, not their neighbours: a facade or trees outside rise past the roof.
     mask = np.logical_or.reduce([f.mask for f in group])
     k0 = min(f.layer for f in group) + 3
     profile = grid.count[mask][:, k0:].sum(axis=0)
-    if profile.sum() == 0:
+    filled = np.flatnonzero(profile > 0)
+    if len(filled) == 0:
         return None
-    typical = np.median(profile[profile > 0])
-    solid = np.flatnonzero(profile >= 0.5 * typical)
-    gaps = np.flatnonzero(np.diff(solid) > config.wall_gap / grid.layer)  # past a gap: not its walls
-    last = solid[gaps[0]] if len(gaps) else solid[-1]
-    return grid.layer_z(k0 + int(last)) + grid.layer / 2
+    gaps = np.flatnonzero(np.diff(filled) > config.wall_gap / grid.layer)
+    run = profile[: (filled[gaps[0]] if len(gaps) else filled[-1]) + 1]
+    # A typical layer of its walls, from the height every storey's walls reach (a long thin tail of
+    # stray returns over a storey without a ceiling must not lower it).
+    typical = np.median(run[: max(1, int(config.min_storey_height / grid.layer) - 3)])
+    last = int(np.flatnonzero(run >= 0.1 * typical)[-1])
+    return grid.layer_z(k0 + last)  # the walls end somewhere in that layer: its middle
