@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterator
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from warnings import catch_warnings, simplefilter
@@ -161,11 +161,21 @@ def predict_file(
     """Read ``source``, run the pipeline on each of its storeys, write ``outputs`` (format by extension)
     and ``preview``. A storey that fails is named in ``failed``; the others are still written."""
     timings: dict[str, float] = {}
-    clock = time.perf_counter()
-    predictor = predictor or options.load_predictor()
-    timings["load model"] = time.perf_counter() - clock
-
-    scans = read_scenes(source, options, timings)
+    loading = None
+    if predictor is None:
+        # torch, torchvision and the checkpoint take seconds to load and the preprocess needs none of them:
+        # the model loads in a thread while the scan is read (its "load model" time is what is left after).
+        loading = ThreadPoolExecutor(1, thread_name_prefix="frinet-model").submit(options.load_predictor)
+    try:
+        scans = read_scenes(source, options, timings)
+    except BaseException:
+        if loading is not None:
+            loading.cancel()
+        raise
+    if loading is not None:
+        clock = time.perf_counter()
+        predictor = loading.result()
+        timings["load model"] = time.perf_counter() - clock
     if not scans.results:
         failures = "; ".join(f"storey {index}: {reason}" for index, reason in scans.failed)
         raise InputError(f"no storey could be preprocessed ({failures})", source)

@@ -1,5 +1,4 @@
-"""The CNN backbone: a torchvision ResNet (:mod:`~frinet_cli.model.resnet`, built without torchvision) with a
-1- or 2-channel stem, returning multi-scale features.
+"""The CNN backbone: a torchvision ResNet with a 1- or 2-channel stem, returning multi-scale features.
 
 No weights are downloaded: the network starts from torchvision's random initialisation, and
 :func:`load_backbone_weights` loads a torchvision-format ImageNet state dict a user already has.
@@ -11,11 +10,12 @@ from pathlib import Path
 
 import torch
 import torch.nn.functional as F
+import torchvision
 from torch import nn
+from torchvision.ops import FrozenBatchNorm2d
 
 from frinet_cli.errors import ConfigError
 from frinet_cli.model.config import ModelConfig
-from frinet_cli.model.resnet import FrozenBatchNorm2d, ResNet
 from frinet_cli.model.tensor_file import load_tensors
 
 _STAGE_CHANNELS = {
@@ -32,7 +32,7 @@ class Backbone(nn.Module):
     def __init__(self, config: ModelConfig):
         super().__init__()
         norm = FrozenBatchNorm2d if config.backbone_norm == "frozen_bn" else nn.BatchNorm2d
-        net = ResNet(config.backbone, norm_layer=norm)  # torchvision's, without importing it (slow)
+        net = getattr(torchvision.models, config.backbone)(weights=None, norm_layer=norm)
         # The official stem is a fresh bias-free 7x7 conv with the input's channel count.
         net.conv1 = nn.Conv2d(config.backbone_channels, 64, kernel_size=7, stride=2, padding=3, bias=False)
         self.space_to_depth = config.space_to_depth
