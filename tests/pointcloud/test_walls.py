@@ -72,3 +72,16 @@ def test_find_walls_is_repeatable_and_finds_each_wall_of_a_leaky_region():
     for other in runs[1:]:
         assert np.array_equal(other.plane_of, first.plane_of)
         assert [p.to_dict() for p in other.planes] == [p.to_dict() for p in first.planes]
+
+
+def test_a_whole_floor_keeps_every_recovered_wall():
+    """Past 100 region planes (a floor of flats) the recovered planes are not capped at 200."""
+    rng = np.random.default_rng(2)
+    fragments = [wall_points(rng, 0.0, 1.0, 0.5 * k, heights=(0.0, 1.2), step=0.1, noise=0.002) for k in range(240)]
+    points = np.concatenate(fragments)
+    normals = np.tile([0.0, 1.0, 0.0], (len(points), 1))
+    regions = [WallPlane(i, (0.0, 1.0, 0.0), -200.0 - i, 200, 2.6, 5.0) for i in range(130)]
+    walls = Walls(np.full(len(points), -1), regions, regions=130)
+    recovered = recover_fragmented_walls(points, normals, walls, CRITERIA)
+    assert len(recovered.planes) - len(regions) == 240
+    assert len(recover_fragmented_walls(points, normals, walls, CRITERIA, max_planes=200).planes) == 130 + 200

@@ -172,11 +172,12 @@ _DIRECTION_TOLERANCE_DEG = 3.0  # a recovered plane runs this parallel to a wall
 _NORMAL_TOLERANCE_DEG = 10.0  # a point joins a direction's search when its normal is this close to it
 _RECOVERED_MIN_LENGTH_FACTOR = 2.0  # x min_length: a recovered piece is a wall's run, not a jamb or a corner
 _OFFSET_BIN_M = 0.01
+_MIN_RECOVERED_PLANES = 200
 _DIRECTION_MIN_LENGTH_M = 1.5  # only walls this long give the directions searched
 
 
 def recover_fragmented_walls(points: np.ndarray, normals: np.ndarray, walls: Walls, criteria: WallCriteria,
-                             max_planes: int = 200) -> Walls:
+                             max_planes: int | None = None) -> Walls:
     """``walls`` plus the planes of walls that region growing broke into pieces too small to fit.
 
     A thin wall seen at a slant, or one crowded by furniture, leaves many small regions (each under
@@ -185,9 +186,15 @@ def recover_fragmented_walls(points: np.ndarray, normals: np.ndarray, walls: Wal
     normals agree are projected on that direction's normal, and every dense offset is a plane candidate
     that must pass the same tests as a region's plane (vertical, tall, long, enough points). Searching
     only the known directions keeps scattered clutter from forming slanted planes across the flat.
+
+    ``max_planes`` bounds the recovered planes: by default ``_MIN_RECOVERED_PLANES``, or twice the
+    regions' planes where that is more, so that a whole floor keeps the recovered walls of every flat
+    (a flat recovers a few dozen).
     """
     if not walls.planes:
         return walls
+    if max_planes is None:
+        max_planes = max(_MIN_RECOVERED_PLANES, 2 * len(walls.planes))
     plane_of = walls.plane_of.copy()
     planes = list(walls.planes)
     left = plane_of < 0
@@ -195,8 +202,9 @@ def recover_fragmented_walls(points: np.ndarray, normals: np.ndarray, walls: Wal
     for angle in wall_directions(walls.planes):
         direction = np.array([np.cos(angle), np.sin(angle)])
         agree = np.abs(normals[:, :2] @ direction) >= np.cos(np.radians(_NORMAL_TOLERANCE_DEG)) * horizontal
+        pool = np.flatnonzero(left & agree & (horizontal > 0.5))
         while len(planes) - len(walls.planes) < max_planes:
-            pool = np.flatnonzero(left & agree & (horizontal > 0.5))
+            pool = pool[left[pool]]  # as the mask above again: points only ever leave the search
             close = _densest_offset(points[pool], direction, criteria)
             if close is None:
                 break
