@@ -101,3 +101,15 @@ def test_no_directions_or_too_few_points_find_nothing():
     floor, ceiling, faces, _ = _rooms()
     assert hidden_wall_faces(floor, ceiling, [], HEIGHTS) == []
     assert hidden_wall_faces(floor[:40], ceiling[:40], faces, HEIGHTS) == []
+
+
+@pytest.mark.parametrize("turn_deg", [0.0, 30.0])
+def test_profiles_searched_a_band_of_windows_at_a_time_find_the_same_faces(monkeypatch, turn_deg):
+    """No scan is too large to search: the profiles of a whole floor are built a few windows at a time,
+    with the faces of one pass over them all."""
+    from frinet_cli.pointcloud import wall_strips
+
+    floor, ceiling, faces, _ = _rooms(turn_deg=turn_deg)
+    whole = hidden_wall_faces(floor, ceiling, faces, HEIGHTS)
+    monkeypatch.setattr(wall_strips, "_CELLS_PER_PASS", 2000)  # about two windows' profiles per pass
+    assert hidden_wall_faces(floor, ceiling, faces, HEIGHTS) == whole and len(whole) == 2

@@ -37,7 +37,7 @@ _FLOOR_SHARE = 0.3  # ...in this share of a strip's windows (a beam hides a band
 _CHAIN_OFFSET_M = 0.03  # successive windows' pieces this close in offset are one strip
 _DOOR_M = 1.2  # the ceiling alone carries a strip on this far: over a door (its lintel hides the ceiling)
 _MIN_LENGTH_M = 1.0  # metres: shorter strips are left out
-_MAX_CELLS = 8_000_000  # profile bins of one direction: past this (a scan some 150 m across) it is not searched
+_CELLS_PER_PASS = 8_000_000  # profile bins built at once: a whole floor's profiles, a window row band at a time
 
 
 def hidden_wall_faces(floor_xy: np.ndarray, ceiling_xy: np.ndarray, normal_angles: list[float],
@@ -73,18 +73,34 @@ def _strips(floor: np.ndarray, ceiling: np.ndarray, min_length_m: float):
     a0, c0 = both[:, 0].min(), both[:, 1].min() - _DENSITY_M
     n_blocks = int((both[:, 0].max() - a0) // _STRIDE_M) + 2
     n_bins = int((both[:, 1].max() - c0) // _BIN_M) + 1 + int(np.ceil(_DENSITY_M / _BIN_M))
-    if n_blocks * n_bins > _MAX_CELLS:
-        return
 
-    def windows(points: np.ndarray) -> np.ndarray:
+    def keyed(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each point's (block along, bin across), in block order."""
         blocks = np.floor((points[:, 0] - a0) / _STRIDE_M).astype(np.int64)
         bins = np.floor((points[:, 1] - c0) / _BIN_M).astype(np.int64)
-        counts = np.bincount(blocks * n_bins + bins, minlength=n_blocks * n_bins).reshape(n_blocks, n_bins)
-        return counts[:-1] + counts[1:]  # window k: blocks k and k + 1
+        order = np.argsort(blocks, kind="stable")
+        return blocks[order], bins[order]
 
-    floor_windows, ceiling_windows = windows(floor), windows(ceiling)
-    seen_by_both = _with_floor_seen(_pieces(floor_windows + ceiling_windows), floor_windows)
-    seen_by_ceiling = _pieces(ceiling_windows)
+    def windows(points: tuple[np.ndarray, np.ndarray], first: int, last: int) -> np.ndarray:
+        """Windows ``first`` .. ``last - 1``: window k is blocks k and k + 1."""
+        blocks, bins = points
+        a, b = np.searchsorted(blocks, [first, last + 1])
+        rows = last - first + 1
+        counts = np.bincount((blocks[a:b] - first) * n_bins + bins[a:b], minlength=rows * n_bins)
+        counts = counts.reshape(rows, n_bins)
+        return counts[:-1] + counts[1:]
+
+    # Each window's profile is searched on its own: a band of windows at a time bounds the memory of a
+    # floor of any size.
+    floor_keyed, ceiling_keyed = keyed(floor), keyed(ceiling)
+    seen_by_both: list = []
+    seen_by_ceiling: list = []
+    band = max(1, _CELLS_PER_PASS // n_bins)
+    for first in range(0, n_blocks - 1, band):
+        last = min(first + band, n_blocks - 1)
+        floor_windows, ceiling_windows = windows(floor_keyed, first, last), windows(ceiling_keyed, first, last)
+        seen_by_both += _with_floor_seen(_pieces(floor_windows + ceiling_windows), floor_windows)
+        seen_by_ceiling += _pieces(ceiling_windows)
     both, ceiling = both[np.argsort(both[:, 0], kind="stable")], ceiling[np.argsort(ceiling[:, 0], kind="stable")]
 
     def between(points: np.ndarray, start: float, stop: float) -> np.ndarray:
