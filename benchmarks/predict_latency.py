@@ -139,6 +139,43 @@ def time_flat(scan: Path, folder: Path, predictor: Predictor, device: str, runs:
     return medians, len(result.prediction.floorplan.rooms)
 
 
+def print_table(rows: list[dict], device: str, runs: int, flats: int) -> None:
+    width = max((len(row["preset"]) for row in rows), default=5) + 2
+    header = f"{'model':<{width}}{'points':>9}" + "".join(f"{s:>12}" for s in STAGES)
+    print(
+        f"predict latency on {device} ({platform.processor() or platform.machine()}), "
+        f"median of {runs} runs per flat, median over {flats} flat(s), seconds"
+    )
+    print(header)
+    for row in rows:
+        if "median_s" in row:
+            stages = "".join(f"{row['median_s'][s]:>12.3f}" for s in STAGES)
+            print(f"{row['preset']:<{width}}{row['points']:>9}" + stages)
+    for row in rows:
+        if "dense_grid_decoder_s" in row:
+            print(
+                f"{row['preset']}: the official dense 256^2 occupancy would add {row['dense_grid_decoder_s']:.2f} s "
+                f"to the model's pass (model + dense = {row['model_plus_dense_s']:.2f} s)"
+            )
+
+
+def write_results(out: Path, device: str, process_rows: list[dict], rows: list[dict]) -> None:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(
+        json.dumps(
+            {
+                "benchmark": "predict_latency",
+                "device": device,
+                "torch": torch.__version__,
+                "threads": torch.get_num_threads(),
+                "process_rows": process_rows,
+                "rows": rows,
+            },
+            indent=1,
+        )
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
@@ -197,37 +234,8 @@ def main() -> None:
                 }
             )
 
-    width = max((len(row["preset"]) for row in rows), default=5) + 2
-    header = f"{'model':<{width}}{'points':>9}" + "".join(f"{s:>12}" for s in STAGES)
-    print(
-        f"predict latency on {args.device} ({platform.processor() or platform.machine()}), "
-        f"median of {args.runs} runs per flat, median over {args.flats} flat(s), seconds"
-    )
-    print(header)
-    for row in rows:
-        if "median_s" in row:
-            stages = "".join(f"{row['median_s'][s]:>12.3f}" for s in STAGES)
-            print(f"{row['preset']:<{width}}{row['points']:>9}" + stages)
-    for row in rows:
-        if "dense_grid_decoder_s" in row:
-            print(
-                f"{row['preset']}: the official dense 256^2 occupancy would add {row['dense_grid_decoder_s']:.2f} s "
-                f"to the model's pass (model + dense = {row['model_plus_dense_s']:.2f} s)"
-            )
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(
-        json.dumps(
-            {
-                "benchmark": "predict_latency",
-                "device": args.device,
-                "torch": torch.__version__,
-                "threads": torch.get_num_threads(),
-                "process_rows": process_rows,
-                "rows": rows,
-            },
-            indent=1,
-        )
-    )
+    print_table(rows, args.device, args.runs, args.flats)
+    write_results(args.out, args.device, process_rows, rows)
 
 
 if __name__ == "__main__":

@@ -16,6 +16,8 @@ class Units(str, Enum):
     mixed = "mixed"
 
 
+# Over 80 lines for its signature and help alone: typer reads the options from it; the body only hands
+# them to synth.options (plan_synth, run_synth) and shows progress.
 def synth(
     out_dir: Path = typer.Argument(..., help="Dataset folder (created; an interrupted run in it is resumed)."),
     count: int | None = typer.Option(

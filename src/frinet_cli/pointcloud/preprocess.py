@@ -113,12 +113,12 @@ def preprocess(
     return _preprocess(points, config, provenance, _StageTimer(timings))
 
 
+# The stages in the order they run, each timed; every helper it calls is one stage's job.
 def _preprocess(
     points: np.ndarray, config: PreprocessConfig, provenance: dict, timer: _StageTimer,
     frame: ImageTransform | None = None, units: UnitDecision | None = None,
 ) -> PreprocessResult:  # fmt: skip
-    """``units``, when given, says that ``points`` are already in metres with z up (a storey's slab of a
-    scan made metric once) and how their unit was decided."""
+    """``units``, when given: ``points`` are already metric, z up (a storey's slab), decided so."""
     with timer("clean"):
         raw_count = len(points)
         if units is None:
@@ -193,7 +193,17 @@ def _preprocess(
         "regions": walls.regions,
         "wall_voxels": int(len(wall_fine)),
     }
-    meta = {
+    meta = _scan_meta(provenance, units, config, yaw, levels, transform, walls, evidence, counts)
+    return PreprocessResult(density, height, transform, meta, evidence)
+
+
+def _scan_meta(
+    provenance: dict, units: UnitDecision, config: PreprocessConfig, yaw: float, levels, transform: ImageTransform,
+    walls, evidence, counts: dict,
+) -> dict:
+    """What the result's ``meta`` records: the input, how its units and frame were decided, the levels,
+    the walls found and the counts of each stage."""
+    return {
         "version": __version__,
         "input": provenance,
         "units": units.units,
@@ -215,7 +225,6 @@ def _preprocess(
         "counts": counts,
         "params": config.to_dict(),
     }
-    return PreprocessResult(density, height, transform, meta, evidence)
 
 
 def _metric_points(points: np.ndarray, config: PreprocessConfig) -> tuple[np.ndarray, UnitDecision]:

@@ -372,58 +372,17 @@ class _Heights:
 
 
 def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config: StoreyConfig) -> StoreyReport:
-    undecided = [f for f in levels if abs(f.level.up_share - 0.5) < config.facing_margin]
-    decided = [f for f in levels if f not in undecided]
-    for f in undecided:  # the slab decides: a ceiling has a floor just above it, a floor a ceiling just below
-        below = [g for g in decided if 0 < f.level.z - g.level.z <= config.max_slab and g.level.facing == "down"]
-        above = [g for g in decided if 0 < g.level.z - f.level.z <= config.max_slab and g.level.facing == "up"]
-        facing = "up" if below and not above else "down" if above and not below else None
-        f.level = Level(f.level.z, f.level.area_m2, facing, f.level.up_share)
-    # Walls on both sides and no slab: a stretch of furniture tops or a half-height partition, not a level.
-    levels = [f for f in levels if f.level.facing is not None]
+    levels = _settle_facing(levels, config)
     floors = [f for f in levels if f.level.facing == "up"]
     ceilings = [f for f in levels if f.level.facing == "down"]
-    floors = _roofed(floors, ceilings, config)
-    groups: list[list[_Found]] = []
-    for f in floors:
-        if groups and f.level.z - groups[-1][0].level.z < config.min_storey_height:
-            groups[-1].append(f)
-        else:
-            groups.append([f])
+    groups = _floor_groups(_roofed(floors, ceilings, config), config)
     drafts, warnings, splits, used = [], [], [], []
     for g, group in enumerate(groups):
-        low = group[0].level.z
-        high = max(f.level.z for f in group)
         next_floor = groups[g + 1][0].level.z if g + 1 < len(groups) else np.inf
-        own = [
-            c for c in ceilings
-            if low + config.min_storey_height <= c.level.z < next_floor
-            and c.level.z - high >= config.min_storey_height / 2
-            and c.level.z - low <= config.max_storey_height
-        ]  # fmt: skip
-        if own:
-            ceiling = max(own, key=lambda c: c.level.area_m2).level.z
-            top = max(c.level.z for c in own)
-            source = "ceiling"
-        elif _wall_share(grid, group) < config.min_wall_share:
-            continue  # no ceiling and hardly a wall: ground seen through a window or under an open sky
-        elif np.isfinite(next_floor):
-            walls = _top_of_walls(grid, group, config)
-            if walls is None or walls - low < config.min_storey_height:
-                continue  # no walls stand on it: ground seen through a window, far under the storey
-            ceiling = top = next_floor - config.unseen_slab
-            source = "next floor"
-        else:
-            ceiling = _top_of_walls(grid, group, config)
-            if ceiling is None or not (config.min_storey_height <= ceiling - low <= config.max_storey_height):
-                continue  # a floor with nothing built on it
-            top = ceiling
-            source = "top of walls"
-        if ceiling - low < config.min_storey_height:
-            continue
-        area = float(np.logical_or.reduce([f.mask for f in group]).sum() * grid.cell**2)
-        drafts.append((low, ceiling, top, area, source, group, "floor"))
-        used.extend(own)
+        draft, own = _draft(group, next_floor, ceilings, grid, config)
+        if draft is not None:
+            drafts.append(draft)
+            used.extend(own)
     drafts += _floorless(ceilings, used, floors, grid, config)
     drafts.sort(key=lambda d: d[0])
     drafts = [d for i, d in enumerate(drafts) if i == 0 or d[0] > drafts[i - 1][2]]  # never overlapping
@@ -461,6 +420,68 @@ def _storeys(levels: list[_Found], grid: _ColumnGrid, points: np.ndarray, config
         elif source == "top of walls":
             warnings.append(f"storey {i}: no ceiling seen; its top is taken at the top of its walls")
     return StoreyReport(tuple(storeys), tuple(f.level for f in levels), tuple(splits), tuple(warnings))
+
+
+def _settle_facing(levels: list[_Found], config: StoreyConfig) -> list[_Found]:
+    """The levels with a facing: one seen about as much from above as from below takes it from the slab
+    (a ceiling has a floor just above it, a floor a ceiling just below); one that stays undecided is
+    dropped (walls on both sides and no slab: furniture tops or a half-height partition, not a level)."""
+    undecided = [f for f in levels if abs(f.level.up_share - 0.5) < config.facing_margin]
+    decided = [f for f in levels if f not in undecided]
+    for f in undecided:
+        below = [g for g in decided if 0 < f.level.z - g.level.z <= config.max_slab and g.level.facing == "down"]
+        above = [g for g in decided if 0 < g.level.z - f.level.z <= config.max_slab and g.level.facing == "up"]
+        facing = "up" if below and not above else "down" if above and not below else None
+        f.level = Level(f.level.z, f.level.area_m2, facing, f.level.up_share)
+    return [f for f in levels if f.level.facing is not None]
+
+
+def _floor_groups(floors: list[_Found], config: StoreyConfig) -> list[list[_Found]]:
+    """Floors closer than a storey's height above the group's lowest belong to one storey (a split level)."""
+    groups: list[list[_Found]] = []
+    for f in floors:
+        if groups and f.level.z - groups[-1][0].level.z < config.min_storey_height:
+            groups[-1].append(f)
+        else:
+            groups.append([f])
+    return groups
+
+
+def _draft(
+    group: list[_Found], next_floor: float, ceilings: list[_Found], grid: _ColumnGrid, config: StoreyConfig
+) -> tuple[tuple | None, list[_Found]]:
+    """The storey on one group of floors, ``(low, ceiling, top, area, source, group, "floor")``, and the
+    ceilings it takes as its own; ``None`` where nothing that makes a storey stands on the floors."""
+    low = group[0].level.z
+    high = max(f.level.z for f in group)
+    own = [
+        c for c in ceilings
+        if low + config.min_storey_height <= c.level.z < next_floor
+        and c.level.z - high >= config.min_storey_height / 2
+        and c.level.z - low <= config.max_storey_height
+    ]  # fmt: skip
+    if own:
+        ceiling = max(own, key=lambda c: c.level.area_m2).level.z
+        top = max(c.level.z for c in own)
+        source = "ceiling"
+    elif _wall_share(grid, group) < config.min_wall_share:
+        return None, []  # no ceiling and hardly a wall: ground seen through a window or under an open sky
+    elif np.isfinite(next_floor):
+        walls = _top_of_walls(grid, group, config)
+        if walls is None or walls - low < config.min_storey_height:
+            return None, []  # no walls stand on it: ground seen through a window, far under the storey
+        ceiling = top = next_floor - config.unseen_slab
+        source = "next floor"
+    else:
+        ceiling = _top_of_walls(grid, group, config)
+        if ceiling is None or not (config.min_storey_height <= ceiling - low <= config.max_storey_height):
+            return None, []  # a floor with nothing built on it
+        top = ceiling
+        source = "top of walls"
+    if ceiling - low < config.min_storey_height:
+        return None, []
+    area = float(np.logical_or.reduce([f.mask for f in group]).sum() * grid.cell**2)
+    return (low, ceiling, top, area, source, group, "floor"), own
 
 
 def _floorless(ceilings, used, floors, grid: _ColumnGrid, config: StoreyConfig) -> list[tuple]:
