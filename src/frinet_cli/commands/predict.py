@@ -200,7 +200,8 @@ def _check_outputs(paths: list[Path]) -> None:
 
     for path in paths:
         if path.suffix.lower() not in WRITERS:
-            raise OutputError(f"unknown output extension '{path.suffix}' (use .dxf, .svg or .geojson)", path)
+            hint = " (a PNG preview is --preview)" if path.suffix.lower() == ".png" else ""
+            raise OutputError(f"unknown output extension '{path.suffix}' (use {', '.join(sorted(WRITERS))}){hint}", path)
         check_writable(path)
 
 
