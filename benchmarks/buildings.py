@@ -4,7 +4,8 @@ A whole floor is made by tiling one synthetic flat (``frinet synth``, ``--flat-p
 ``--seed``) in a grid of flats 1 m apart, one flat per ``--flat-points``, and writing it as a binary
 PLY of float32 x, y, z; the point density per square metre is the flat's at every size, so the time
 per million points should stay flat if the cost is linear in the scan. Sizes: ``--sizes`` million
-points (default 1, 2, 5, 10, 20, 50), stopping after ``--max-points`` million.
+points (default 1, 2, 5, 10, 20, 50), stopping after ``--max-points`` million. ``--storeys N`` stacks N
+such floors, a storey each (the points spread over them).
 
 Each command runs as its own process, as a user runs it (``.venv/bin/frinet``, process start to files
 written), timed by the wall clock; its peak memory is the child's own ``ru_maxrss`` (``os.wait4``) and
@@ -35,6 +36,7 @@ import numpy as np
 RESULTS = Path(__file__).resolve().parent / "results" / "buildings-scaling.json"
 FRINET = Path(sys.executable).with_name("frinet")
 GAP_M = 1.0  # between neighbouring flats of the tiled floor
+SLAB_M = 0.3  # between a storey's ceiling and the floor above
 
 
 def make_flat(folder: Path, points: int, seed: int) -> Path:
@@ -43,23 +45,26 @@ def make_flat(folder: Path, points: int, seed: int) -> Path:
     return next((folder / "flat" / "scans").rglob("*.ply"))
 
 
-def tile_floor(flat: Path, tiles: int, out: Path) -> Path:
-    """``tiles`` copies of ``flat`` in a near-square grid, written one flat at a time (no more than one
-    flat's points in memory however large the floor)."""
+def tile_floor(flat: Path, tiles: int, out: Path, storeys: int = 1) -> Path:
+    """``tiles`` copies of ``flat`` in a near-square grid on each of ``storeys`` storeys (the flat's own
+    height plus a ``SLAB_M`` slab apart), written one flat at a time (no more than one flat's points in
+    memory however large the building)."""
     from frinet_cli.pointcloud.ply import read_ply
 
     points, _ = read_ply(flat, with_colors=False)
     lower, upper = points.min(axis=0), points.max(axis=0)
     pitch = upper[:2] - lower[:2] + GAP_M
+    storey_height = upper[2] - lower[2] + SLAB_M
     columns = math.ceil(math.sqrt(tiles))
     header = ("ply\nformat binary_little_endian 1.0\ncomment tiled by benchmarks/buildings.py\n"
-              f"element vertex {len(points) * tiles}\nproperty float x\nproperty float y\nproperty float z\n"
-              "end_header\n")  # fmt: skip
+              f"element vertex {len(points) * tiles * storeys}\nproperty float x\nproperty float y\n"
+              "property float z\nend_header\n")  # fmt: skip
     with open(out, "wb") as handle:
         handle.write(header.encode("ascii"))
-        for tile in range(tiles):
-            shift = np.array([(tile % columns) * pitch[0], (tile // columns) * pitch[1], 0.0])
-            handle.write((points + shift).astype("<f4").tobytes())
+        for storey in range(storeys):
+            for tile in range(tiles):
+                shift = np.array([(tile % columns) * pitch[0], (tile // columns) * pitch[1], storey * storey_height])
+                handle.write((points + shift).astype("<f4").tobytes())
     return out
 
 
@@ -87,6 +92,7 @@ def main() -> None:
     parser.add_argument("--max-points", type=float, default=50.0, help="stop after this many million points")
     parser.add_argument("--flat-points", type=int, default=1_000_000, help="points of the tiled flat")
     parser.add_argument("--seed", type=int, default=3)
+    parser.add_argument("--storeys", type=int, default=1, help="storeys the points are spread over, stacked")
     parser.add_argument("--commands", default="preprocess,predict")
     parser.add_argument("--out", type=Path, default=RESULTS)
     parser.add_argument("--keep", type=Path, default=None, help="folder for the scans (default: a temporary one)")
@@ -98,9 +104,11 @@ def main() -> None:
         folder = Path(tmp)
         flat = make_flat(folder, args.flat_points, args.seed)
         for size in sizes:
-            tiles = max(1, round(size * 1e6 / args.flat_points))
-            scan = tile_floor(flat, tiles, folder / f"floor_{tiles}.ply")
-            row = {"points": tiles * args.flat_points, "flats": tiles, "file_mb": scan.stat().st_size / 2**20}
+            tiles = max(1, round(size * 1e6 / args.flat_points / args.storeys))
+            scan = tile_floor(flat, tiles, folder / f"floor_{tiles}.ply", args.storeys)
+            flats = tiles * args.storeys
+            row = {"points": flats * args.flat_points, "flats": flats, "storeys": args.storeys,
+                   "file_mb": scan.stat().st_size / 2**20}
             for command in commands:
                 out = folder / ("out.frinet.npz" if command == "preprocess" else "out.geojson")
                 row[command] = run_command([command, str(scan), "-o", str(out)])
@@ -120,6 +128,7 @@ def main() -> None:
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores",
         "note": "wall clock on a machine whose cores other jobs shared; cpu_s is this process's own work",
         "flat_points": args.flat_points,
+        "storeys": args.storeys,
         "seed": args.seed,
         "rows": rows,
     }
