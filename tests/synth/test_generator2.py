@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 from frinet_cli.cli import app
 from frinet_cli.synth import surfaces as sf
 from frinet_cli.synth.dataset import ScenePaths, SynthConfig, generate_dataset, make_scene, scene_plan
-from frinet_cli.synth.ground_truth import GENERATOR_1_TAGS, TAGS, ground_truth
+from frinet_cli.synth.ground_truth import GENERATOR_1_TAGS, GENERATOR_2_TAGS, ground_truth
 from frinet_cli.synth.layout import LayoutConfig, generate_layout
 from frinet_cli.synth.realism import SWITCHES, RealismConfig, draw_capture
 from frinet_cli.synth.scene import MissingWalls, _missing_walls
@@ -93,10 +93,10 @@ def test_generator_2_dataset_records_its_version_and_every_tag(tmp_path):
     manifest = json.loads((tmp_path / "dataset.json").read_text())
     assert manifest["generator_version"] == manifest["settings"]["generator_version"] == "2"
     assert set(manifest["settings"]["realism"]) == set(SWITCHES)
-    assert set(manifest["tags"]) == set(TAGS)
+    assert set(manifest["tags"]) == set(GENERATOR_2_TAGS)
     for scene_id, split in scene_plan(config):
         gt = json.loads(ScenePaths.of(tmp_path, split, scene_id).gt.read_text())
-        assert gt["generator_version"] == "2" and set(gt["tags"]) == set(TAGS)
+        assert gt["generator_version"] == "2" and set(gt["tags"]) == set(GENERATOR_2_TAGS)
         assert gt["tags"]["exterior_clutter"] == (gt["scan"]["capture"]["exterior"]["points"] > 0)
     with pytest.raises(Exception, match="generator_version"):  # resuming it as generator 1 is refused
         generate_dataset(tmp_path, dataclasses.replace(config, generator=1))
@@ -255,7 +255,7 @@ def test_command_line_generator_option(tmp_path):
     assert result.exit_code == 0, result.output
     assert json.loads((out / "dataset.json").read_text())["generator_version"] == "2"
     result = subprocess.run(
-        [sys.executable, "-m", "frinet_cli.cli", "synth", str(tmp_path / "v3"), "--count", "1", "--generator", "3"],
+        [sys.executable, "-m", "frinet_cli.cli", "synth", str(tmp_path / "v4"), "--count", "1", "--generator", "4"],
         capture_output=True,
         text=True,
     )

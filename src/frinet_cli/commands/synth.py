@@ -57,7 +57,18 @@ def synth(
     generator: int = typer.Option(
         1,
         "--generator",
-        help="Generator version: 1 (the original scenes, reproduced exactly) or 2 (adds real-capture effects).",
+        help="Generator version: 1 (the original scenes, reproduced exactly), 2 (adds real-capture effects) or 3 "
+        "(generator 2 plus phone-LiDAR captures and open-plan flats).",
+    ),
+    capture: str | None = typer.Option(
+        None,
+        "--capture",
+        help="With --generator 3: 'phone' makes every scene a phone-LiDAR capture (a test subset of them alone).",
+    ),
+    layout: str | None = typer.Option(
+        None,
+        "--layout",
+        help="With --generator 3: 'open-plan' makes every flat open plan (living room, kitchen and dining one room).",
     ),
     annotate_only: bool = typer.Option(
         False,
@@ -97,6 +108,11 @@ def synth(
     (whole wall stretches gone from both faces). Generator 1 stays the default and gives the same scenes, byte
     for byte, as before.
 
+    --generator 3 is generator 2 plus phone_lidar (a walked phone: 3-5 m range, dense floor and ceiling, patchy
+    walls, heavy furniture, drift along the walk, a mesh export's sampling) and open_plan (an L, T, U or stepped
+    living room with the kitchen and dining open to it, stubs of wall, counters and islands); --capture phone
+    and --layout open-plan make every scene that kind.
+
     The folder gets scans/<split>/<id>.ply and gt/<split>/<id>.json (metres, the scan's frame) and, unless
     --no-images, the preprocessed <split>/<id>.png and height/<split>/<id>.png, transforms/<split>/<id>.json
     and annotations/<split>.json in pixels, which 'frinet train' reads like Structured3D. Finished scenes are
@@ -119,7 +135,8 @@ def synth(
     plan = plan_synth(SynthOptions(
         out_dir=out_dir, count=count, seed=seed, split_counts=split_counts, points=points, units=units.value,
         size=size, workers=workers, no_images=no_images, preview=preview, only_splits=only_splits, scenes=scenes,
-        generator=generator, annotate_only=annotate_only, buildings=buildings, storeys=storeys,
+        generator=generator, capture=capture, layout=layout, annotate_only=annotate_only, buildings=buildings,
+        storeys=storeys,
         flats_per_floor=flats_per_floor, density=density,
     ))  # fmt: skip
     if plan.finished is not None:

@@ -41,13 +41,14 @@ from frinet_cli.synth.ply import write_ply
 from frinet_cli.synth.preview import preview_image
 from frinet_cli.synth.realism import RealismConfig, draw_capture
 from frinet_cli.synth.scan import Scan, ScanConfig, synthesize_scan
+from frinet_cli.synth.styles import StyleConfig, draw_styles
 
 DATASET_NAME = "frinet-synthetic"
 SPLITS = ("train", "val", "test")
 STRUCTURED3D_SPLIT = (3000, 250, 250)  # scenes 0-2999 train, 3000-3249 val, 3250-3499 test
 MANIFEST = "dataset.json"
 MM_FRACTION = 0.2  # of scenes written in millimetres when units == "mixed"
-GENERATORS = (1, 2)  # 1: the original scenes, draw for draw; 2: adds the switches of synth.realism
+GENERATORS = (1, 2, 3)  # 1: the original scenes, draw for draw; 2: adds synth.realism's switches; 3: synth.styles
 
 
 @dataclass(frozen=True)
@@ -68,6 +69,7 @@ class SynthConfig:
     layout: LayoutConfig = field(default_factory=LayoutConfig)
     scan: ScanConfig = field(default_factory=ScanConfig)  # its points and units are set from the above
     realism: RealismConfig = field(default_factory=RealismConfig)  # generator 2's switches
+    styles: StyleConfig = field(default_factory=StyleConfig)  # generator 3's: phone LiDAR, open plan
 
     def __post_init__(self) -> None:
         if self.count < 1:
@@ -98,6 +100,8 @@ class SynthConfig:
     def settings(self) -> dict:
         """Everything that decides the scenes' content; a resumed run must match it."""
         realism = {"realism": asdict(self.realism)} if self.generator >= 2 else {}
+        if self.generator >= 3:
+            realism["styles"] = asdict(self.styles)
         return json.loads(
             json.dumps(
                 {
@@ -161,11 +165,19 @@ def scene_seed(seed: int, scene_id: int) -> int:
 
 def make_scene(config: SynthConfig, scene_id: int) -> tuple[int, Layout, Scan]:
     """Scene ``scene_id`` of the dataset: its seed, layout and scan (nothing written). Generator 2
-    draws its switches from a stream of their own, so layout and scan keep generator 1's streams."""
+    draws its switches from a stream of their own, so layout and scan keep generator 1's streams;
+    generator 3 draws its two from another, so a scene with neither is generator 2's."""
     seed = scene_seed(config.seed, scene_id)
     capture = draw_capture(np.random.default_rng([seed, 3]), config.realism) if config.generator >= 2 else None
+    styles = draw_styles(np.random.default_rng([seed, 4]), config.styles) if config.generator >= 3 else None
+    if styles is not None:
+        capture = styles.capture(capture)
     layout_config = config.layout if capture is None else capture.layout_config(config.layout)
-    layout = generate_layout(np.random.default_rng([seed, 0]), layout_config)
+    open_plan = None
+    if styles is not None:
+        layout_config = styles.layout_config(layout_config)
+        open_plan = config.styles.open_plan if styles.open_plan else None
+    layout = generate_layout(np.random.default_rng([seed, 0]), layout_config, open_plan)
     units = config.units
     if units == "mixed":
         units = "mm" if np.random.default_rng([seed, 2]).random() < MM_FRACTION else "m"
@@ -173,7 +185,9 @@ def make_scene(config: SynthConfig, scene_id: int) -> tuple[int, Layout, Scan]:
     if capture is not None:
         capture.label_rooms(layout)
         scan_config = capture.scan_config(scan_config)
-    scan = synthesize_scan(layout, scan_config, np.random.default_rng([seed, 1]), capture)
+    if styles is not None:
+        scan_config = styles.scan_config(scan_config)
+    scan = synthesize_scan(layout, scan_config, np.random.default_rng([seed, 1]), capture, styles)
     return seed, layout, scan
 
 

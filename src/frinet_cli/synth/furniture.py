@@ -10,7 +10,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from shapely import LineString, Polygon
+from shapely import LineString, Point, Polygon
+from shapely.geometry.polygon import orient as orient_polygon
 from shapely.prepared import prep
 
 from frinet_cli.synth.layout import Layout, LayoutRoom
@@ -32,6 +33,7 @@ class Box:
     room: int
     colour: np.ndarray
     occludes: bool = True  # thin legs are not worth a ray test
+    wall: bool = False  # a stub of wall in an open-plan room: scanned as wall, not furniture
 
     @property
     def axes(self) -> tuple[np.ndarray, np.ndarray]:
@@ -120,6 +122,86 @@ def furnish(rng: np.random.Generator, layout: Layout, clutter: str) -> list[Box]
             placer.place("clutter", "free" if rng.random() < 0.5 else "wall", (0.25, 0.7), (0.25, 0.6), (0.2, 0.9))
         boxes.extend(placer.boxes)
     return boxes
+
+
+def furnish_open_plan(rng: np.random.Generator, layout: Layout, boxes: list[Box]) -> dict:
+    """An open-plan room's stubs of wall (as boxes scanned as wall) and its kitchen part's counters
+    against the room's walls, with an island in its middle or a peninsula along the open side where the
+    wall was, when they fit; added to ``boxes``. Returns what was placed (the capture record)."""
+    plan = layout.open_plan
+    room = layout.rooms[plan.room]
+    paint = np.array([232.0, 229.0, 222.0])
+    for centre, half, yaw in plan.stubs:
+        boxes.append(Box(np.asarray(centre), np.asarray(half), yaw, 0.0, room.ceiling, room.id, paint, wall=True))
+    placed = {"counters": 0, "island": False, "peninsula": False}
+    part = plan.kitchen
+    if part is None or part.is_empty or part.area < 3.0:
+        return placed
+    # The room was furnished as a living room; its kitchen part is furnished as a kitchen instead.
+    boxes[:] = [b for b in boxes if b.wall or b.room != room.id or not b.footprint().intersects(part)]
+    kitchen = LayoutRoom(room.id, "kitchen", room.category_id, orient_polygon(part), room.ceiling)
+    placer = _RoomPlacer(rng, kitchen, _door_zones(layout).get(room.id, []), _window_zones(layout, room.id))
+    placer.footprints = [b.footprint().buffer(0.05) for b in boxes if b.room == room.id]
+    on_wall = [room.polygon.exterior.distance(LineString([a, b]).centroid) < 1e-3 for a, b in placer.edges]
+    open_edges = [edge for edge, wall in zip(placer.edges, on_wall) if not wall]
+    placer.edges = [edge for edge, wall in zip(placer.edges, on_wall) if wall]  # counters stand against walls
+    placer.lengths = np.array([np.linalg.norm(b - a) for a, b in placer.edges])
+    placer.tall_cover = np.zeros(len(placer.edges))
+    before = len(placer.boxes)
+    if len(placer.edges):
+        placer.place("counter", "counter", (1.6, 3.6), (0.58, 0.65), (0.86, 0.92))
+        placer.place("fridge", "wall", (0.6, 0.75), (0.6, 0.7), (1.7, 2.0))
+    placed["counters"] = int(sum(1 for b in placer.boxes[before:] if b.z0 == 0.0 and b.z1 < 1.0))
+    if plan.peninsula and open_edges:
+        placed["peninsula"] = _peninsula(rng, placer, room, max(open_edges, key=lambda e: np.linalg.norm(e[1] - e[0])))
+    if plan.island and part.area >= 9.0 and not placed["peninsula"]:
+        placed["island"] = _island(rng, placer, part)
+    boxes.extend(placer.boxes)
+    return placed
+
+
+def _peninsula(rng, placer: _RoomPlacer, room: LayoutRoom, edge) -> bool:
+    """A breakfast bar along the open side, from the end of it that meets a wall."""
+    a, b = edge
+    if room.polygon.exterior.distance(_point(a)) > room.polygon.exterior.distance(_point(b)):
+        a, b = b, a  # start at the wall
+    length = float(np.linalg.norm(b - a))
+    if length < 1.5:
+        return False
+    u = (b - a) / length
+    inward = np.array([-u[1], u[0]])  # the part is counter-clockwise: its inside is on the left
+    w, d, h = rng.uniform(0.45, 0.75) * length, rng.uniform(0.6, 0.9), rng.uniform(0.88, 1.05)
+    box = Box(a + u * (w / 2 + 0.02) + inward * (d / 2 + 0.02), np.array([w / 2, d / 2]), math.atan2(u[1], u[0]),
+              0.0, h, room.id, _colour(rng, "counter"))  # fmt: skip
+    if not placer._fits(box, None):
+        return False
+    placer._commit(box, None)
+    return True
+
+
+def _island(rng, placer: _RoomPlacer, part: Polygon) -> bool:
+    """A kitchen island with a metre of floor round it."""
+    edges = placer.edges or [(np.zeros(2), np.array([1.0, 0.0]))]
+    a, b = max(edges, key=lambda e: np.linalg.norm(e[1] - e[0]))  # along the kitchen's longest wall
+    yaw = math.atan2(b[1] - a[1], b[0] - a[0])
+    for _ in range(10):
+        w, d, h = rng.uniform(1.4, 2.6), rng.uniform(0.8, 1.1), rng.uniform(0.88, 0.94)
+        area = part.buffer(-(0.9 + d / 2))
+        if area.is_empty:
+            return False
+        x0, y0, x1, y1 = area.bounds
+        box = Box(np.array([rng.uniform(x0, x1), rng.uniform(y0, y1)]), np.array([w / 2, d / 2]), yaw, 0.0, h,
+                  placer.room.id, _colour(rng, "counter"))  # fmt: skip
+        footprint = box.footprint()
+        clear = not any(footprint.buffer(0.85).intersects(f) for f in placer.footprints)
+        if clear and part.buffer(-0.9).contains(footprint):
+            placer._commit(box, None)
+            return True
+    return False
+
+
+def _point(xy) -> Point:
+    return Point(float(xy[0]), float(xy[1]))
 
 
 class _RoomPlacer:

@@ -17,14 +17,17 @@ from frinet_cli.jsonfile import read_json
 from frinet_cli.synth.layout import Layout
 from frinet_cli.synth.realism import SWITCHES
 from frinet_cli.synth.scan import Scan
+from frinet_cli.synth.styles import STYLE_SWITCHES
 
 GENERATOR_1_TAGS = ("manhattan", "diagonal_walls", "rotated", "heavy_clutter", "single_room")
-TAGS = GENERATOR_1_TAGS + SWITCHES  # a generator-1 scene has the first five; a missing tag reads false
+GENERATOR_2_TAGS = GENERATOR_1_TAGS + SWITCHES
+TAGS = GENERATOR_2_TAGS + STYLE_SWITCHES  # each generator has its own and the earlier ones'; a missing tag reads false
 
 
 def scene_tags(layout: Layout, scan: Scan) -> dict[str, bool]:
     """Subsets for accuracy reports: plan shape (layout) and capture conditions (scan); generator 2
-    adds one tag per switch of :mod:`frinet_cli.synth.realism`."""
+    adds one tag per switch of :mod:`frinet_cli.synth.realism`, generator 3 those of
+    :mod:`frinet_cli.synth.styles`."""
     off_axis = abs((np.degrees(scan.yaw) + 45.0) % 90.0 - 45.0)
     return dict(layout.tags) | {"rotated": bool(off_axis > 1.0), "heavy_clutter": scan.clutter == "heavy"} | scan.tags
 

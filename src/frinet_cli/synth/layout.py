@@ -17,6 +17,7 @@ from shapely.geometry.polygon import orient
 from frinet_cli.data.categories import room_category_id
 from frinet_cli.synth import footprint as fp
 from frinet_cli.synth.labels import assign_labels
+from frinet_cli.synth.open_plan import OpenPlan, OpenPlanLayout, choose_group, largest_polygon, merge, place_stubs, shape_of, tidy
 from frinet_cli.synth.openings import (
     Opening,
     Segment,
@@ -71,6 +72,7 @@ class Layout:
     exterior_thickness: float
     tags: dict[str, bool]
     seed: int | None = None
+    open_plan: OpenPlanLayout | None = None  # generator 3: the merged room, its parts and stubs
 
     @property
     def ceiling(self) -> float:
@@ -78,9 +80,12 @@ class Layout:
 
 
 def generate_layout(
-    seed: int | np.random.SeedSequence | np.random.Generator, config: LayoutConfig = LayoutConfig()
+    seed: int | np.random.SeedSequence | np.random.Generator,
+    config: LayoutConfig = LayoutConfig(),
+    open_plan: OpenPlan | None = None,
 ) -> Layout:
-    """One flat, fully determined by ``seed``."""
+    """One flat, fully determined by ``seed``; with ``open_plan`` (generator 3) the living room and some
+    neighbours are one open room (:mod:`frinet_cli.synth.open_plan`)."""
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     weights = _ROOM_COUNT_WEIGHTS[config.min_rooms - 1 : config.max_rooms]
     n_rooms = config.min_rooms + int(rng.choice(len(weights), p=weights / weights.sum()))
@@ -91,7 +96,7 @@ def generate_layout(
         features = set(rng.choice(_FEATURES, size=k, replace=False, p=_FEATURE_WEIGHTS))
     fallback = None
     for attempt in range(20):
-        layout = _attempt(rng, n_rooms, features, config)
+        layout = _attempt(rng, n_rooms, features, config, open_plan)
         if layout is None:
             if attempt % 3 == 2:  # a crowded outline keeps failing: try with fewer rooms
                 n_rooms = max(config.min_rooms, n_rooms - 1)
@@ -105,7 +110,7 @@ def generate_layout(
     return fallback
 
 
-def _attempt(rng, n_rooms: int, features: set[str], config: LayoutConfig) -> Layout | None:
+def _attempt(rng, n_rooms: int, features: set[str], config: LayoutConfig, open_plan=None) -> Layout | None:
     pconf = config.partition
     outline = _outline(rng, n_rooms, features, config)
     if outline is None or not outline.is_valid or not room_shaped(outline, pconf.min_width):
@@ -136,6 +141,13 @@ def _attempt(rng, n_rooms: int, features: set[str], config: LayoutConfig) -> Lay
         neighbours,
         [sum(s.length for s in f) for f in facade],
     )
+    merged = None
+    if open_plan is not None:  # draws only here, so a flat without it keeps its draws
+        made = _open_plan(rng, cells, walls, labels, outline, t_ext, open_plan)
+        if made is None:
+            return None
+        cells, walls, interiors, labels, merged = made
+        shared, facade = _contacts(cells, walls, outline, t_ext)
     ceiling = float(rng.uniform(*config.ceiling))
     doors = place_doors(rng, labels, shared, facade, ceiling)
     windows = place_windows(rng, labels, facade, ceiling)
@@ -156,7 +168,29 @@ def _attempt(rng, n_rooms: int, features: set[str], config: LayoutConfig) -> Lay
         "heavy_clutter": False,
         "single_room": len(rooms) == 1,
     }
-    return Layout(rooms, doors, windows, outline, footprint, all_walls, t_ext, tags)
+    return Layout(rooms, doors, windows, outline, footprint, all_walls, t_ext, tags, open_plan=merged)
+
+
+def _open_plan(rng, cells: list[Cell], walls: list[Wall], labels: list[str], outline, t_ext: float, spec: OpenPlan):
+    """The cells, walls, interiors and labels with the living room's group merged, and the record of
+    the merge; None when this partition has no group to merge (the attempt is drawn again)."""
+    group = choose_group(rng, cells, labels, spec)
+    made = None if group is None else merge(rng, cells, walls, group, spec)
+    if made is None:
+        return None
+    merged_cells, kept, removed, seeds = made
+    interiors = _interiors(merged_cells, kept, outline, t_ext)
+    if interiors is None:
+        return None
+    first = min(group)
+    room = interiors[first] = tidy(interiors[first], [p for i, p in enumerate(interiors) if i != first])
+    kept_cells = [i for i in range(len(cells)) if i == first or i not in group]
+    new_labels = [labels[group[0]] if i == first else labels[i] for i in kept_cells]
+    parts = [largest_polygon(cells[i].polygon.intersection(room)) for i in group]
+    record = OpenPlanLayout(first, parts, [labels[i] for i in group], removed, place_stubs(seeds, room), shape_of(room))
+    record.island = bool(rng.random() < spec.island_probability)
+    record.peninsula = bool(rng.random() < spec.peninsula_probability)
+    return merged_cells, kept, interiors, new_labels, record
 
 
 def _outline(rng, n_rooms: int, features: set[str], config: LayoutConfig) -> Polygon | None:

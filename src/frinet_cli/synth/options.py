@@ -35,6 +35,8 @@ class SynthOptions:
     only_splits: str | None = None  # "val,test"
     scenes: str | None = None  # "FIRST:LAST"
     generator: int = 1
+    capture: str | None = None  # "phone": every scene a phone-LiDAR capture (generator 3)
+    layout: str | None = None  # "open-plan": every flat open plan (generator 3)
     annotate_only: bool = False
     buildings: int | None = None  # a split of this many buildings instead of flats
     storeys: str = "2-4"  # "N" or "LOW-HIGH"
@@ -51,6 +53,7 @@ class SynthOptions:
         if count is None and counts is None:
             raise UsageError("give --count N (or --split-counts TRAIN,VAL,TEST, or --buildings N)")
         return SynthConfig(
+            styles=self._styles(),
             count=sum(counts) if count is None else count,
             seed=self.seed,
             split_counts=counts,
@@ -64,6 +67,18 @@ class SynthOptions:
             generator=self.generator,
         )
 
+    def _styles(self):
+        from frinet_cli.synth.styles import CAPTURES, LAYOUTS, StyleConfig
+
+        for option, value, allowed in (("--capture", self.capture, CAPTURES), ("--layout", self.layout, LAYOUTS)):
+            if value is None:
+                continue
+            if value not in allowed:
+                raise UsageError(f"{option} must be one of {', '.join(allowed)}, got {value!r}")
+            if self.generator != 3:
+                raise UsageError(f"{option} {value} is a kind of scene of generator 3: add --generator 3")
+        return StyleConfig().forced(self.capture, self.layout)
+
     def building_config(self):
         from frinet_cli.synth.building import BuildingConfig
         from frinet_cli.synth.building_dataset import BuildingSplitConfig
@@ -72,7 +87,8 @@ class SynthOptions:
             raise UsageError("--buildings writes a split of its own: give it without --count or --split-counts")
         flat_only = {"--preview": self.preview, "--only-splits": self.only_splits, "--scenes": self.scenes,
                      "--annotate-only": self.annotate_only, "--units mm": self.units != "m",
-                     "--generator 2": self.generator != 1}  # fmt: skip
+                     "--generator 2 or 3": self.generator != 1, "--capture": self.capture,
+                     "--layout": self.layout}  # fmt: skip
         given = [name for name, value in flat_only.items() if value]
         if given:
             raise UsageError(f"{', '.join(given)} cannot be combined with --buildings")

@@ -20,13 +20,15 @@ from shapely.prepared import prep
 from frinet_cli.errors import ConfigError
 from frinet_cli.synth import surfaces as sf
 from frinet_cli.synth.exterior import build_exterior, exterior_colours, exterior_points
-from frinet_cli.synth.furniture import CLUTTER_LEVELS, CLUTTER_WEIGHTS, Box, furnish
+from frinet_cli.synth.furniture import CLUTTER_LEVELS, CLUTTER_WEIGHTS, Box, furnish, furnish_open_plan
 from frinet_cli.synth.layout import Layout
 from frinet_cli.synth.openings import polygon_edges
+from frinet_cli.synth.phone import PhoneEffects, phone_path
 from frinet_cli.synth.realism import Capture
 from frinet_cli.synth.scan_config import UNITS, ScanConfig
 from frinet_cli.synth.scene import MissingWalls, Style, scene_flats, scene_rectangles
 from frinet_cli.synth.stations import place_stations
+from frinet_cli.synth.styles import Styles
 from frinet_cli.synth.visibility import pocket_edges, scanner_weights
 
 
@@ -65,9 +67,11 @@ def synthesize_scan(
     config: ScanConfig = ScanConfig(),
     rng: np.random.Generator | None = None,
     capture: Capture | None = None,
+    styles: Styles | None = None,
 ) -> Scan:
     """A scan of ``layout``; all randomness comes from ``rng``. ``capture`` (generator 2) adds the
-    drawn switches' effects; without it the scan is generator 1's, draw for draw."""
+    drawn switches' effects, ``styles`` (generator 3) a phone capture and an open plan's furniture;
+    without them the scan is generator 1's, draw for draw."""
     if config.units not in UNITS:
         raise ConfigError(f"scan units must be one of {sorted(UNITS)}, got {config.units!r}")
     rng = rng if rng is not None else np.random.default_rng()
@@ -78,7 +82,12 @@ def synthesize_scan(
     elif clutter not in CLUTTER_LEVELS:
         raise ConfigError(f"clutter must be 'random' or one of {sorted(CLUTTER_LEVELS)}, got {clutter!r}")
     boxes = furnish(rng, layout, clutter)
-    scanners, scanner_room = place_stations(rng, layout, boxes, config.scanner_height, config.mobile_probability)
+    open_plan = furnish_open_plan(rng, layout, boxes) if layout.open_plan is not None else None
+    phone_spec = styles.config.phone_lidar if styles is not None and styles.phone else None
+    if phone_spec is not None:
+        scanners, scanner_room = phone_path(rng, layout, boxes, phone_spec)
+    else:
+        scanners, scanner_room = place_stations(rng, layout, boxes, config.scanner_height, config.mobile_probability)
     if capture is not None and capture.on("single_viewpoint"):
         one = int(rng.integers(len(scanners)))  # a single room: any of its stations
         scanners, scanner_room = scanners[[one]], scanner_room[[one]]
@@ -101,12 +110,18 @@ def synthesize_scan(
     registration = rng.normal(0.0, config.registration_noise, (len(scanners), 3)) * [1, 1, 0.3]
     sampler = _Sampler(layout, rects, flats, table, scanners, scanner_room, boxes)
     saturation = rng.uniform(*config.saturation_distance)
+    phone = None if phone_spec is None else PhoneEffects(rng, phone_spec, scanners, table)
+    sampler.max_range = None if phone is None else phone.max_range  # before the exterior is cast
     effects = (
         None if capture is None else _CaptureEffects(rng, capture, layout, table, sampler, boxes, saturation, n_surface)
     )
     if effects is not None:
         n_surface = max(n_surface - len(effects.exterior), 0)
+    if phone is not None:
+        sampler.keep_factor = _combined(sampler.keep_factor, phone.keep_factor)
     kept, station = sampler.visible(rng, n_surface, saturation, config.holes)
+    if phone is not None:
+        kept = phone.mesh(kept, station)
 
     sigma = rng.uniform(*config.noise)
     xyz = kept.xyz + rng.normal(0.0, sigma, kept.xyz.shape) + registration[station]
@@ -117,6 +132,8 @@ def synthesize_scan(
         xyz = effects.drift(xyz, table.room[kept.surface])
         extra_xyz = np.vstack([effects.exterior + rng.normal(0.0, sigma, effects.exterior.shape), extra_xyz])
         extra_colour = np.vstack([effects.exterior_colour, extra_colour])
+    if phone is not None:
+        xyz = phone.drift(xyz, station)
     xyz = np.vstack([xyz, extra_xyz])
     colour = np.vstack([colour, extra_colour])
     kind = np.concatenate([kind, np.full(len(extra_xyz), sf.OUTLIER)])
@@ -135,9 +152,34 @@ def synthesize_scan(
         units=config.units,
         clutter=clutter,
         scanners=_rigid(scanners, yaw, translation),
-        tags={} if effects is None else effects.tags(),
-        capture=None if effects is None else effects.record(),
+        tags=({} if effects is None else effects.tags()) | _style_tags(styles, phone, layout),
+        capture=_capture_record(effects, styles, phone, layout, open_plan),
     )
+
+
+def _combined(first, second):
+    """Two keep factors multiplied (either may be None)."""
+    if first is None:
+        return second
+    return lambda samples: first(samples) * second(samples)
+
+
+def _style_tags(styles: Styles | None, phone: PhoneEffects | None, layout: Layout) -> dict[str, bool]:
+    if styles is None:
+        return {}
+    return {"phone_lidar": phone is not None, "open_plan": layout.open_plan is not None}
+
+
+def _capture_record(effects, styles: Styles | None, phone: PhoneEffects | None, layout: Layout, open_plan):
+    """Generator 2's record, and generator 3's: the phone's walk and drift, the open plan's merge and
+    furniture (None where the switch is off)."""
+    if effects is None:
+        return None
+    record = effects.record()
+    if styles is not None:
+        record["phone_lidar"] = None if phone is None else phone.record()
+        record["open_plan"] = None if layout.open_plan is None else layout.open_plan.record() | open_plan
+    return record
 
 
 class _Sampler:
@@ -223,7 +265,8 @@ class _CaptureEffects:
         high = config.aimed_high
         floor_keep = float(rng.uniform(*high.floor_keep)) if self.aimed_high else 1.0
         self._max_range = float(rng.uniform(*high.max_range)) if self.aimed_high else None
-        sampler.max_range = self._max_range
+        if self._max_range is not None:  # otherwise the sampler keeps its range (a phone's, or none)
+            sampler.max_range = self._max_range
         kinds, ceiling = table.kind, layout.ceiling
 
         def keep_factor(samples: sf.Samples) -> np.ndarray:

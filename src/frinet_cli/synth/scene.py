@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from shapely import LineString, Point
+from shapely import LineString, Point, unary_union
 from shapely.prepared import prep
 
 from frinet_cli.synth import surfaces as sf
@@ -138,14 +138,16 @@ def _add_box(out: sf.RectangleList, box: Box) -> None:
     h = np.array([0.0, 0.0, box.z1 - box.z0])
     corner = c - hu - hv
     top = corner + h
-    out.add(top, 2 * hu, 2 * hv, np.array([0, 0, 1.0]), box.room, sf.FURNITURE, box.colour)
+    kind = sf.WALL if box.wall else sf.FURNITURE
+    if not box.wall:  # a stub's top is in the ceiling
+        out.add(top, 2 * hu, 2 * hv, np.array([0, 0, 1.0]), box.room, kind, box.colour)
     if box.z0 > 0.15:
-        out.add(corner, 2 * hu, 2 * hv, np.array([0, 0, -1.0]), box.room, sf.FURNITURE, box.colour)
+        out.add(corner, 2 * hu, 2 * hv, np.array([0, 0, -1.0]), box.room, kind, box.colour)
     nu, nv = hu / max(box.half[0], 1e-9), hv / max(box.half[1], 1e-9)
-    out.add(corner, 2 * hu, h, -nv, box.room, sf.FURNITURE, box.colour)
-    out.add(corner + 2 * hv, 2 * hu, h, nv, box.room, sf.FURNITURE, box.colour)
-    out.add(corner, 2 * hv, h, -nu, box.room, sf.FURNITURE, box.colour)
-    out.add(corner + 2 * hu, 2 * hv, h, nu, box.room, sf.FURNITURE, box.colour)
+    out.add(corner, 2 * hu, h, -nv, box.room, kind, box.colour)
+    out.add(corner + 2 * hv, 2 * hu, h, nv, box.room, kind, box.colour)
+    out.add(corner, 2 * hv, h, -nu, box.room, kind, box.colour)
+    out.add(corner + 2 * hu, 2 * hv, h, nu, box.room, kind, box.colour)
 
 
 def _missing_walls(rng, layout: Layout, spec: MissingWalls) -> dict[tuple[int, int], list[tuple]]:
@@ -201,12 +203,14 @@ def _other_faces(layout: Layout, room_id: int, k: int, s0: float, s1: float, z0:
 def scene_flats(layout: Layout, style: Style, floor_density: float, ceiling_density: float) -> list[sf.Flat]:
     """Floors, ceilings and door thresholds; densities are relative to the walls'."""
     flats = []
+    stubs = layout.open_plan.stub_footprints() if layout.open_plan is not None else []
     for room in layout.rooms:
-        flats.append(sf.Flat(room.polygon, 0.0, True, room.id, sf.FLOOR, style.floor[room.id], floor_density))
+        polygon = room.polygon
+        if stubs and room.id == layout.open_plan.room:  # no floor or ceiling inside a stub of wall
+            polygon = polygon.difference(unary_union(stubs))
+        flats.append(sf.Flat(polygon, 0.0, True, room.id, sf.FLOOR, style.floor[room.id], floor_density))
         if ceiling_density > 0:
-            flats.append(
-                sf.Flat(room.polygon, room.ceiling, False, room.id, sf.CEILING, style.ceiling, ceiling_density)
-            )
+            flats.append(sf.Flat(polygon, room.ceiling, False, room.id, sf.CEILING, style.ceiling, ceiling_density))
     for door in layout.doors:  # the threshold under a door belongs to the floor as well
         room = next(r for r in door.rooms if r >= 0)
         threshold = LineString(door.segment).buffer(door.thickness / 2, cap_style="flat")
