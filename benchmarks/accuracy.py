@@ -18,6 +18,11 @@ Walls and heights (``--no-walls`` leaves them out): the median error of the wall
 faces are scanned and of the room heights, on the ground truth's rooms, against the generator's truth
 (:mod:`frinet_cli.evaluation.walls`), written to ``benchmarks/results/walls.json``.
 
+Plan rules, on every plan the run makes, at no extra cost: the largest area two rooms share
+and the largest gap between a room's ``area_m2`` and its polygon's area, as the GeoJSON states them
+(:mod:`frinet_cli.evaluation.plan_rules`), and how many plans break either rule; in the accuracy JSON.
+``--limit N`` scores the split's first N scenes only (every table).
+
 Run: ``.venv/bin/python benchmarks/accuracy.py --data /path/to/synth --checkpoint CKPT`` (default:
 the bundled model). Prints a table and writes ``benchmarks/results/accuracy.json``. ``--evidence image``
 fits to the walls the images show instead of the scan's (the path of Structured3D and density PNGs).
@@ -37,6 +42,7 @@ from shapely import Polygon
 
 from frinet_cli.atomic import write_text
 from frinet_cli.errors import ConfigError
+from frinet_cli.evaluation.plan_rules import PlanRuleCounts
 from frinet_cli.evaluation.predictions import read_prediction
 from frinet_cli.evaluation.room_errors import GT_KINDS, PREDICTION_KINDS, building_outline, lies_outside
 from frinet_cli.evaluation.runner import evaluate_predictor
@@ -73,6 +79,7 @@ def main() -> None:
     parser.add_argument("--no-openings", action="store_true", help="leave out the doors and windows table")
     parser.add_argument("--no-walls", action="store_true", help="leave out the wall thickness and room height lines")
     parser.add_argument("--walls-out", type=Path, default=WALLS_RESULTS, help="where the walls' errors are written")
+    parser.add_argument("--limit", type=int, default=None, metavar="N", help="only the split's first N scenes")
     parser.add_argument(
         "--fit-config", type=_fit_config, default=FitConfig(), metavar="JSON",
         help='fitting parameters to change, as JSON, e.g. \'{"grow_m": 2.0}\' (fields of frinet_cli.fitting.FitConfig)',
@@ -99,6 +106,7 @@ def main() -> None:
 
     tags = {}
     results, table, errors_cm, seconds, outside, kinds = {}, {}, {}, {}, {}, {}
+    rules = {mode: PlanRuleCounts() for mode in args.fit}  # the two plan rules, on every plan made
     predictor = _OncePerImage(Predictor.from_checkpoint(checkpoint, device=args.device))
     for mode in args.fit:
         start = time.perf_counter()
@@ -106,6 +114,7 @@ def main() -> None:
             plan = PlanConfig.scoring(fit=mode, fit_config=args.fit_config, views=args.views, evidence=args.evidence)
             result = evaluate_predictor(
                 predictor, "synthetic", args.data, split=args.split, save_predictions=saved, plan=plan,
+                limit=args.limit, on_plan=rules[mode].add,
             )
             seconds[mode] = time.perf_counter() - start
             for record in result.scenes:
@@ -160,6 +169,8 @@ def main() -> None:
                   f"p95 {np.percentile(times, 95):.3f}, max {times.max():.3f}")
     fallbacks = sum(1 for r in results.get(FitMode.evidence, next(iter(results.values()))).scenes if r.fit_note)
     print(f"scenes where fitting fell back to the network's rooms: {fallbacks}")
+    for mode in args.fit:
+        print(rules[mode].describe(METHOD_NAMES[mode]))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     write_text(
         args.out,
@@ -180,6 +191,8 @@ def main() -> None:
                 "fit_fallbacks": fallbacks,
                 "rooms_outside_building": outside,
                 "room_errors": kinds,
+                "plan_rules": {m: rules[m].summary() for m in args.fit},
+                "limit": args.limit,
                 "missing": {m: [r.scene_id for r in res.missing] for m, res in results.items()},
                 "failed": {m: [r.scene_id for r in res.failed] for m, res in results.items()},
                 "paper_structured3d_reference": PAPER_STRUCTURED3D,
@@ -190,19 +203,20 @@ def main() -> None:
     if not args.no_openings:
         _openings_table(args.data, args.split, args.openings_out)
     if not args.no_walls:
-        _walls_table(args.data, args.split, args.walls_out)
+        _walls_table(args.data, args.split, args.walls_out, args.limit)
 
 
-def _walls_table(data: Path, split: str, out: Path) -> None:
+def _walls_table(data: Path, split: str, out: Path, limit: int | None = None) -> None:
     """Wall thickness where both faces are scanned, and room heights, against the generator's truth
     (:func:`frinet_cli.evaluation.walls.synthetic_wall_errors`: the measurement alone, on the true rooms)."""
     from frinet_cli.evaluation.walls import synthetic_wall_errors
 
     start = time.perf_counter()
-    errors = synthetic_wall_errors(data, split)
+    errors = synthetic_wall_errors(data, split, limit)
     print(errors.describe())
     out.parent.mkdir(parents=True, exist_ok=True)
-    summary = {"benchmark": "walls", "data": str(data), "split": split, "seconds": time.perf_counter() - start}
+    summary = {"benchmark": "walls", "data": str(data), "split": split, "limit": limit,
+               "seconds": time.perf_counter() - start}  # fmt: skip
     write_text(out, json.dumps({**summary, **errors.summary()}, indent=1))
 
 

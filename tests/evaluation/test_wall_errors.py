@@ -31,4 +31,6 @@ def test_measured_walls_and_room_heights_are_scored_against_the_truth():
     summary = errors.summary()
     assert summary["thickness_measured_walls"] == 1 and summary["walls"] == len(plan.walls)
     assert summary["height_median_error_m"] == pytest.approx(0.06)
-    assert "median error 2.0 cm over 1 walls" in errors.describe()
+    assert summary["thickness_p90_error_m"] == pytest.approx(0.02)
+    assert summary["height_p90_error_m"] == pytest.approx(0.092)  # np.percentile's linear rule: 0.02 + 0.9 * 0.08
+    assert "median error 2.0 cm, p90 2.0 cm over 1 walls" in errors.describe()

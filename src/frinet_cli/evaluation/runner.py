@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from frinet_cli.core.floorplan import Floorplan
 from frinet_cli.core.transform import ImageTransform
 from frinet_cli.errors import FrinetError, InputError, OutputError
 from frinet_cli.evaluation.groundtruth import DATA_HELP, CocoGroundTruth, GroundTruthScene
@@ -214,10 +215,13 @@ def corner_errors_cm(offsets_px: np.ndarray, transform: ImageTransform) -> np.nd
 # scene -> (pixel polygons or None when the scene has no prediction, the file read, inference seconds)
 Predict = Callable[[GroundTruthScene], tuple[list[np.ndarray] | None, Path | None, float | None]]
 OnScene = Callable[[SceneRecord, int, int], None]
+OnPlan = Callable[[int, Floorplan], None]
 
 
-def _score_split(source, protocol: Protocol, predict: Predict, on_scene: OnScene | None) -> list[SceneRecord]:
-    ids = [i for i in source.scene_ids if i not in protocol.excluded_scenes]
+def _score_split(
+    source, protocol: Protocol, predict: Predict, on_scene: OnScene | None, limit: int | None = None
+) -> list[SceneRecord]:
+    ids = [i for i in source.scene_ids if i not in protocol.excluded_scenes][:limit]
     records = []
     for index, scene_id in enumerate(ids):
         record = _score_scene(source, protocol, predict, scene_id)
@@ -321,6 +325,8 @@ def evaluate_predictor(
     save_predictions: str | Path | None = None,
     on_scene: OnScene | None = None,
     plan: PlanConfig | None = None,
+    limit: int | None = None,
+    on_plan: OnPlan | None = None,
 ) -> EvaluationResult:
     """Run ``predictor`` through the pipeline (:class:`frinet_cli.inference.pipeline.Pipeline`, as
     ``frinet predict`` does) on every scene and score the plans.
@@ -330,11 +336,14 @@ def evaluate_predictor(
     rooms to each scene's evidence (``evidence/<split>/<id>.npz`` beside the images, as ``frinet synth``
     writes it; ``plan.evidence=image`` fits to the walls the images show even where it is saved), ``none``
     scores the network's own rooms, ``cells`` the rooms the walls alone enclose (the scan-only baseline).
-    Default: :meth:`PlanConfig.scoring`, the rooms alone.
+    Default: :meth:`PlanConfig.scoring`, the rooms alone. ``limit``: the split's first scenes only;
+    ``on_plan`` is handed each scene's id and plan (a benchmark checks what it writes).
     """
     protocol, split, source = _open(dataset, data_root, split)
     pipeline = Pipeline(predictor, plan or PlanConfig.scoring())
-    return _run_pipeline(pipeline, protocol, split, source, images, save_predictions, on_scene, "predictor")
+    return _run_pipeline(
+        pipeline, protocol, split, source, images, save_predictions, on_scene, "predictor", limit, on_plan
+    )
 
 
 def evaluate_checkpoint(
@@ -360,7 +369,7 @@ def evaluate_checkpoint(
 
 
 def _run_pipeline(
-    pipeline: Pipeline, protocol, split, source, images, save_predictions, on_scene, name
+    pipeline: Pipeline, protocol, split, source, images, save_predictions, on_scene, name, limit=None, on_plan=None
 ) -> EvaluationResult:
     out_dir = Path(save_predictions) if save_predictions is not None else None
     if out_dir is not None:
@@ -383,13 +392,15 @@ def _run_pipeline(
         if pipeline.config.fit is not FitMode.none:
             notes[gt.scene_id] = "; ".join(result.warnings) or None
         seconds = time.perf_counter() - start
+        if on_plan is not None:
+            on_plan(gt.scene_id, result.prediction.floorplan)
         polygons = [np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in result.prediction.pixel_polygons]
         path = None
         if out_dir is not None:
             path = write_prediction(out_dir / f"{gt.scene_id:05d}.json", polygons)
         return polygons, path, seconds
 
-    records = _score_split(source, protocol, predict, on_scene)
+    records = _score_split(source, protocol, predict, on_scene, limit)
     for record in records:
         record.fit_note = notes.get(record.scene_id)
     return EvaluationResult(

@@ -59,10 +59,14 @@ class WallErrors:
         def median(values):
             return float(np.median(values)) if values else None
 
+        def p90(values):
+            return float(np.percentile(values, 90)) if values else None
+
         return {
-            "thickness_median_error_m": median(self.thickness), "thickness_measured_walls": len(self.thickness),
-            "walls": self.walls, "height_median_error_m": median(self.height), "rooms_matched": len(self.height),
-            "rooms": self.rooms,
+            "thickness_median_error_m": median(self.thickness), "thickness_p90_error_m": p90(self.thickness),
+            "thickness_measured_walls": len(self.thickness), "walls": self.walls,
+            "height_median_error_m": median(self.height), "height_p90_error_m": p90(self.height),
+            "rooms_matched": len(self.height), "rooms": self.rooms,
         }  # fmt: skip
 
     def describe(self) -> str:
@@ -73,10 +77,11 @@ class WallErrors:
             return "n/a" if value is None else f"{100 * value:.1f} cm"
 
         return (
-            f"wall thickness (both faces scanned): median error {cm(s['thickness_median_error_m'])} over "
-            f"{s['thickness_measured_walls']} walls (of {s['walls']}; the others are flagged measured: false)\n"
-            f"room height: median error {cm(s['height_median_error_m'])} over {s['rooms_matched']} rooms "
-            f"(of {s['rooms']})"
+            f"wall thickness (both faces scanned): median error {cm(s['thickness_median_error_m'])}, p90 "
+            f"{cm(s['thickness_p90_error_m'])} over {s['thickness_measured_walls']} walls (of {s['walls']}; the "
+            f"others are flagged measured: false)\n"
+            f"room height: median error {cm(s['height_median_error_m'])}, p90 {cm(s['height_p90_error_m'])} over "
+            f"{s['rooms_matched']} rooms (of {s['rooms']})"
         )
 
 
