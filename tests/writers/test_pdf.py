@@ -41,7 +41,7 @@ def test_a_metre_is_ten_millimetres_at_1_to_100(tmp_path):
     text = page.extract_text()
     assert "1:100" in text and "Scale" in text and "2026-01-02" in text
     assert "flat.ply" in text and "/home/someone" not in text
-    assert "12.00 m²" in text  # the total area
+    assert "12.00 m² in 1 room" in text and "1 rooms" not in text  # the total area, in words
     pdf.close()
 
 

@@ -46,7 +46,7 @@ def test_dxf_round_trip_units_and_audit(plan, tmp_path):
     for entity, room in zip(outlines, plan.rooms):
         assert np.abs(np.array([v[:2] for v in entity.vertices()]) - room.coords).max() < 1e-9
     labels = [t.dxf.text for t in doc.modelspace().query('TEXT[layer=="A-ANNO-TEXT"]')]
-    assert labels[0].startswith("bedroom") and "m²" in labels[0]
+    assert labels[0] == "bedroom" and labels[1] == f"{plan.rooms[0].area_m2:.2f} m²"  # name, area under it
     assert len(doc.modelspace().query("HATCH")) == 2
     assert doc.header["$EXTMAX"][0] == pytest.approx(7.0)
 

@@ -15,11 +15,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from frinet_cli.atomic import atomic_path
 from frinet_cli.core import Floorplan
 from frinet_cli.errors import OutputError
 from frinet_cli.writers.annotations import polygon_rings, wall_solids
-from frinet_cli.writers.dxf_annotations import add_dimensions, add_openings
+from frinet_cli.writers.dxf_annotations import CHAR_WIDTH, add_dimensions, add_openings, dimension_size
+from frinet_cli.writers.placement import layout_texts
 from frinet_cli.writers.provenance import room_provenance
 from frinet_cli.writers.units import DEFAULT_OUT_UNITS, DXF_INSUNITS, check_out_units, from_metres
 
@@ -74,16 +77,20 @@ def _new_document(units: str):
 
 
 def add_plan(doc, plan: Floorplan, hatch: bool, units: str, text_height_m: float, dimensions: bool) -> None:
+    """The plan's walls, rooms, labels, openings and dimensions into ``doc``'s model space."""
     from ezdxf.enums import TextEntityAlignment
 
-    """The plan's walls, rooms, labels, openings and dimensions into ``doc``'s model space."""
+    middle = TextEntityAlignment.MIDDLE_CENTER
     doc.layers.add(ROOMS, color=9)  # light: the area boundary, under the walls' solid
     doc.layers.add(LABELS, color=7)
     if hatch:
         doc.layers.add(FILL, color=254)
     msp = doc.modelspace()
     _add_walls(doc, msp, plan, units)
-    for room in plan.rooms:
+    dimensioned = dimensions and bool(plan.rooms)
+    dimension_text = dimension_size(0.6 * text_height_m, units) if dimensioned else None
+    layout = layout_texts(plan, _label_size(text_height_m), dimension_text)  # texts clear of the doors' swings
+    for room, at in zip(plan.rooms, layout.labels):
         points = [tuple(p) for p in from_metres(room.coords, units)]
         if hatch:
             fill = msp.add_hatch(color=254, dxfattribs={"layer": FILL})
@@ -91,21 +98,36 @@ def add_plan(doc, plan: Floorplan, hatch: bool, units: str, text_height_m: float
         outline = msp.add_lwpolyline(points, format="xy", close=True, dxfattribs={"layer": ROOMS})
         outline.set_xdata(APPID, [(1000, f"id={room.id}"), (1000, f"label={room.label}"), (1040, room.score),
                                   (1000, room_provenance(room))])
-        anchor = from_metres(room.polygon.representative_point().coords[0], units)
-        msp.add_text(
-            f"{room.label} {room.area_m2:.1f} m²",
-            height=float(from_metres(text_height_m, units)),
-            dxfattribs={"layer": LABELS},
-        ).set_placement(tuple(anchor), align=TextEntityAlignment.MIDDLE_CENTER)
-        if room.height_m is not None:
-            below = anchor - (0.0, float(from_metres(1.4 * text_height_m, units)))
+        for text, size, below in _label_lines(room, text_height_m):  # name, area, height: one under the other
             msp.add_text(
-                height_label(room), height=float(from_metres(0.7 * text_height_m, units)), dxfattribs={"layer": LABELS}
-            ).set_placement(tuple(below), align=TextEntityAlignment.MIDDLE_CENTER)
+                text, height=float(from_metres(size, units)), dxfattribs={"layer": LABELS}
+            ).set_placement(tuple(from_metres(np.asarray(at) - (0.0, below), units)), align=middle)
     if plan.openings:
         add_openings(doc, msp, plan, units)
-    if dimensions and plan.rooms:
-        add_dimensions(doc, msp, plan, units, 0.6 * text_height_m)
+    if dimensioned:
+        add_dimensions(doc, msp, plan, units, 0.6 * text_height_m, layout)
+
+
+def _label_lines(room, text_height_m: float) -> list[tuple[str, float, float]]:
+    """A room label's lines: (text, its height, how far under the anchor its middle lies), in metres. The
+    name at the full height, its area and height under it at 0.7 of it, as on the PDF sheet."""
+    small = 0.7 * text_height_m
+    lines = [(room.label, text_height_m, 0.0), (f"{room.area_m2:.2f} m²", small, 1.15 * text_height_m)]
+    if room.height_m is not None:
+        lines.append((height_label(room), small, 1.15 * text_height_m + 1.3 * small))
+    return lines
+
+
+def _label_size(text_height_m: float):
+    """A room label's box (metres) and its centre from the anchor (:mod:`frinet_cli.writers.placement`)."""
+
+    def size(room):
+        lines = _label_lines(room, text_height_m)
+        width = max(CHAR_WIDTH * height * len(text) for text, height, _ in lines)
+        top, bottom = 0.6 * text_height_m, -(lines[-1][2] + 0.6 * lines[-1][1])
+        return (width, top - bottom), (0.0, (top + bottom) / 2)
+
+    return size
 
 
 def _save(doc, path: str | Path) -> Path:

@@ -32,10 +32,10 @@ from frinet_cli.writers.annotations import (
     extent_dimensions,
     format_length,
     polygon_rings,
-    room_dimensions,
     wall_solids,
     window_lines,
 )
+from frinet_cli.writers.placement import TextLayout, layout_texts
 from frinet_cli.writers.provenance import input_name
 from frinet_cli.writers.units import DEFAULT_OUT_UNITS, check_out_units
 
@@ -47,6 +47,9 @@ BORDER_MM = 10.0  # the frame's distance from the paper's edge (ISO 5457 for A4/
 TITLE_BLOCK_MM = (110.0, 34.0)  # width, height, in the frame's lower right corner (ISO 7200 style)
 ANNOTATION_M = 1.1  # room for the extent dimensions left of and below the plan, in plan metres
 WALL_GREY, ROOM_TINT = 0.18, 0.94
+LABEL_FONTS = (("Helvetica-Bold", 9.0), ("Helvetica", 7.5))  # a room's name; its area and height
+DIMENSION_FONT = ("Helvetica", 6.0)
+TEXT_GAP_MM = 1.2  # on paper, between a text and a door's swing or another text
 
 
 @dataclass(frozen=True)
@@ -154,13 +157,14 @@ class _Drawing:
         return np.asarray(points, dtype=np.float64) * self.k + self.origin
 
     def draw(self, dimensions: bool, date: dt.date) -> None:
+        layout = self._layout(dimensions and bool(self.plan.rooms))
         self._frame()
         self._rooms()
         self._walls()
         self._openings()
-        self._labels()
+        self._labels(layout)
         if dimensions and self.plan.rooms:
-            self._dimensions()
+            self._dimensions(layout)
         self._scale_bar()
         self._north()
         self._title_block(date)
@@ -214,24 +218,52 @@ class _Drawing:
                     (x0, y0), (x1, y1) = self.xy(segment)
                     c.line(x0, y0, x1, y1)
 
-    def _labels(self) -> None:
-        c = self.c
-        for room in self.plan.rooms:
-            x, y = self.xy(room.polygon.representative_point().coords[0])
-            c.setFont("Helvetica-Bold", 9)
-            c.drawCentredString(x, y + 2 * MM, room.label)
-            c.setFont("Helvetica", 7.5)
-            c.drawCentredString(x, y - 1.5 * MM, f"{room.area_m2:.2f} m²")
-            if room.height_m is not None:
-                flag = "" if room.height_measured else " (default)"
-                c.drawCentredString(x, y - 4.8 * MM, f"h {format_length(room.height_m, self.units)}{flag}")
+    def _label_lines(self, room) -> list[str]:
+        lines = [room.label, f"{room.area_m2:.2f} m²"]
+        if room.height_m is not None:
+            flag = "" if room.height_measured else " (default)"
+            lines.append(f"h {format_length(room.height_m, self.units)}{flag}")
+        return lines
 
-    def _dimensions(self) -> None:
+    def _layout(self, dimensions: bool) -> TextLayout:
+        """The texts' places, clear of the doors' swings (:mod:`frinet_cli.writers.placement`), from the
+        sizes the fonts give them on paper, in plan metres."""
+        from reportlab.pdfbase.pdfmetrics import stringWidth
+
+        def label_size(room):
+            lines = self._label_lines(room)
+            fonts = [LABEL_FONTS[0]] + [LABEL_FONTS[1]] * (len(lines) - 1)
+            width = max(stringWidth(text, *font) for text, font in zip(lines, fonts)) + 1.0 * MM
+            top = 2 * MM + 0.75 * LABEL_FONTS[0][1]  # the name's cap height over its baseline
+            bottom = (-1.5 if len(lines) == 2 else -4.8) * MM - 0.25 * LABEL_FONTS[1][1]  # the descenders
+            return (width / self.k, (top - bottom) / self.k), (0.0, (top + bottom) / 2 / self.k)
+
+        def dimension_size(dimension):
+            text = format_length(dimension.length, self.units)
+            return (stringWidth(text, *DIMENSION_FONT) + 0.6 * MM) / self.k, DIMENSION_FONT[1] / self.k
+
+        gap_m = TEXT_GAP_MM / self.sheet.mm_per_m()
+        return layout_texts(self.plan, label_size, dimension_size if dimensions else None, gap_m)
+
+    def _labels(self, layout: TextLayout) -> None:
+        c = self.c
+        for room, anchor in zip(self.plan.rooms, layout.labels):
+            x, y = self.xy(anchor)
+            lines = self._label_lines(room)
+            c.setFont(*LABEL_FONTS[0])
+            c.drawCentredString(x, y + 2 * MM, lines[0])
+            c.setFont(*LABEL_FONTS[1])
+            for text, below in zip(lines[1:], (1.5, 4.8)):
+                c.drawCentredString(x, y - below * MM, text)
+
+    def _dimensions(self, layout: TextLayout) -> None:
         c = self.c
         c.setFillGray(0.25)
-        c.setFont("Helvetica", 6)
-        for dimension in room_dimensions(self.plan):
-            self._text_along(dimension.line, format_length(dimension.length, self.units))
+        c.setFont(*DIMENSION_FONT)
+        for dimension, at, across in layout.dimensions:
+            line = dimension.line
+            d = (line[1] - line[0]) / max(dimension.length, 1e-12)
+            self._text_along(line + across * np.array([-d[1], d[0]]), format_length(dimension.length, self.units), at)
         c.setLineWidth(0.13 * MM)
         for dimension in extent_dimensions(self.plan):
             (x0, y0), (x1, y1) = self.xy(dimension.line)
@@ -247,13 +279,14 @@ class _Drawing:
             self._text_along(label, format_length(dimension.length, self.units))
         c.setFillGray(0)
 
-    def _text_along(self, line_m: np.ndarray, text: str) -> None:
+    def _text_along(self, line_m: np.ndarray, text: str, at: float = 0.5) -> None:
+        """``text`` on the line, its middle ``at`` (a fraction) along it, turned along it and upright."""
         (x0, y0), (x1, y1) = self.xy(line_m)
         angle = float(np.degrees(np.arctan2(y1 - y0, x1 - x0)))
         if angle > 90 or angle <= -90:
             angle -= 180 * np.sign(angle)
         self.c.saveState()
-        self.c.translate((x0 + x1) / 2, (y0 + y1) / 2)
+        self.c.translate(x0 + at * (x1 - x0), y0 + at * (y1 - y0))
         self.c.rotate(angle)
         self.c.drawCentredString(0, -2, text)
         self.c.restoreState()
@@ -310,7 +343,7 @@ class _Drawing:
         rows = [
             ("Source scan", input_name(plan.provenance) or "not recorded"),
             ("Storey", f"{storey if storey is not None else 0}{level}"),
-            ("Total area", f"{plan.total_area_m2:.2f} m² in {len(plan.rooms)} rooms"),
+            ("Total area", f"{plan.total_area_m2:.2f} m² in {len(plan.rooms)} room{'s' * (len(plan.rooms) != 1)}"),
             ("Walls", f"{len(plan.walls)}, {measured} measured from both faces (others: outlines or default)"),
             ("Scale", f"1:{sheet.scale} on {sheet.paper} {sheet.orientation}"),
             ("Date", date.isoformat()),

@@ -16,7 +16,8 @@ import svgwrite
 
 from frinet_cli.atomic import atomic_path
 from frinet_cli.core import Floorplan
-from frinet_cli.writers.annotations import drawing_bounds
+from frinet_cli.writers.annotations import drawing_bounds, format_length
+from frinet_cli.writers.placement import layout_texts
 from frinet_cli.writers.provenance import room_provenance
 from frinet_cli.writers.svg_annotations import dimensions_group, openings_group, scale_bar_and_north, walls_group
 from frinet_cli.writers.units import DEFAULT_OUT_UNITS, UNITS_PER_METRE, check_out_units, from_metres
@@ -62,6 +63,10 @@ def write_svg(
         hatch = drawing.pattern(id="unscanned", size=(0.2 * scale, 0.2 * scale), patternUnits="userSpaceOnUse")
         hatch.add(drawing.line((0, 0.2 * scale), (0.2 * scale, 0), stroke="#555555", stroke_width=0.02 * scale))
         drawing.defs.add(hatch)
+    small = max(0.2 * scale, 0.6 * font)  # the dimensions' text
+    dimensioned = dimensions and bool(plan.rooms)
+    dimension_text = _dimension_size(small / scale, units) if dimensioned else None
+    layout = layout_texts(plan, _label_size(font / scale), dimension_text)
     for index, room in enumerate(plan.rooms):
         points = [(float(x), float(-y)) for x, y in from_metres(room.coords, units)]
         outline = drawing.polygon(
@@ -75,7 +80,7 @@ def write_svg(
         )
         outline.set_desc(title=room.label, desc=room_provenance(room))
         rooms.add(outline)
-        anchor_x, anchor_y = from_metres(room.polygon.representative_point().coords[0], units)
+        anchor_x, anchor_y = from_metres(layout.labels[index], units)  # clear of the doors' swings
         text = drawing.text("", insert=(anchor_x, -anchor_y), font_size=font)
         text.add(drawing.tspan(room.label, x=[anchor_x], dy=[0]))
         text.add(drawing.tspan(f"{room.area_m2:.1f} m²", x=[anchor_x], dy=[font * 1.2]))
@@ -85,14 +90,35 @@ def write_svg(
         drawing.add(walls_group(drawing, plan, units, stroke_m))
     if plan.openings:
         drawing.add(openings_group(drawing, plan, units, stroke_m))
-    if dimensions and plan.rooms:
-        small = max(0.2 * scale, 0.6 * font)
-        drawing.add(dimensions_group(drawing, plan, units, small, stroke_m))
+    if dimensioned:
+        drawing.add(dimensions_group(drawing, plan, units, small, stroke_m, layout))
         drawing.add(scale_bar_and_north(drawing, plan, units, small, stroke_m))
     drawing.add(labels)
     with atomic_path(path) as tmp:
         tmp.write_text(drawing.tostring(), encoding="utf-8")
     return Path(path)
+
+
+CHAR_WIDTH = 0.6  # of the font size: a character's advance in a sans-serif font, as browsers render it
+
+
+def _label_size(font_m: float):
+    """A label's box (metres) and its centre from the anchor: the name on the anchor's baseline, the area
+    1.2 lines under it (:mod:`frinet_cli.writers.placement`)."""
+
+    def size(room):
+        width = CHAR_WIDTH * font_m * max(len(room.label), len(f"{room.area_m2:.1f} m²"))
+        top, bottom = 0.75 * font_m, -1.45 * font_m
+        return (width, top - bottom), (0.0, (top + bottom) / 2)
+
+    return size
+
+
+def _dimension_size(font_m: float, units: str):
+    def size(dimension):
+        return CHAR_WIDTH * font_m * len(format_length(dimension.length, units)), font_m
+
+    return size
 
 
 def _background_image(drawing: svgwrite.Drawing, image: np.ndarray, plan: Floorplan, scale: float):

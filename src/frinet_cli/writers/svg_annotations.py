@@ -16,11 +16,11 @@ from frinet_cli.writers.annotations import (
     extent_dimensions,
     format_length,
     polygon_rings,
-    room_dimensions,
     scale_bar_length,
     wall_solids,
     window_lines,
 )
+from frinet_cli.writers.placement import TextLayout
 from frinet_cli.writers.units import UNITS_PER_METRE
 
 DOOR_COLOUR, WINDOW_COLOUR, DIMENSION_COLOUR = "#b2182b", "#2166ac", "#444444"
@@ -63,12 +63,18 @@ def walls_group(drawing, plan: Floorplan, units: str, stroke_m: float):
     return group
 
 
-def dimensions_group(drawing, plan: Floorplan, units: str, font: float, stroke_m: float):
-    """Each wall's length as text along the wall inside its room, and the overall extent with its lines."""
+def dimensions_group(drawing, plan: Floorplan, units: str, font: float, stroke_m: float, layout: TextLayout):
+    """Each wall's length as text along the wall inside its room (where ``layout`` puts it, clear of the
+    doors' swings), and the overall extent with its lines."""
     scale = UNITS_PER_METRE[units]
     group = drawing.g(id="dimensions", font_family="sans-serif", text_anchor="middle", fill=DIMENSION_COLOUR)
-    for dimension in room_dimensions(plan):
-        group.add(_along(drawing, dimension.line, format_length(dimension.length, units), font, scale))
+    for dimension, at, across in layout.dimensions:
+        line = dimension.line
+        d = (line[1] - line[0]) / max(dimension.length, 1e-12)
+        line = line + across * np.array([-d[1], d[0]])
+        middle = line[0] + at * (line[1] - line[0])
+        line = line - (line[0] + line[1]) / 2 + middle  # the text's line, its middle where the text goes
+        group.add(_along(drawing, line, format_length(dimension.length, units), font, scale))
     for dimension in extent_dimensions(plan):
         line = _svg(dimension.line, scale)
         group.add(drawing.line(*line, stroke=DIMENSION_COLOUR, stroke_width=0.4 * stroke_m * scale))
