@@ -54,7 +54,10 @@ from frinet_cli.synth.ground_truth import TAGS, read_ground_truth
 RESULTS = Path(__file__).resolve().parent / "results" / "accuracy.json"
 OPENINGS_RESULTS = Path(__file__).resolve().parent / "results" / "openings.json"
 WALLS_RESULTS = Path(__file__).resolve().parent / "results" / "walls.json"
-SUBSETS = TAGS  # generator 1's five scene kinds, then generator 2's capture switches
+# Generator 1's five scene kinds, generator 2's capture switches, generator 3's phone_lidar and open_plan, then
+# kinds of open-plan room read from its capture record (where the fitting can go wrong in its own ways).
+OPEN_PLAN_SUBSETS = ("open_plan_non_convex", "open_plan_stubs", "open_plan_peninsula", "open_plan_island")
+SUBSETS = TAGS + OPEN_PLAN_SUBSETS
 METHOD_NAMES = {FitMode.none: "FRI-Net alone", FitMode.evidence: "fitted", FitMode.cells: "cells alone"}
 PAPER_STRUCTURED3D = {"room": (99.5, 98.7, 99.1), "corner": (90.8, 84.9, 87.8), "angle": (89.6, 84.3, 86.9)}
 
@@ -289,12 +292,18 @@ def _fit_config(text: str) -> FitConfig:
 
 def _scene_tags(gt_path: Path) -> dict:
     """The ground truth's tags, plus ``walked_out`` (generator 2: the operator stepped out onto the landing
-    or corridor outside the entrance and scanned it from within; None where the record does not say)."""
+    or corridor outside the entrance and scanned it from within; None where the record does not say) and
+    generator 3's kinds of open-plan room (an L/T/U/stepped one, with stubs of wall, a peninsula where the
+    wall was, an island)."""
     if not gt_path.is_file():
         return {}
     gt = read_ground_truth(gt_path)
-    exterior = gt.get("scan", {}).get("capture", {}).get("exterior", {})
-    return {**gt["tags"], "walked_out": exterior.get("walked_out")}
+    capture = gt.get("scan", {}).get("capture") or {}
+    exterior = capture.get("exterior", {})
+    plan = capture.get("open_plan") or {}
+    kinds = dict(zip(OPEN_PLAN_SUBSETS, (plan.get("shape") in ("L", "T", "U", "step"), plan.get("stubs", 0) > 0,
+                                         bool(plan.get("peninsula")), bool(plan.get("island")))))  # fmt: skip
+    return {**gt["tags"], "walked_out": exterior.get("walked_out"), **kinds}
 
 
 def _print_room_errors(kinds: dict) -> None:
