@@ -17,7 +17,16 @@ from shapely.geometry.polygon import orient
 from frinet_cli.data.categories import room_category_id
 from frinet_cli.synth import footprint as fp
 from frinet_cli.synth.labels import assign_labels
-from frinet_cli.synth.open_plan import OpenPlan, OpenPlanLayout, choose_group, largest_polygon, merge, place_stubs, shape_of, tidy
+from frinet_cli.synth.open_plan import (
+    OpenPlan,
+    OpenPlanLayout,
+    choose_group,
+    largest_polygon,
+    merge,
+    place_stubs,
+    shape_of,
+    tidy,
+)
 from frinet_cli.synth.openings import (
     Opening,
     Segment,

@@ -75,28 +75,14 @@ def synthesize_scan(
     if config.units not in UNITS:
         raise ConfigError(f"scan units must be one of {sorted(UNITS)}, got {config.units!r}")
     rng = rng if rng is not None else np.random.default_rng()
-    clutter = config.clutter
-    if clutter == "random":
-        names = list(CLUTTER_WEIGHTS)
-        clutter = names[rng.choice(len(names), p=np.array([CLUTTER_WEIGHTS[n] for n in names]))]
-    elif clutter not in CLUTTER_LEVELS:
-        raise ConfigError(f"clutter must be 'random' or one of {sorted(CLUTTER_LEVELS)}, got {clutter!r}")
+    clutter = _clutter(rng, config.clutter)
     boxes = furnish(rng, layout, clutter)
     open_plan = furnish_open_plan(rng, layout, boxes) if layout.open_plan is not None else None
     phone_spec = styles.config.phone_lidar if styles is not None and styles.phone else None
-    if phone_spec is not None:
-        scanners, scanner_room = phone_path(rng, layout, boxes, phone_spec)
-    else:
-        scanners, scanner_room = place_stations(rng, layout, boxes, config.scanner_height, config.mobile_probability)
-    if capture is not None and capture.on("single_viewpoint"):
-        one = int(rng.integers(len(scanners)))  # a single room: any of its stations
-        scanners, scanner_room = scanners[[one]], scanner_room[[one]]
+    scanners, scanner_room = _stations(rng, layout, boxes, config, capture, phone_spec)
     style = Style(rng, layout)
-    missing = (
-        MissingWalls(config.missing_wall_probability)
-        if capture is None
-        else capture.missing_walls(config.missing_wall_probability)
-    )
+    base = config.missing_wall_probability
+    missing = MissingWalls(base) if capture is None else capture.missing_walls(base)
     rects = scene_rectangles(rng, layout, boxes, style, missing)
     floor_density = rng.uniform(*config.floor_density)
     ceiling_density = 0.0 if rng.random() < config.ceiling_missing_probability else rng.uniform(*config.ceiling_density)
@@ -155,6 +141,27 @@ def synthesize_scan(
         tags=({} if effects is None else effects.tags()) | _style_tags(styles, phone, layout),
         capture=_capture_record(effects, styles, phone, layout, open_plan),
     )
+
+
+def _clutter(rng, clutter: str) -> str:
+    if clutter == "random":
+        names = list(CLUTTER_WEIGHTS)
+        return names[rng.choice(len(names), p=np.array([CLUTTER_WEIGHTS[n] for n in names]))]
+    if clutter not in CLUTTER_LEVELS:
+        raise ConfigError(f"clutter must be 'random' or one of {sorted(CLUTTER_LEVELS)}, got {clutter!r}")
+    return clutter
+
+
+def _stations(rng, layout: Layout, boxes: list[Box], config: ScanConfig, capture: Capture | None, phone_spec):
+    """Where the scan was taken from: a phone's walk (generator 3), or the stations of a laser or a walked
+    scanner, one of them alone for generator 2's single viewpoint."""
+    if phone_spec is not None:
+        return phone_path(rng, layout, boxes, phone_spec)
+    scanners, scanner_room = place_stations(rng, layout, boxes, config.scanner_height, config.mobile_probability)
+    if capture is not None and capture.on("single_viewpoint"):
+        one = int(rng.integers(len(scanners)))  # a single room: any of its stations
+        scanners, scanner_room = scanners[[one]], scanner_room[[one]]
+    return scanners, scanner_room
 
 
 def _combined(first, second):
