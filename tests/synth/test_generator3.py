@@ -183,3 +183,19 @@ def test_command_line_capture_and_layout(tmp_path):
     assert result.exit_code != 0 and "--generator 3" in str(result.exception)  # the CLI's main prints it, exit 2
     result = runner.invoke(app, ["synth", str(tmp_path / "y"), "--count", "1", "--generator", "3", "--layout", "loft"])
     assert result.exit_code != 0 and "open-plan" in str(result.exception)
+
+
+def test_accuracy_benchmark_reports_both_kinds_as_subsets(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    from frinet_cli.synth.ground_truth import write_ground_truth
+
+    script = Path(__file__).resolve().parents[2] / "benchmarks" / "accuracy.py"
+    spec = importlib.util.spec_from_file_location("accuracy_benchmark", script)
+    accuracy = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(accuracy)
+    assert {"phone_lidar", "open_plan", "open_plan_non_convex", "open_plan_stubs"} <= set(accuracy.SUBSETS)
+    _, _, gt = _open_scene("L", stub_probability=1.0)
+    tags = accuracy._scene_tags(write_ground_truth(tmp_path / "00000.json", gt))
+    assert tags["open_plan"] and tags["open_plan_non_convex"] and tags["open_plan_stubs"] and not tags["phone_lidar"]
