@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from shapely import LineString, Point, Polygon
+from shapely import LineString, Point, Polygon, unary_union
 from shapely.geometry.polygon import orient as orient_polygon
 from shapely.prepared import prep
 
@@ -141,7 +141,8 @@ def furnish_open_plan(rng: np.random.Generator, layout: Layout, boxes: list[Box]
     boxes[:] = [b for b in boxes if b.wall or b.room != room.id or not b.footprint().intersects(part)]
     kitchen = LayoutRoom(room.id, "kitchen", room.category_id, orient_polygon(part), room.ceiling)
     placer = _RoomPlacer(rng, kitchen, _door_zones(layout).get(room.id, []), _window_zones(layout, room.id))
-    placer.footprints = [b.footprint().buffer(0.05) for b in boxes if b.room == room.id]
+    placer.footprints = [b.footprint().buffer(0.05) for b in boxes if b.wall and b.room == room.id]  # the stubs
+    placer.stub_count = len(placer.footprints)  # the kitchen's own pieces follow them
     on_wall = [room.polygon.exterior.distance(LineString([a, b]).centroid) < 1e-3 for a, b in placer.edges]
     open_edges = [edge for edge, wall in zip(placer.edges, on_wall) if not wall]
     placer.edges = [edge for edge, wall in zip(placer.edges, on_wall) if wall]  # counters stand against walls
@@ -154,47 +155,59 @@ def furnish_open_plan(rng: np.random.Generator, layout: Layout, boxes: list[Box]
     placed["counters"] = int(sum(1 for b in placer.boxes[before:] if b.z0 == 0.0 and b.z1 < 1.0))
     if plan.peninsula and open_edges:
         placed["peninsula"] = _peninsula(rng, placer, room, max(open_edges, key=lambda e: np.linalg.norm(e[1] - e[0])))
-    if plan.island and part.area >= 9.0 and not placed["peninsula"]:
-        placed["island"] = _island(rng, placer, part)
+    if plan.island and not placed["peninsula"]:
+        placed["island"] = _island(rng, placer, part, room.polygon)
+    # The kitchen's pieces come first: living-room furniture in their way (or within 0.6 m) goes.
+    clear = [b.footprint().buffer(0.6) for b in placer.boxes]
+    boxes[:] = [b for b in boxes if b.wall or b.room != room.id or not any(b.footprint().intersects(f) for f in clear)]
     boxes.extend(placer.boxes)
     return placed
 
 
 def _peninsula(rng, placer: _RoomPlacer, room: LayoutRoom, edge) -> bool:
-    """A breakfast bar along the open side, from the end of it that meets a wall."""
+    """A breakfast bar along the open side, from the end of it that meets a wall (joining the counter
+    run there, as a peninsula does: only the stubs and the doors' floor keep it off)."""
     a, b = edge
-    if room.polygon.exterior.distance(_point(a)) > room.polygon.exterior.distance(_point(b)):
-        a, b = b, a  # start at the wall
     length = float(np.linalg.norm(b - a))
     if length < 1.5:
         return False
     u = (b - a) / length
-    inward = np.array([-u[1], u[0]])  # the part is counter-clockwise: its inside is on the left
+    inward = np.array([-u[1], u[0]])  # the part is counter-clockwise: its inside is on the left of a -> b
+    if room.polygon.exterior.distance(_point(a)) > room.polygon.exterior.distance(_point(b)):
+        a, u = b, -u  # start at the wall
     w, d, h = rng.uniform(0.45, 0.75) * length, rng.uniform(0.6, 0.9), rng.uniform(0.88, 1.05)
     box = Box(a + u * (w / 2 + 0.02) + inward * (d / 2 + 0.02), np.array([w / 2, d / 2]), math.atan2(u[1], u[0]),
               0.0, h, room.id, _colour(rng, "counter"))  # fmt: skip
-    if not placer._fits(box, None):
+    footprint = box.footprint()
+    stubs = placer.footprints[: placer.stub_count]
+    if not placer.inside.contains(footprint) or any(footprint.intersects(z) for z in placer.doors + stubs):
         return False
     placer._commit(box, None)
     return True
 
 
-def _island(rng, placer: _RoomPlacer, part: Polygon) -> bool:
-    """A kitchen island with a metre of floor round it."""
+def _island(rng, placer: _RoomPlacer, part: Polygon, room: Polygon) -> bool:
+    """A kitchen island with 0.8 m of floor round it, in the kitchen part or standing out from it into
+    the open room (where the wall was, often)."""
     edges = placer.edges or [(np.zeros(2), np.array([1.0, 0.0]))]
     a, b = max(edges, key=lambda e: np.linalg.norm(e[1] - e[0]))  # along the kitchen's longest wall
     yaw = math.atan2(b[1] - a[1], b[0] - a[0])
-    for _ in range(10):
-        w, d, h = rng.uniform(1.4, 2.6), rng.uniform(0.8, 1.1), rng.uniform(0.88, 0.94)
-        area = part.buffer(-(0.9 + d / 2))
-        if area.is_empty:
-            return False
-        x0, y0, x1, y1 = area.bounds
-        box = Box(np.array([rng.uniform(x0, x1), rng.uniform(y0, y1)]), np.array([w / 2, d / 2]), yaw, 0.0, h,
-                  placer.room.id, _colour(rng, "counter"))  # fmt: skip
+    clear_of_walls = room.buffer(-0.8)
+    region = clear_of_walls.intersection(part.buffer(1.0))
+    taken = [f.buffer(0.8) for f in placer.footprints] + placer.doors
+    if taken:
+        region = region.difference(unary_union(taken))
+    if region.is_empty:
+        return False
+    x0, y0, x1, y1 = region.bounds
+    for _ in range(40):
+        centre = np.array([rng.uniform(x0, x1), rng.uniform(y0, y1)])
+        if not region.contains(_point(centre)):
+            continue
+        w, d, h = rng.uniform(1.2, 2.4), rng.uniform(0.8, 1.1), rng.uniform(0.88, 0.94)
+        box = Box(centre, np.array([w / 2, d / 2]), yaw, 0.0, h, placer.room.id, _colour(rng, "counter"))
         footprint = box.footprint()
-        clear = not any(footprint.buffer(0.85).intersects(f) for f in placer.footprints)
-        if clear and part.buffer(-0.9).contains(footprint):
+        if clear_of_walls.contains(footprint) and not any(footprint.intersects(t) for t in taken):
             placer._commit(box, None)
             return True
     return False
