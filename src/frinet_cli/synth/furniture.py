@@ -126,8 +126,9 @@ def furnish(rng: np.random.Generator, layout: Layout, clutter: str) -> list[Box]
 
 def furnish_open_plan(rng: np.random.Generator, layout: Layout, boxes: list[Box]) -> dict:
     """An open-plan room's stubs of wall (as boxes scanned as wall) and its kitchen part's counters
-    against the room's walls, with an island in its middle or a peninsula along the open side where the
-    wall was, when they fit; added to ``boxes``. Returns what was placed (the capture record)."""
+    against the room's walls, with a peninsula along the open side where the wall was or an island in the
+    kitchen or standing out of it, when they fit; added to ``boxes``. Returns what was placed (the capture
+    record)."""
     plan = layout.open_plan
     room = layout.rooms[plan.room]
     paint = np.array([232.0, 229.0, 222.0])
