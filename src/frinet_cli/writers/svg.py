@@ -66,7 +66,7 @@ def write_svg(
     small = max(0.2 * scale, 0.6 * font)  # the dimensions' text
     dimensioned = dimensions and bool(plan.rooms)
     dimension_text = _dimension_size(small / scale, units) if dimensioned else None
-    layout = layout_texts(plan, _label_size(font / scale), dimension_text)
+    layout = layout_texts(plan, _label_size(font / scale, small / scale), dimension_text)
     for index, room in enumerate(plan.rooms):
         points = [(float(x), float(-y)) for x, y in from_metres(room.coords, units)]
         outline = drawing.polygon(
@@ -81,9 +81,10 @@ def write_svg(
         outline.set_desc(title=room.label, desc=room_provenance(room))
         rooms.add(outline)
         anchor_x, anchor_y = from_metres(layout.labels[index], units)  # clear of the doors' swings
-        text = drawing.text("", insert=(anchor_x, -anchor_y), font_size=font)
+        size = label_font(room, font / scale, small / scale) * scale
+        text = drawing.text("", insert=(anchor_x, -anchor_y), font_size=size)
         text.add(drawing.tspan(room.label, x=[anchor_x], dy=[0]))
-        text.add(drawing.tspan(f"{room.area_m2:.1f} m²", x=[anchor_x], dy=[font * 1.2]))
+        text.add(drawing.tspan(f"{room.area_m2:.1f} m²", x=[anchor_x], dy=[size * 1.2]))
         labels.add(text)
     drawing.add(rooms)
     if plan.walls:
@@ -102,13 +103,22 @@ def write_svg(
 CHAR_WIDTH = 0.6  # of the font size: a character's advance in a sans-serif font, as browsers render it
 
 
-def _label_size(font_m: float):
+def label_font(room, font_m: float, least_m: float) -> float:
+    """A room label's font size (metres): the plan's, smaller in a room too narrow for it (the label at
+    most half the room's narrower side wide), never under ``least_m`` (the dimensions' size)."""
+    min_x, min_y, max_x, max_y = room.polygon.bounds
+    chars = max(len(room.label), len(f"{room.area_m2:.1f} m²"))
+    return max(least_m, min(font_m, 0.5 * min(max_x - min_x, max_y - min_y) / (CHAR_WIDTH * chars)))
+
+
+def _label_size(font_m: float, least_m: float):
     """A label's box (metres) and its centre from the anchor: the name on the anchor's baseline, the area
     1.2 lines under it (:mod:`frinet_cli.writers.placement`)."""
 
     def size(room):
-        width = CHAR_WIDTH * font_m * max(len(room.label), len(f"{room.area_m2:.1f} m²"))
-        top, bottom = 0.75 * font_m, -1.45 * font_m
+        font = label_font(room, font_m, least_m)
+        width = CHAR_WIDTH * font * max(len(room.label), len(f"{room.area_m2:.1f} m²"))
+        top, bottom = 0.75 * font, -1.45 * font
         return (width, top - bottom), (0.0, (top + bottom) / 2)
 
     return size
