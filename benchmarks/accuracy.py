@@ -62,6 +62,8 @@ METHOD_NAMES = {FitMode.none: "FRI-Net alone", FitMode.evidence: "fitted", FitMo
 PAPER_STRUCTURED3D = {"room": (99.5, 98.7, 99.1), "corner": (90.8, 84.9, 87.8), "angle": (89.6, 84.3, 86.9)}
 
 
+# Long on purpose: one network pass per scene feeds every table, printed in the report's order; split up,
+# the run's state would travel through a dozen arguments.
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, required=True, help="synthetic dataset root (frinet synth)")
