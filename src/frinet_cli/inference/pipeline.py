@@ -20,6 +20,7 @@ from frinet_cli.core.openings import attach_openings
 from frinet_cli.core.walls import attach_walls
 from frinet_cli.errors import ConfigError, FrinetError, InputError
 from frinet_cli.fitting import fit_floorplan
+from frinet_cli.fitting.invariants import plan_to_rules
 from frinet_cli.inference.inputs import load_input
 from frinet_cli.inference.plan_config import FitMode, PlanConfig
 from frinet_cli.inference.predictor import InferenceConfig, Prediction, Predictor, RoomPredictor
@@ -63,6 +64,11 @@ class Pipeline:
         warnings: list[str] = []
         if config.fit is not FitMode.none:
             warnings = self._fit(prediction, scene, others)
+        elif config.openings or config.walls or config.check:
+            # A plan to hand over, from the network's rooms alone: kept to the rules a fitted plan keeps
+            # (rooms of a storey do not overlap). evaluate's scoring leaves all three off and scores the
+            # network's rooms as the paper's method draws them.
+            warnings = self._to_rules(prediction)
         plan = prediction.floorplan
         plan.storey = scene.storey
         plan.levels = plan.levels or StoreyLevels.from_meta(scene.meta)
@@ -74,6 +80,19 @@ class Pipeline:
             check = record_check(plan, scene.fitting_evidence(config.evidence, config.image_evidence))
             warnings += check.warnings if check is not None else []
         return PlanResult(prediction, warnings)
+
+    def _to_rules(self, prediction: Prediction) -> list[str]:
+        """The prediction's rooms with no two overlapping and each drawn as stated
+        (:func:`frinet_cli.fitting.invariants.plan_to_rules`); a warning for each room that gave way."""
+        plan, dropped = plan_to_rules(prediction.floorplan)
+        if plan is prediction.floorplan:
+            return []
+        prediction.floorplan = plan
+        if plan.transform is not None:
+            prediction.pixel_polygons = [plan.transform.world_to_pixel(room.coords) for room in plan.rooms]
+        if not dropped:
+            return []
+        return [f"{dropped} of the network's rooms dropped: each lay over another room or held rooms inside it"]
 
     def _fit(self, prediction: Prediction, scene: SceneInput, other_views) -> list[str]:
         """Replace the prediction's rooms by the rooms fitted to the scene's evidence (the walls' rooms
