@@ -200,8 +200,9 @@ def _check_outputs(paths: list[Path]) -> None:
 
     for path in paths:
         if path.suffix.lower() not in WRITERS:
+            known = ", ".join(sorted(WRITERS))
             hint = " (a PNG preview is --preview)" if path.suffix.lower() == ".png" else ""
-            raise OutputError(f"unknown output extension '{path.suffix}' (use {', '.join(sorted(WRITERS))}){hint}", path)
+            raise OutputError(f"unknown output extension '{path.suffix}' (use {known}){hint}", path)
         check_writable(path)
 
 
