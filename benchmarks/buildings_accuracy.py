@@ -14,7 +14,10 @@ protocol of ``frinet evaluate --dataset synthetic``:
 The corridor, the stair core and the hall are rooms of the building plan but of no flat, so they are
 not scored here. Storeys: found when the count matches and every floor and ceiling lies within 5 cm.
 
-Run: ``.venv/bin/python benchmarks/buildings_accuracy.py --data DIR [--limit N] [--fit evidence none]``.
+Run: ``.venv/bin/python benchmarks/buildings_accuracy.py --data DIR [--limit N] [--fit evidence none]``
+(``--no-regions``: FRI-Net alone's rooms from windows over the whole floor, as before regions;
+``--fit-config '{"void_width_m": 0}'``: the fitting without the rule for gaps between walls; ``--out``
+another JSON).
 Prints a table and writes ``benchmarks/results/buildings-accuracy.json``.
 """
 
@@ -32,6 +35,7 @@ from frinet_cli.atomic import write_text
 from frinet_cli.evaluation.metrics import evaluate_scene
 from frinet_cli.evaluation.protocol import get_protocol
 from frinet_cli.evaluation.summary import summarize
+from frinet_cli.fitting import FitConfig
 from frinet_cli.inference import FitMode, PlanConfig, Predictor, bundled_checkpoint
 from frinet_cli.inference.pipeline import Pipeline, PredictOptions, predict_file
 from frinet_cli.inference.scene import SceneInput
@@ -55,6 +59,11 @@ def main() -> None:
     parser.add_argument("--metres-per-pixel", type=float, default=PreprocessConfig.large_metres_per_pixel,
                         help="the resolution a large floor is drawn at (PreprocessConfig.large_metres_per_pixel)")
     parser.add_argument("--overlap", type=int, default=WindowConfig.overlap, help="pixels two windows share")
+    parser.add_argument("--regions", action=argparse.BooleanOptionalAction, default=WindowConfig.regions,
+                        help="cut a large floor at its walls into flat-sized regions (WindowConfig.regions); "
+                             "--no-regions: windows over the whole floor")  # fmt: skip
+    parser.add_argument("--fit-config", type=json.loads, default={}, metavar="JSON",
+                        help="FitConfig fields to change, e.g. '{\"void_width_m\": 0}'")
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
     checkpoint = args.checkpoint or bundled_checkpoint()
@@ -73,7 +82,9 @@ def main() -> None:
         scan = args.data / "scans" / "buildings" / f"{gt_path.stem}.ply"
         points, _ = read_points(scan, with_colors=False)
         for mode in args.fit:
-            plan = PlanConfig.scoring(fit=mode, views=args.views, windows=WindowConfig(overlap=args.overlap))
+            windows = WindowConfig(overlap=args.overlap, regions=args.regions)
+            plan = PlanConfig.scoring(fit=mode, views=args.views, windows=windows,
+                                      fit_config=FitConfig(**args.fit_config))
             options = PredictOptions(device="cpu", plan=plan,
                                      preprocess=PreprocessConfig(large_metres_per_pixel=args.metres_per_pixel))
             start = time.perf_counter()
@@ -115,6 +126,7 @@ def main() -> None:
     write_text(args.out, json.dumps({
         "benchmark": "buildings-accuracy", "data": str(args.data), "checkpoint": str(checkpoint),
         "views": args.views, "large_metres_per_pixel": args.metres_per_pixel, "overlap": args.overlap,
+        "regions": args.regions, "fit_config": args.fit_config,
         "flats": table, "storeys": {**storeys, "level_errors_m": errors.tolist()},
         "seconds_per_building": {m.value: seconds[m] for m in args.fit}, "buildings": rows,
     }, indent=1) + "\n")  # fmt: skip

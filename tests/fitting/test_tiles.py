@@ -10,7 +10,8 @@ from frinet_cli.core.evidence import SceneEvidence, WallFace
 from frinet_cli.core.floorplan import Floorplan, Room
 from frinet_cli.core.transform import ImageTransform
 from frinet_cli.fitting import FitConfig, fit_floorplan
-from frinet_cli.fitting.arrangement import face_tiles
+from frinet_cli.fitting.arrangement import face_tiles, wall_lines
+from frinet_cli.fitting.cells import _FaceLines
 
 WALL = 0.12  # metres between the two faces of an interior wall
 
@@ -77,3 +78,32 @@ def test_every_face_lies_in_exactly_one_tile_core_and_in_its_tiles_reach():
         assert len(owners) == 1 and face in owners[0].near(faces)
     # a narrow plan is not cut: each half would reach over most of it
     assert len(face_tiles(faces, [], 10, 10.0)) == 1
+
+
+GAP = 0.6  # metres between two flats' outer walls standing back to back, never scanned
+FLATS = [(i * (4.0 + GAP), j * (3.0 + WALL), i * (4.0 + GAP) + 4.0, j * (3.0 + WALL) + 3.0)
+         for j in range(2) for i in range(6)]  # fmt: skip
+
+
+def test_a_floor_fitted_in_tiles_leaves_the_gaps_between_walls_back_to_back_out_of_its_rooms():
+    # The footprint closes over the gaps (walls on both sides); the network's rooms reach into them.
+    faces = [face for rect in FLATS for face in faces_of(rect)]
+    outline = shapely.unary_union([box(*r) for r in FLATS]).envelope
+    evidence = evidence_for([box(*r) for r in FLATS], faces, TRANSFORM)
+    evidence.footprint[:] = evidence_for([outline], faces, TRANSFORM).footprint
+    plan = plan_of([box(*r).buffer(0.25, join_style="mitre") for r in FLATS], TRANSFORM)
+    tiled = fit_floorplan(plan, evidence, FitConfig(max_faces=16, tile_margin_m=1.5))
+    assert tiled.stats["tiles"] > 1
+    for rect in FLATS:
+        best = max(tiled.floorplan.rooms, key=lambda room: room.polygon.intersection(box(*rect)).area)
+        assert best.polygon.symmetric_difference(box(*rect)).area < 0.05 * box(*rect).area
+
+
+def test_a_strip_between_two_walls_backs_is_a_gap_and_a_room_between_their_fronts_is_not():
+    config = FitConfig()
+    faces = faces_of((0.0, 0.0, 4.0, 3.0)) + faces_of((4.0 + GAP, 0.0, 8.0 + GAP, 3.0))
+    lines = _FaceLines(wall_lines(faces, config))
+    gap = box(4.0, 0.5, 4.0 + GAP, 2.5)
+    assert lines.between_backs(gap, config.void_width_m)
+    assert not lines.between_backs(box(0.5, 0.5, 3.5, 2.5), config.void_width_m)  # inside a room
+    assert not lines.between_backs(gap, GAP / 4)  # wider than asked

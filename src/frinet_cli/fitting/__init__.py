@@ -142,7 +142,7 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
     views = [list(zip(network, [room.score for room in plan.rooms]))]
     for rooms, moved in zip(other_views, moved_views):
         views.append(list(zip(moved, [room.score for room in rooms])))
-    described = describe_cells(cells, views, evidence, plan.transform, walls, lines, config, dividers)
+    described = describe_cells(cells, views, evidence, plan.transform, walls, lines, config, dividers, in_tile)
     candidates = hypotheses(described, walls, config)
     left = config.time_limit_s - (time.perf_counter() - start)
     chosen = select(candidates, len(cells), max(left, 0.1)) if left > 0 else None

@@ -60,16 +60,24 @@ def _widths(polygons: list[Polygon], area: np.ndarray) -> np.ndarray:
 def describe_cells(
     polygons: list[Polygon], views: list[list[tuple[Polygon, float]]], evidence: SceneEvidence,
     transform: ImageTransform, walls: shapely.Geometry, lines: list[WallLine], config: FitConfig,
-    dividers: shapely.Geometry,
+    dividers: shapely.Geometry, voids: bool = False,
 ) -> Cells:  # fmt: skip
     """``views``: the network's rooms with their scores, once per pass (the first is the plan's own);
     ``walls``: the scanned face segments, slightly buffered (a boundary on it is a wall); ``dividers``:
-    the walls between rooms among them, buffered alike (a boundary on it divides two rooms)."""
+    the walls between rooms among them, buffered alike (a boundary on it divides two rooms); ``voids``:
+    also leave out the unseen strips between two walls' backs (:meth:`_FaceLines.between_backs`)."""
     area = np.array([p.area for p in polygons], dtype=np.float64)
     footprint, outside, free = _mask_fractions(polygons, transform, evidence)
-    thin = _widths(polygons, area) < config.wall_cell_width_m
+    widths = _widths(polygons, area)
+    thin = widths < config.wall_cell_width_m
     faces = _FaceLines(lines)
     in_wall = np.array([t and faces.behind(p, config.wall_cell_width_m) for t, p in zip(thin, polygons)], dtype=bool)
+    if voids and config.void_width_m > 0:
+        # On a floor of flats two flats' outer walls, or a flat's and the corridor's, stand back to back
+        # with an unscanned gap between them that the footprint closes over; a flat alone has outside there.
+        strips = np.flatnonzero(~in_wall & (widths < config.void_width_m) & (free <= config.void_max_free))
+        for c in strips:
+            in_wall[c] = faces.between_backs(polygons[c], config.void_width_m)
     inside = footprint >= config.min_footprint_fraction
     # A cell the scan never saw (no point outside the footprint there) may still be a room's, if the
     # network puts one there: a shadow or an unscanned corner is not the outside.
@@ -253,6 +261,24 @@ class _FaceLines:
         behind = -distance[distance < 0].max(initial=-np.inf)
         in_front = distance[distance >= 0].min(initial=np.inf)
         return behind <= width and behind < in_front
+
+
+    def between_backs(self, cell: Polygon, width: float) -> bool:
+        """Whether a cell lies between the backs of two faces looking away from each other, within
+        ``width`` of both, with no face nearer in front of it: the inside of a thick wall, or the gap
+        between two walls back to back."""
+        point = np.asarray(cell.representative_point().coords[0])
+        along = (self.directions @ point)[self.interval_line]
+        scanned = (self.interval_ends[:, 0] - 0.05 <= along) & (along <= self.interval_ends[:, 1] + 0.05)
+        facing = np.zeros(len(self.offsets), dtype=bool)
+        facing[self.interval_line[scanned]] = True
+        distance = self.normals @ point + self.offsets
+        backs = facing & (distance < 0) & (distance >= -width)
+        in_front = distance[facing & (distance >= 0)].min(initial=np.inf)
+        if not backs.any() or in_front <= -distance[backs].max():
+            return False
+        normals = self.normals[backs]
+        return bool((normals @ normals.T < -0.9).any())
 
 
 def _adjacency(tree: shapely.STRtree, walls: shapely.Geometry, dividers: shapely.Geometry) -> list[Adjacency]:

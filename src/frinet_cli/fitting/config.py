@@ -57,6 +57,8 @@ class FitConfig:
     enclosure_ray_m: float = 12.0  # ...each this long
     wall_cell_width_m: float = 0.3  # a cell thinner than this (2 area / perimeter) right behind a face is
     # the wall's own thickness, not a room
+    void_width_m: float = 1.0  # on a floor fitted in tiles: a cell this thin between two faces' backs...
+    void_max_free: float = 0.05  # ...with no more of it on seen floor is a gap between walls (width 0: off)
     grow_m: float = 1.0  # a network room takes in the uncovered cells up to its walls, within this distance
     assign_coverage: float = 0.3  # a cell belongs to the network room covering this much of it
     min_part_of_room: float = 0.25  # a connected part of a network room's cells proposes a room if it holds this much

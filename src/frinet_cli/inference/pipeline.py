@@ -24,6 +24,7 @@ from frinet_cli.fitting.invariants import plan_to_rules
 from frinet_cli.inference.inputs import load_input
 from frinet_cli.inference.plan_config import FitMode, PlanConfig
 from frinet_cli.inference.predictor import InferenceConfig, Prediction, Predictor, RoomPredictor
+from frinet_cli.inference.regions import predict_in_regions
 from frinet_cli.inference.scene import SceneInput
 from frinet_cli.inference.windows import needs_windows, predict_in_windows
 from frinet_cli.pointcloud.preprocess import PreprocessConfig, StoreyScans
@@ -54,7 +55,12 @@ class Pipeline:
         image = scene.model_image(predictor.input_channels, predictor.uses_height)
         views = config.network_views if config.fit is not FitMode.none else 1
         if scene.transform is not None and needs_windows(image.shape, config.windows):  # a floor past one view
-            prediction, others = predict_in_windows(predictor, image, scene.transform, views, config.windows)
+            regions = config.windows.regions and (config.fit is FitMode.none or config.windows.regions_for_fit)
+            if regions and scene.evidence is not None:  # cut at its walls, flat by flat
+                prediction, others = predict_in_regions(predictor, scene.density, scene.height, scene.evidence,
+                                                        scene.transform, views, config.windows)  # fmt: skip
+            else:
+                prediction, others = predict_in_windows(predictor, image, scene.transform, views, config.windows)
         else:
             prediction = predictor.predict_image(image, scene.transform)
             clock = time.perf_counter()

@@ -32,6 +32,25 @@ class WindowConfig:
     edge_px: float = 3.0  # a room this close to a window's inner edge is cut by it
     same_room: float = 0.5  # two rooms of two windows are one when they share this much of the smaller
     min_area_px: float = 16.0  # a merged room smaller than this (pixels of the image) is dropped
+    # A floor of flats is first cut at its walls into regions, each framed as a flat alone
+    # (frinet_cli.inference.regions); off, the whole floor goes through the windows. Measured on synthetic
+    # buildings (docs/buildings.md): FRI-Net alone's corners far better; a fitted plan's a little worse
+    # (the windows' rooms also cover the corridors and gaps the fitting would otherwise give to a flat's
+    # rooms), so the fitting's proposals come from the windows unless regions_for_fit.
+    regions: bool = True
+    regions_for_fit: bool = False
+    region_m: float = 12.0  # a group of rooms longer than this is split in two (a room stays whole)
+    min_room_m2: float = 1.0  # open floor between walls smaller than this is no room of a region
+    wall_band_m: float = 0.15  # floor this close to a wall face (or a door) is the wall's, not a room's
+    wall_top_m: float = 0.25  # a face whose top stays this far below the walls' tops is furniture (FitConfig's)
+    floor_gap_m: float = 0.15  # a pixel this close to seen floor is on it (a sparse scan misses pixels)
+    region_margin_m: float = 0.15  # a region shows this much past its rooms' walls
+    min_metres_per_pixel: float = 0.02  # a region is drawn no finer (the finest training flats)
+    frame_margin: float = 0.1  # of a region's extent, on each side in its image (PreprocessConfig.margin)
+    # A region framed coarser than this goes in windows. Twice the training flats' coarsest: a corridor
+    # 20 m long, framed at 0.11 m a pixel, is still found whole, and a thin strip in windows is not.
+    max_metres_per_pixel: float = 0.17
+    strip_m: float = 4.0  # ...unless it is no wider than this: a strip in a window shows as no room at all
 
 
 def needs_windows(shape: tuple[int, ...], config: WindowConfig = WindowConfig()) -> bool:
@@ -97,6 +116,20 @@ class _Piece:
     score: float
     cut: bool
     window: int
+    view: Polygon | None = None  # the window's square, world metres
+
+
+def _same_room(a: _Piece, b: _Piece, config: WindowConfig) -> bool:
+    """Two pieces show one room when they share ``same_room`` of the smaller; or, both cut, when they
+    share that much of the larger of the parts each shows inside the other's window: a long corridor's
+    pieces from two windows overlap only where both windows see it, and agree there."""
+    shared = a.polygon.intersection(b.polygon).area
+    if shared >= config.same_room * min(a.polygon.area, b.polygon.area):
+        return True
+    if not (a.cut and b.cut) or a.view is None or b.view is None or shared <= 0:
+        return False
+    seen = max(a.polygon.intersection(b.view).area, b.polygon.intersection(a.view).area)
+    return shared >= config.same_room * seen
 
 
 def merge_rooms(pieces: list[_Piece], transform: ImageTransform, config: WindowConfig) -> list[Room]:
@@ -117,8 +150,7 @@ def merge_rooms(pieces: list[_Piece], transform: ImageTransform, config: WindowC
     for i, j in zip(left, right):
         if i >= j or pieces[i].window == pieces[j].window:
             continue
-        shared = polygons[i].intersection(polygons[j]).area
-        if shared >= config.same_room * min(polygons[i].area, polygons[j].area):
+        if _same_room(pieces[i], pieces[j], config):
             parent[root(i)] = root(j)
     groups: dict[int, list[_Piece]] = {}
     for index, piece in enumerate(pieces):
@@ -133,7 +165,7 @@ def merge_rooms(pieces: list[_Piece], transform: ImageTransform, config: WindowC
         else:
             union = shapely.unary_union([piece.polygon for piece in group])
             merged.append((_largest(union), max(piece.score for piece in group)))
-    return _disjoint(merged, transform, config)
+    return disjoint_rooms(merged, transform, config)
 
 
 def _largest(geometry) -> Polygon | None:
@@ -143,7 +175,7 @@ def _largest(geometry) -> Polygon | None:
     return Polygon(max(parts, key=lambda g: g.area).exterior)
 
 
-def _disjoint(rooms: list[tuple[Polygon, float]], transform: ImageTransform, config: WindowConfig) -> list[Room]:
+def disjoint_rooms(rooms: list[tuple[Polygon, float]], transform: ImageTransform, config: WindowConfig) -> list[Room]:
     """Highest score first, each room less what the rooms before it took."""
     min_area = config.min_area_px / (transform.scale_x * transform.scale_y)
     kept: list[Polygon] = []
@@ -164,8 +196,11 @@ def _disjoint(rooms: list[tuple[Polygon, float]], transform: ImageTransform, con
 
 
 def _pieces(floorplan_rooms, pixel_rings, window: _Window, index: int, config: WindowConfig) -> list[_Piece]:
+    size = config.size
+    corners = np.array([[-0.5, -0.5], [size - 0.5, -0.5], [size - 0.5, size - 0.5], [-0.5, size - 0.5]])
+    view = Polygon(window.transform.pixel_to_world(corners))
     return [
-        _Piece(room.polygon, room.score, _is_cut(np.asarray(ring), window, config), index)
+        _Piece(room.polygon, room.score, _is_cut(np.asarray(ring), window, config), index, view)
         for room, ring in zip(floorplan_rooms, pixel_rings)
     ]
 
