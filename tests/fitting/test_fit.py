@@ -133,12 +133,17 @@ def test_a_network_room_across_a_wall_is_split_on_it():
     assert sorted(round(r.area_m2, 6) for r in rooms) == sorted([box(*ROOM_A).area, box(*ROOM_B).area])
 
 
+# The open-plan rule (tests/fitting/test_open_plan.py) merges two rooms no wall divides; OPEN_CUTS turns it
+# off where a test is about how the fit draws such a cut.
+OPEN_CUTS = FitConfig(open_merge_max_wall=0)
+
+
 def test_an_open_plan_split_with_no_wall_follows_the_network():
     open_plan = (0.0, 0.0, 8.0, 3.0)
     faces = faces_of(open_plan)
     evidence = evidence_for([box(*open_plan)], faces, TRANSFORM)
     kitchen, living = box(0.2, 0.2, 3.0, 2.8), box(3.0, 0.2, 7.8, 2.8)
-    rooms = fit_floorplan(plan_of([kitchen, living], TRANSFORM), evidence).floorplan.rooms
+    rooms = fit_floorplan(plan_of([kitchen, living], TRANSFORM), evidence, OPEN_CUTS).floorplan.rooms
     assert len(rooms) == 2
     assert same(rooms[0].polygon, box(0.0, 0.0, 3.0, 3.0)) and same(rooms[1].polygon, box(3.0, 0.0, 8.0, 3.0))
 
@@ -271,13 +276,14 @@ def test_a_wall_scanned_from_both_sides_runs_on_across_its_missing_stretch():
     extension, beyond the ``reach_m`` of a single face): A ends on its face all along, and B is a
     rectangle on the wall's line."""
     room_a, room_b, evidence, network = two_rooms_with_the_wall_between_scanned_to(2.6, depth=6.0)
-    rooms = fit_floorplan(network, evidence).floorplan.rooms
+    # a wall along 2.6 m of the 6 m between the rooms: the open-plan rule would make them one room
+    rooms = fit_floorplan(network, evidence, OPEN_CUTS).floorplan.rooms
     assert len(rooms) == 2
     a, b = sorted(rooms, key=lambda r: r.polygon.centroid.x)
     assert same(a.polygon, box(*room_a))
     assert len(b.polygon.exterior.coords) == 5  # a rectangle...
     assert b.polygon.bounds[0] in (pytest.approx(4.0), pytest.approx(4.0 + WALL))  # ...on the wall's line
-    short = FitConfig(wall_reach_m=FitConfig().reach_m)  # run on no further than a single face
+    short = FitConfig(wall_reach_m=FitConfig().reach_m, open_merge_max_wall=0)  # run on as a single face
     a, b = sorted(fit_floorplan(network, evidence, short).floorplan.rooms, key=lambda r: r.polygon.centroid.x)
     assert not same(a.polygon, box(*room_a))  # above the wall's end the network's line stays
 
@@ -377,7 +383,7 @@ def test_an_open_edge_inside_a_seen_open_plan_keeps_the_network_line():
     open_plan = (0.0, 0.0, 8.0, 3.0)
     evidence = evidence_for([box(*open_plan)], faces_of(open_plan), TRANSFORM)
     kitchen, living = box(0.2, 0.2, 3.0, 2.8), box(3.0, 0.2, 7.8, 2.8)
-    rooms = fit_floorplan(plan_of([kitchen, living], TRANSFORM), evidence).floorplan.rooms
+    rooms = fit_floorplan(plan_of([kitchen, living], TRANSFORM), evidence, OPEN_CUTS).floorplan.rooms
     assert [r.polygon.bounds for r in rooms] == [(0.0, 0.0, 3.0, 3.0), (3.0, 0.0, 8.0, 3.0)]
 
 
@@ -414,9 +420,9 @@ def test_the_other_views_outvote_a_split_that_no_wall_supports():
     open_plan = (0.0, 0.0, 8.0, 3.0)
     evidence = evidence_for([box(*open_plan)], faces_of(open_plan), TRANSFORM)
     plan = plan_of([box(0.2, 0.2, 3.0, 2.8), box(3.0, 0.2, 7.8, 2.8)], TRANSFORM)
-    assert len(fit_floorplan(plan, evidence).floorplan.rooms) == 2
+    assert len(fit_floorplan(plan, evidence, OPEN_CUTS).floorplan.rooms) == 2
     whole = [[Room(shrunk(open_plan), id=0, score=0.9)]] * 7
-    rooms = fit_floorplan(plan, evidence, other_views=whole).floorplan.rooms
+    rooms = fit_floorplan(plan, evidence, OPEN_CUTS, other_views=whole).floorplan.rooms
     assert len(rooms) == 1 and same(rooms[0].polygon, box(*open_plan))
 
 
@@ -430,10 +436,14 @@ def test_the_views_split_a_room_at_a_wall_the_scan_missed():
     half_wall = WALL / 2  # each view draws the two rooms a wall's thickness apart, about its split
     views = [[Room(box(0.2, 0.2, x - half_wall, 2.8), id=0, score=0.8),
               Room(box(x + half_wall, 0.2, 7.8, 2.8), id=1, score=0.8)] for x in VIEW_SPLITS]  # fmt: skip
-    without = fit_floorplan(plan, evidence, FitConfig(view_edge_quorum=0), other_views=views).floorplan.rooms
+    config = FitConfig(view_edge_quorum=0, open_merge_max_wall=0)
+    without = fit_floorplan(plan, evidence, config, other_views=views).floorplan.rooms
     assert len(without) == 1  # no line to split on: the arrangement had only the plan's own edges
-    rooms = fit_floorplan(plan, evidence, other_views=views).floorplan.rooms
+    rooms = fit_floorplan(plan, evidence, OPEN_CUTS, other_views=views).floorplan.rooms
     assert len(rooms) == 2
+    # the wall was missed from both faces and found in no floor or ceiling gap: nothing in the scan divides
+    # the two rooms, and the open-plan rule makes them one (the price it pays on generator 2's missing walls)
+    assert len(fit_floorplan(plan, evidence, other_views=views).floorplan.rooms) == 1
     left, right = sorted(rooms, key=lambda r: r.polygon.centroid.x)
     faces = [x + side * half_wall for x in VIEW_SPLITS for side in (-1, 1)]  # both rooms' open edges: one line
     assert left.polygon.bounds[2] == pytest.approx(np.median(faces), abs=1e-6)

@@ -47,6 +47,7 @@ from frinet_cli.fitting.config import FitConfig, ImageEvidenceConfig
 from frinet_cli.fitting.footprint import footprint_room
 from frinet_cli.fitting.invariants import plan_to_rules
 from frinet_cli.fitting.open_edges import open_edges_to_footprint
+from frinet_cli.fitting.open_plan import merge_open_rooms
 from frinet_cli.fitting.selection import hypotheses, select, without_overlaps
 from frinet_cli.fitting.steps import on_their_faces
 from frinet_cli.fitting.view_edges import agreed_open_edges
@@ -150,6 +151,7 @@ def _fit(plan: Floorplan, evidence: SceneEvidence | None, config: FitConfig, oth
         reason = f"room selection did not finish within {config.time_limit_s:g} s"
         return _fallback(plan, reason, warnings, evidence, config)
 
+    chosen = merge_open_rooms(chosen, faces, evidence, walls, config)
     if evidence.source == "scan":  # faces found in an image hold a pixel, not the centimetres of a step
         chosen = [replace(h, polygon=on_their_faces(h.polygon, faces, config)) for h in chosen]
     rooms = _rooms(chosen)

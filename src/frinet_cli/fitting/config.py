@@ -72,6 +72,12 @@ class FitConfig:
     scan_room_min_support: float = 0.6  # a room the network did not see must be this enclosed by walls...
     scan_room_min_area_m2: float = 2.0  # ...this large...
     scan_room_min_width_m: float = 0.7  # ...and this wide (2 area / perimeter)
+    open_merge_max_wall: float = 0.5  # two chosen rooms whose shared boundary has a full-height wall or an
+    # opening along less than this fraction of it are one room (0: off)...
+    open_merge_gap_m: float = 0.35  # ...their outlines measured where within this of each other (a wall's
+    # thickness: a stub's or a counter's lines leave such a gap)...
+    open_merge_min_m: float = 1.0  # ...along this much of each outline at least (less: they only touch)
+    open_wall_min_height_m: float = 1.5  # a face this tall divides rooms there (a counter's or a sofa's does not)
     # The footprint as the room, where the walls enclose nothing and the network found no room
     footprint_spike_m: float = 0.25  # half the width of the thinnest part that stays (the mask runs out along walls)
     footprint_snap_m: float = 0.35  # a face this close to an outline edge...
@@ -107,7 +113,8 @@ class FitConfig:
         for name, value in asdict(self).items():
             if not (isinstance(value, int | float) and value >= 0):
                 raise ConfigError(f"fitting parameter {name} must be a non-negative number, got {value!r}")
-        fractions = (self.min_support, self.view_vote_iou, self.view_edge_quorum, self.strip_min_free)
+        fractions = (self.min_support, self.view_vote_iou, self.view_edge_quorum, self.strip_min_free,
+                     self.open_merge_max_wall)
         if not 0 < self.assign_coverage <= 1 or not all(0 <= f <= 1 for f in fractions):
             raise ConfigError("fitting coverage must lie in (0, 1], support, vote and quorum fractions in [0, 1]")
         if self.enclosure_rays < 1 or self.open_edge_trim >= 0.5:
