@@ -48,7 +48,7 @@ METHOD_NAMES = {FitMode.none: "FRI-Net alone", FitMode.evidence: "fitted"}
 LEVEL_TOLERANCE_M = 0.05
 
 
-def main() -> None:
+def _arguments() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, required=True, help="a folder of 'frinet synth --buildings'")
     parser.add_argument("--checkpoint", type=Path, default=None)
@@ -65,7 +65,11 @@ def main() -> None:
     parser.add_argument("--fit-config", type=json.loads, default={}, metavar="JSON",
                         help="FitConfig fields to change, e.g. '{\"void_width_m\": 0}'")
     parser.add_argument("--out", type=Path, default=RESULTS)
-    args = parser.parse_args()
+    return parser.parse_args()
+
+
+def main() -> None:
+    args = _arguments()
     checkpoint = args.checkpoint or bundled_checkpoint()
     predictor = Predictor.from_checkpoint(checkpoint, device="cpu")
     protocol = get_protocol("synthetic")
