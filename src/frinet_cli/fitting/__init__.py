@@ -9,7 +9,8 @@ faces, free space, footprint) and returns rooms whose edges lie on the scanned w
 2. the lines cut the plane into cells (shapely's ``polygonize``); each cell is measured against the
    footprint, the free space and the network rooms (:mod:`~frinet_cli.fitting.cells`);
 3. network rooms and wall-enclosed regions propose rooms made of cells; one integer programme picks the
-   best non-overlapping set (:mod:`~frinet_cli.fitting.selection`).
+   best non-overlapping set (:mod:`~frinet_cli.fitting.selection`), and two chosen rooms with no
+   full-height wall along most of the boundary between them become one (:mod:`~frinet_cli.fitting.open_plan`);
 4. each chosen room's edges go onto the faces that run along them, stepped where a wall joining from
    behind changes the wall's thickness (:mod:`~frinet_cli.fitting.steps`).
 
