@@ -32,6 +32,7 @@ import numpy as np
 from shapely import Polygon, unary_union
 
 from frinet_cli.atomic import write_text
+from frinet_cli.errors import InputError
 from frinet_cli.evaluation.metrics import evaluate_scene
 from frinet_cli.evaluation.protocol import get_protocol
 from frinet_cli.evaluation.summary import summarize
@@ -155,7 +156,11 @@ def _score_flat(flat: dict, truth: dict, points: np.ndarray, by_storey: dict, pi
     storey = truth["storeys"][flat["storey"]]
     rooms = [Polygon(r["polygon"]) for r in storey["rooms"] if r.get("flat") == flat["id"]]
     first, end = flat["point_range"]
-    alone = preprocess(points[first:end], PreprocessConfig(units="m"))
+    try:
+        alone = preprocess(points[first:end], PreprocessConfig(units="m"))
+    except InputError as exc:  # too sparse alone to show a wall plane: framed by its density image, scored as is
+        print(f"  flat {flat['id']} alone: {exc.reason}; predicted from its density image alone", flush=True)
+        alone = preprocess(points[first:end], PreprocessConfig(units="m", allow_no_walls=True))
     transform = alone.transform
     outline = unary_union([room.buffer(0.3, join_style="mitre") for room in rooms])
     in_building = [room.polygon for room in by_storey.get(flat["storey"], [])
