@@ -12,6 +12,7 @@ from frinet_cli.core.evidence import SceneEvidence, WallFace
 from frinet_cli.core.floorplan import Floorplan, Room
 from frinet_cli.core.openings import Opening
 from frinet_cli.core.transform import ImageTransform
+from frinet_cli.errors import ConfigError
 from frinet_cli.fitting import FitConfig, fit_floorplan
 from frinet_cli.fitting.open_plan import merged_outline, open_groups
 
@@ -115,3 +116,15 @@ def test_the_merged_outline_fills_the_gap_between_the_rooms_and_nothing_else():
     notched = Polygon([(0, 0), (3, 0), (3, 3), (1.2, 3), (1.2, 2.8), (1.0, 2.8), (1.0, 3), (0, 3)])  # a 20 cm notch
     merged = merged_outline([notched, box(3.2, 0, 6, 3)], 0.35)
     assert merged.area == pytest.approx(notched.area + 0.2 * 3 + 2.8 * 3)
+
+
+def test_the_rule_s_fraction_is_checked():
+    with pytest.raises(ConfigError):
+        FitConfig(open_merge_max_wall=1.5).validate()
+
+
+def test_walls_found_in_an_image_do_not_merge_rooms():
+    """Image evidence has no heights, doors or hidden walls to tell an open plan from a wall with gaps."""
+    evidence = evidence_with(faces_of(FLAT))
+    evidence.source = "image"
+    assert len(fitted(evidence)) == 2

@@ -13,13 +13,15 @@ of each other):
   a peninsula's side or a sofa's back is not; a stub of wall is, over its own length). Its top is not
   asked to reach the walls' tops: where rooms' ceilings differ, or facades outside raise the walls' tops,
   real walls stay below them, and a wall whose upper stretch the scan lost keeps its lower part. Faces
-  without heights (found in an image) all count;
+  without heights all count;
 * a hidden wall's face (the gap a wall leaves in the floor and the ceiling: it stands floor to ceiling),
   also one the fitting left out because a low stretch of face was scanned along it;
 * a door or a window measured in a wall there (the wall's frame around it: the rooms it joins are two).
 
-The price is a wall the scan lost along most of the boundary and the floor and ceiling did not show
-(generator 2's missing walls): the two rooms become one (docs/fitting.md, *The open-plan rule*).
+Only a scan's evidence is asked: walls found in an image (no heights, no doors, no hidden walls) leave
+too much of a real boundary uncovered. The price is a wall the scan lost along most of the boundary
+that the floor and the ceiling did not show either (generator 2's missing walls): its two rooms become
+one (docs/fitting.md, *The open-plan rule*).
 """
 
 from __future__ import annotations
@@ -142,6 +144,10 @@ def merge_open_rooms(
     """The chosen rooms with each group of :func:`open_groups` merged into one: the first network room's
     (the best-scored one's score), its support measured again on ``walls`` (the scanned faces, buffered).
     ``faces``: the faces the fitting uses (the hidden walls' among them are taken from ``evidence``)."""
+    if evidence.source != "scan":
+        # walls found in an image have no heights, no doors and no hidden walls to fill a door's or a lost
+        # stretch's gap along a boundary: fitted to the images, the rule merged real rooms (docs/fitting.md)
+        return chosen
     # every hidden wall counts, also one the fitting left out where a low stretch of face was scanned along
     # it (a wall whose upper part the scan lost): the floor and the ceiling both stop at it, as at no counter
     hidden = [f for f in evidence.hidden_faces if f.length >= config.hidden_wall_min_m > 0]
