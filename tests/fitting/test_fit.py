@@ -442,8 +442,11 @@ def test_the_views_split_a_room_at_a_wall_the_scan_missed():
     rooms = fit_floorplan(plan, evidence, OPEN_CUTS, other_views=views).floorplan.rooms
     assert len(rooms) == 2
     # the wall was missed from both faces and found in no floor or ceiling gap: nothing in the scan divides
-    # the two rooms, and the open-plan rule makes them one (the price it pays on generator 2's missing walls)
-    assert len(fit_floorplan(plan, evidence, other_views=views).floorplan.rooms) == 1
+    # the two rooms; the default keeps the views' split, the open-plan rule (opt-in) makes them one, the
+    # price it pays on generator 2's missing walls
+    assert len(fit_floorplan(plan, evidence, other_views=views).floorplan.rooms) == 2
+    open_plan = FitConfig(open_plan=True)
+    assert len(fit_floorplan(plan, evidence, open_plan, other_views=views).floorplan.rooms) == 1
     left, right = sorted(rooms, key=lambda r: r.polygon.centroid.x)
     faces = [x + side * half_wall for x in VIEW_SPLITS for side in (-1, 1)]  # both rooms' open edges: one line
     assert left.polygon.bounds[2] == pytest.approx(np.median(faces), abs=1e-6)

@@ -48,13 +48,14 @@ def evidence_with(faces: list[WallFace], openings=()) -> SceneEvidence:
                          openings=list(openings))  # fmt: skip
 
 
-def fitted(evidence: SceneEvidence, config: FitConfig = FitConfig()) -> list[Polygon]:
+def fitted(evidence: SceneEvidence, config: FitConfig = FitConfig(open_plan=True)) -> list[Polygon]:
     plan = Floorplan([Room(p, id=i, score=0.9) for i, p in enumerate([KITCHEN, LIVING])], transform=TRANSFORM)
     return [room.polygon for room in fit_floorplan(plan, evidence, config).floorplan.rooms]
 
 
 def test_two_rooms_with_no_face_between_them_are_one_room():
     evidence = evidence_with(faces_of(FLAT))
+    assert len(fitted(evidence, FitConfig())) == 2  # the rule is opt-in (FitConfig.open_plan)
     assert len(fitted(evidence, FitConfig(open_merge_max_wall=0))) == 2  # the rule off: the network's cut
     rooms = fitted(evidence)
     assert len(rooms) == 1 and rooms[0].symmetric_difference(box(*FLAT)).area < 1e-6

@@ -71,6 +71,11 @@ def predict(
     openings: bool = typer.Option(
         True, "--openings/--no-openings", help="Doors and windows measured in the scan, in every output plan."
     ),
+    open_plan: bool = typer.Option(
+        False, "--open-plan",
+        help="Merge two fitted rooms where no wall at least 1.5 m tall, hidden wall or door runs along half "
+        "their boundary (open kitchens and living rooms); off by default: on sparse scans it merges real rooms.",
+    ),
     dimensions: bool = typer.Option(
         True, "--dimensions/--no-dimensions",
         help="Wall lengths and the overall extent (SVG, DXF, PDF), a scale bar (SVG, preview) and a north arrow.",
@@ -97,20 +102,23 @@ def predict(
         frinet predict "scans/*.ply" --out-dir plans --formats geojson,dxf
     """
     options = _options(
-        checkpoint, device, metres_per_pixel, height_image, units, up, align, fit, views, storey, openings,
-        dimensions, out_units, (scale, paper, orientation),
+        checkpoint, device, metres_per_pixel, height_image, units, up, align, fit, views, storey,
+        (openings, open_plan), dimensions, out_units, (scale, paper, orientation),
     )  # fmt: skip
     _run(input, out, preview, out_dir, formats, workers, options)
 
 
-def _options(checkpoint, device, metres_per_pixel, height_image, units, up, align, fit, views, storey, openings,
+def _options(checkpoint, device, metres_per_pixel, height_image, units, up, align, fit, views, storey, plan_parts,
              dimensions, out_units, sheet):  # fmt: skip
     """The command line's choices as :class:`PredictOptions`, checked before any input is read."""
     from frinet_cli.checks import torch_archive
+    from frinet_cli.fitting.config import FitConfig
     from frinet_cli.inference.pipeline import PredictOptions, SheetOptions
     from frinet_cli.inference.plan_config import PlanConfig
     from frinet_cli.pointcloud.config import PreprocessConfig
     from frinet_cli.writers.units import check_out_units
+
+    openings, open_plan = plan_parts  # (one parameter: the doors' and the open-plan rule's choice of plan)
 
     check_out_units(out_units)
     if checkpoint is not None:
@@ -123,7 +131,7 @@ def _options(checkpoint, device, metres_per_pixel, height_image, units, up, alig
         preprocess=PreprocessConfig(units=units.value, up=up.value, align=align),
         dimensions=dimensions,
         out_units=out_units,
-        plan=PlanConfig(fit=fit, views=views, openings=openings),
+        plan=PlanConfig(fit=fit, views=views, openings=openings, fit_config=FitConfig(open_plan=open_plan)),
         storey=storey,
         sheet=SheetOptions(*sheet),
     )

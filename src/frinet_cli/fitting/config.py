@@ -72,6 +72,9 @@ class FitConfig:
     scan_room_min_support: float = 0.6  # a room the network did not see must be this enclosed by walls...
     scan_room_min_area_m2: float = 2.0  # ...this large...
     scan_room_min_width_m: float = 0.7  # ...and this wide (2 area / perimeter)
+    # Off by default: on scans sparser than the test splits' (300 points a m²) it merged real rooms
+    # (buildings benchmark, flats alone: room F1 91.6 -> 84.3); on for open-plan homes (predict --open-plan).
+    open_plan: bool = False
     open_merge_max_wall: float = 0.5  # two chosen rooms whose shared boundary has a full-height wall or an
     # opening along less than this fraction of it are one room (0: off)...
     open_merge_gap_m: float = 0.35  # ...their outlines measured where within this of each other (a wall's

@@ -144,7 +144,7 @@ def merge_open_rooms(
     """The chosen rooms with each group of :func:`open_groups` merged into one: the first network room's
     (the best-scored one's score), its support measured again on ``walls`` (the scanned faces, buffered).
     ``faces``: the faces the fitting uses (the hidden walls' among them are taken from ``evidence``)."""
-    if evidence.source != "scan":
+    if not config.open_plan or evidence.source != "scan":
         # walls found in an image have no heights, no doors and no hidden walls to fill a door's or a lost
         # stretch's gap along a boundary: fitted to the images, the rule merged real rooms (docs/fitting.md)
         return chosen
