@@ -78,10 +78,7 @@ def preprocess_file(
     path = Path(path)
     config = (config or PreprocessConfig()).validate()
     timer = _StageTimer(timings)
-    with timer("read"):
-        points, _ = read_points(path, with_colors=False)
-        provenance = {"file": path.name, "format": path.suffix.lower().lstrip("."), "bytes": path.stat().st_size,
-                      "sha256": file_sha256(path)}  # fmt: skip
+    points, provenance = _read_scan(path, timer)
     try:
         return _preprocess(points, config, provenance, timer, frame)
     except FrinetError as exc:
@@ -195,6 +192,15 @@ def _preprocess(
     }
     meta = _scan_meta(provenance, units, config, yaw, levels, transform, walls, evidence, counts)
     return PreprocessResult(density, height, transform, meta, evidence)
+
+
+def _read_scan(path: Path, timer: _StageTimer) -> tuple[np.ndarray, dict]:
+    """The scan's points (timed as "read") and its provenance: the file by name and checksum."""
+    with timer("read"):
+        points, _ = read_points(path, with_colors=False)
+        provenance = {"file": path.name, "format": path.suffix.lower().lstrip("."), "bytes": path.stat().st_size,
+                      "sha256": file_sha256(path)}  # fmt: skip
+    return points, provenance
 
 
 def _scan_meta(
@@ -390,10 +396,7 @@ def preprocess_storeys(
     path = Path(path)
     config = (config or PreprocessConfig()).validate()
     timer = _StageTimer(timings)
-    with timer("read"):
-        points, _ = read_points(path, with_colors=False)
-        provenance = {"file": path.name, "format": path.suffix.lower().lstrip("."), "bytes": path.stat().st_size,
-                      "sha256": file_sha256(path)}  # fmt: skip
+    points, provenance = _read_scan(path, timer)
     try:
         points, units = _metric_points(points, config)
         with timer("storeys"):

@@ -26,7 +26,7 @@ from frinet_cli.data.categories import room_category_id
 from frinet_cli.errors import UsageError
 from frinet_cli.synth import surfaces as sf
 from frinet_cli.synth.layout import Layout, LayoutConfig, generate_layout
-from frinet_cli.synth.scan import ScanConfig, synthesize_scan
+from frinet_cli.synth.scan import ScanConfig, synthesize_scan, turned_and_moved
 
 GENERATOR = "building-1"
 
@@ -94,15 +94,7 @@ class Building:
 
     def to_frame(self, xy: np.ndarray) -> np.ndarray:
         """Building-frame (x, y) -> scan-frame (x, y)."""
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        xy = np.asarray(xy, dtype=np.float64)
-        return np.stack(
-            [
-                c * xy[..., 0] - s * xy[..., 1] + self.translation[0],
-                s * xy[..., 0] + c * xy[..., 1] + self.translation[1],
-            ],
-            axis=-1,
-        )
+        return turned_and_moved(xy, self.yaw, self.translation)
 
 
 def generate_building(seed: int, config: BuildingConfig = BuildingConfig()) -> Building:

@@ -51,15 +51,7 @@ class Scan:
 
     def to_scan_frame(self, xy: np.ndarray) -> np.ndarray:
         """Layout-frame (x, y) metres -> scan-frame (x, y) metres."""
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        xy = np.asarray(xy, dtype=np.float64)
-        return np.stack(
-            [
-                c * xy[..., 0] - s * xy[..., 1] + self.translation[0],
-                s * xy[..., 0] + c * xy[..., 1] + self.translation[1],
-            ],
-            axis=-1,
-        )
+        return turned_and_moved(xy, self.yaw, self.translation)
 
 
 def synthesize_scan(
@@ -473,3 +465,12 @@ def _rigid(xyz: np.ndarray, yaw: float, translation: np.ndarray) -> np.ndarray:
     out[:, 1] = s * xyz[:, 0] + c * xyz[:, 1] + translation[1]
     out[:, 2] = xyz[:, 2] + translation[2]
     return out
+
+
+def turned_and_moved(xy: np.ndarray, yaw: float, translation: np.ndarray) -> np.ndarray:
+    """(x, y) turned by ``yaw`` about the origin, then moved by ``translation[:2]``: a layout's frame to
+    its scan's (a flat's, or a whole building's)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    xy = np.asarray(xy, dtype=np.float64)
+    x, y = xy[..., 0], xy[..., 1]
+    return np.stack([c * x - s * y + translation[0], s * x + c * y + translation[1]], axis=-1)

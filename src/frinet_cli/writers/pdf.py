@@ -314,18 +314,13 @@ class _Drawing:
         tip = np.array([width_mm - BORDER_MM - 12, height_mm - BORDER_MM - 8]) * MM
         size = 12 * MM
         left, right, notch = tip + [-size / 3, -size], tip + [size / 3, -size], tip + [0, -0.7 * size]
-        path = c.beginPath()
-        path.moveTo(*tip)
-        path.lineTo(*left)
-        path.lineTo(*notch)
-        path.close()
-        c.drawPath(path, stroke=1, fill=1)
-        path = c.beginPath()
-        path.moveTo(*tip)
-        path.lineTo(*right)
-        path.lineTo(*notch)
-        path.close()
-        c.drawPath(path, stroke=1, fill=0)
+        for side, fill in ((left, 1), (right, 0)):  # the left half filled, the right half outlined
+            path = c.beginPath()
+            path.moveTo(*tip)
+            path.lineTo(*side)
+            path.lineTo(*notch)
+            path.close()
+            c.drawPath(path, stroke=1, fill=fill)
         c.setFont("Helvetica-Bold", 10)
         c.drawCentredString(tip[0], tip[1] - size - 4.5 * MM, "N")
 
