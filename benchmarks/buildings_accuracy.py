@@ -86,6 +86,7 @@ def main() -> None:
         truth = json.loads(gt_path.read_text())
         scan = args.data / "scans" / "buildings" / f"{gt_path.stem}.ply"
         points, _ = read_points(scan, with_colors=False)
+        alone_scans: dict[str, object] = {}  # each flat alone preprocessed once, for every fit mode
         for mode in args.fit:
             windows = WindowConfig(overlap=args.overlap, regions=args.regions)
             plan = PlanConfig.scoring(fit=mode, views=args.views, windows=windows,
@@ -100,7 +101,7 @@ def main() -> None:
             by_storey = {p.floorplan.storey: p.floorplan.rooms for p in result.predictions}
             pipeline = Pipeline(predictor, plan)
             for flat in truth["flats"]:
-                scores = _score_flat(flat, truth, points, by_storey, pipeline, protocol)
+                scores = _score_flat(flat, truth, points, by_storey, pipeline, protocol, alone_scans)
                 flats[mode]["building"].append(scores[0])
                 flats[mode]["alone"].append(scores[1])
         rows.append({"building": truth["building_id"], "storeys": len(truth["storeys"]), "flats": len(truth["flats"]),
@@ -151,16 +152,14 @@ def _score_storeys(result, truth: dict, counts: dict) -> None:
     counts["found"] += int(max(errors) <= LEVEL_TOLERANCE_M)
 
 
-def _score_flat(flat: dict, truth: dict, points: np.ndarray, by_storey: dict, pipeline: Pipeline, protocol):
+def _score_flat(flat: dict, truth: dict, points: np.ndarray, by_storey: dict, pipeline: Pipeline, protocol,
+                alone_scans: dict):  # fmt: skip
     """The flat's metrics in its own frame: the building plan's rooms in it, and the flat predicted alone."""
     storey = truth["storeys"][flat["storey"]]
     rooms = [Polygon(r["polygon"]) for r in storey["rooms"] if r.get("flat") == flat["id"]]
-    first, end = flat["point_range"]
-    try:
-        alone = preprocess(points[first:end], PreprocessConfig(units="m"))
-    except InputError as exc:  # too sparse alone to show a wall plane: framed by its density image, scored as is
-        print(f"  flat {flat['id']} alone: {exc.reason}; predicted from its density image alone", flush=True)
-        alone = preprocess(points[first:end], PreprocessConfig(units="m", allow_no_walls=True))
+    if flat["id"] not in alone_scans:
+        alone_scans[flat["id"]] = _flat_alone(flat, points)
+    alone = alone_scans[flat["id"]]
     transform = alone.transform
     outline = unary_union([room.buffer(0.3, join_style="mitre") for room in rooms])
     in_building = [room.polygon for room in by_storey.get(flat["storey"], [])
@@ -174,6 +173,17 @@ def _score_flat(flat: dict, truth: dict, points: np.ndarray, by_storey: dict, pi
     gt = pixels(rooms)
     return (evaluate_scene(gt, pixels(in_building), protocol, shape),
             evaluate_scene(gt, pixels(on_its_own), protocol, shape))  # fmt: skip
+
+
+
+def _flat_alone(flat: dict, points: np.ndarray):
+    """The flat's own points preprocessed as a scan of one flat."""
+    first, end = flat["point_range"]
+    try:
+        return preprocess(points[first:end], PreprocessConfig(units="m"))
+    except InputError as exc:  # too sparse alone to show a wall plane: framed by its density image, scored as is
+        print(f"  flat {flat['id']} alone: {exc.reason}; predicted from its density image alone", flush=True)
+        return preprocess(points[first:end], PreprocessConfig(units="m", allow_no_walls=True))
 
 
 if __name__ == "__main__":
